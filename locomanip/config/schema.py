@@ -1,0 +1,199 @@
+"""Typed configuration schemas, registered with Hydra's ConfigStore.
+
+YAML under ``conf/`` holds values; these dataclasses validate them at compose time, so a
+wrong key or a wrong type fails before anything runs, naming the key. Code below ``train()``
+receives these objects (``OmegaConf.to_object``), never a raw ``DictConfig``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Optional
+
+from hydra.core.config_store import ConfigStore
+from omegaconf import MISSING
+
+
+def _check_choice(key: str, value, allowed: tuple) -> None:
+    if value not in allowed:
+        raise ValueError(f"{key}={value!r} is not allowed; choose one of {list(allowed)}")
+
+
+def _check_min(key: str, value, lowest) -> None:
+    if value < lowest:
+        raise ValueError(f"{key}={value!r} must be >= {lowest}")
+
+
+@dataclass
+class EnvConfig:
+    num_envs: int = 1024
+    num_threads: int = 0  # 0: every logical CPU
+    decimation: int = 4  # physics steps per policy step (5 ms x 4 = 50 Hz)
+    action_clip: float = 10.0
+    nan_actions: str = "reset"  # "raise" or "reset" (count and reset the env)
+
+    def __post_init__(self) -> None:
+        _check_choice("env.nan_actions", self.nan_actions, ("raise", "reset"))
+        _check_min("env.num_envs", self.num_envs, 1)
+        _check_min("env.decimation", self.decimation, 1)
+
+
+@dataclass
+class ScheduleStage:
+    """One stage of the upper-body heuristic-reward schedule (Table IV)."""
+
+    alpha_joint: float = 1.0
+    alpha_pose: float = 0.0
+    sigma: float = 2.0
+
+
+@dataclass
+class WorkspaceConfig:
+    """Left hand task-space cuboid W_L in the torso frame [m]; the right one is its mirror."""
+
+    x: tuple[float, float] = (0.05, 0.55)
+    y: tuple[float, float] = (0.0, 0.55)
+    z: tuple[float, float] = (-0.35, 0.45)
+    # Orientation aperture delta [rad] of the cone around the cuboid's reference direction;
+    # pi (Sec. IV-A) admits every orientation.
+    aperture_rad: float = 3.141592653589793
+    max_elbow_angle_rad: float = 1.5707963267948966  # elbow-link vs hand direction filter
+    max_tries: int = 50
+
+
+@dataclass
+class RandomizationConfig:
+    """Table III, upper-body column. ``enabled: false`` turns all of it off."""
+
+    enabled: bool = True
+    static_friction: tuple[float, float] = (0.6, 1.0)
+    dynamic_friction: tuple[float, float] = (0.4, 0.8)
+    hand_mass_scale: tuple[float, float] = (1.0, 1.5)
+    joint_pos_scale: tuple[float, float] = (0.5, 1.5)
+    hand_force_interval_s: tuple[float, float] = (2.0, 5.0)
+    hand_force_n: tuple[float, float] = (0.0, 35.0)
+    hand_force_duration_s: float = 0.5
+
+
+@dataclass
+class WeightRamp:
+    """A reward weight that grows from ``start`` to ``end`` (Table II's arrows), linearly over
+    ``iterations`` PPO iterations."""
+
+    start: float = 0.0
+    end: float = 0.0
+    iterations: int = 1000
+
+
+@dataclass
+class StageConfig:
+    name: str = MISSING
+    episode_length_s: float = 20.0
+    action_scale: float = 0.1
+    policy_obs: list[str] = field(default_factory=list)
+    critic_obs: list[str] = field(default_factory=list)
+    iterations: int = 1000
+
+
+@dataclass
+class WholeBodyStageConfig(StageConfig):
+    name: str = "whole_body"
+    action_scale: float = 0.1
+
+
+@dataclass
+class UpperStageConfig(StageConfig):
+    name: str = "upper"
+    action_scale: float = 0.5
+    episode_length_s: float = 10.0
+    goal_period_s: float = 5.0  # a new goal every goal_period_s within an episode
+    orientation_encoding: str = "rot6d"  # "rot6d" or "euler" (the paper's)
+    schedule: list[ScheduleStage] = field(default_factory=list)
+    plateau_window: int = 100
+    plateau_threshold: float = 1.5
+    collision_weight: float = -1.0
+    action_rate: WeightRamp = field(default_factory=lambda: WeightRamp(-1e-4, -0.1, 1000))
+    joint_vel: WeightRamp = field(default_factory=lambda: WeightRamp(-1e-4, -2e-3, 1000))
+    workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
+    randomization: RandomizationConfig = field(default_factory=RandomizationConfig)
+    settle_s: float = 2.0  # eval: error measured after the hand had this long on a goal
+
+
+@dataclass
+class PPOConfig:
+    steps_per_env: int = 24
+    epochs: int = 5
+    minibatches: int = 4
+    gamma: float = 0.99
+    lam: float = 0.95
+    clip_eps: float = 0.2
+    value_coef: float = 1.0
+    entropy_coef: float = 0.005
+    max_grad_norm: float = 1.0
+    learning_rate: float = 1e-3
+    lr_schedule: str = "adaptive"  # "adaptive" (KL rule) or "fixed"
+    desired_kl: float = 0.01
+    lr_min: float = 1e-5
+    lr_max: float = 1e-2
+    init_std: float = 1.0
+    actor_hidden: list[int] = field(default_factory=lambda: [512, 256, 128])
+    critic_hidden: list[int] = field(default_factory=lambda: [512, 256, 128])
+    activation: str = "elu"
+    normalize_obs: bool = True
+    torch_threads: int = 0  # 0: leave torch's default
+
+
+@dataclass
+class WandbConfig:
+    mode: str = "offline"  # offline | online | disabled
+    project: str = "locomanip"
+    entity: Optional[str] = None
+
+
+@dataclass
+class RerunConfig:
+    enabled: bool = True
+    eval_every: int = 0  # iterations between eval traces; 0: only at the end
+    eval_steps: int = 250
+
+
+@dataclass
+class LoggerConfig:
+    wandb: WandbConfig = field(default_factory=WandbConfig)
+    rerun: RerunConfig = field(default_factory=RerunConfig)
+    progress: bool = True
+    print_every: int = 10  # non-TTY: one line every this many iterations
+
+
+@dataclass
+class Config:
+    stage: Any = MISSING
+    env: EnvConfig = field(default_factory=EnvConfig)
+    algo: PPOConfig = field(default_factory=PPOConfig)
+    logger: LoggerConfig = field(default_factory=LoggerConfig)
+    ablation: str = "none"
+    seed: int = 0
+    iterations: Optional[int] = None  # None: the stage's own number
+    save_every: int = 50
+    milestone_every: int = 500
+    resume: Optional[str] = None
+    run_dir: Optional[str] = None  # set by train(); Hydra's output dir by default
+    smoke: bool = False
+
+
+STAGE_SCHEMAS: dict[str, type[StageConfig]] = {
+    "whole_body": WholeBodyStageConfig,
+    "upper": UpperStageConfig,
+}
+
+
+def register_configs() -> None:
+    cs = ConfigStore.instance()
+    # schemas live in their own group so that `Available options in 'stage'` lists only
+    # the real choices; each YAML pulls its schema in with `- /schema/<group>/<name>@_here_`
+    cs.store(name="config_schema", node=Config)
+    for name, schema in STAGE_SCHEMAS.items():
+        cs.store(group="schema/stage", name=name, node=schema)
+    cs.store(group="schema/env", name="default", node=EnvConfig)
+    cs.store(group="schema/algo", name="ppo", node=PPOConfig)
+    cs.store(group="schema/logger", name="default", node=LoggerConfig)

@@ -1,0 +1,48 @@
+"""The TorchRL environment and its public factory."""
+
+from __future__ import annotations
+
+from locomanip.envs.g1_env import G1Env, NonFiniteActionError
+
+
+def make_env_from_config(cfg, *, seed: int | None = None) -> G1Env:
+    """Build the env of a composed, typed ``Config``."""
+    from locomanip.stages import make_task
+
+    task = make_task(cfg.stage)
+    e = cfg.env
+    return G1Env(
+        task, e.num_envs, seed=cfg.seed if seed is None else seed, num_threads=e.num_threads,
+        decimation=e.decimation, action_clip=e.action_clip, nan_actions=e.nan_actions,
+    )  # fmt: skip
+
+
+def make_env(stage: str, num_envs: int = 64, **overrides) -> G1Env:
+    """The ready environment of a stage.
+
+    ``overrides`` are config keys in dotted form relative to the root, written with ``__``
+    for dots, or passed as a dict: ``make_env("upper", 256, seed=3, env__nan_actions="raise",
+    stage__goal_period_s=3.0)``. Unknown stages, keys or wrongly typed values raise before
+    any simulator is built.
+    """
+    from locomanip.config import compose, to_typed
+
+    items = [f"stage={stage}", f"env.num_envs={num_envs}"]
+    for key, value in overrides.items():
+        items.append(f"{key.replace('__', '.')}={_hydra_value(value)}")
+    try:
+        cfg = compose(items)
+    except Exception as exc:  # Hydra's messages name the key and the allowed values
+        raise ValueError(f"make_env({stage!r}, ...): {exc}") from exc
+    return make_env_from_config(to_typed(cfg))
+
+
+def _hydra_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (list, tuple)):
+        return "[" + ",".join(_hydra_value(x) for x in v) + "]"
+    return str(v)
+
+
+__all__ = ["G1Env", "NonFiniteActionError", "make_env", "make_env_from_config"]

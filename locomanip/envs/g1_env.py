@@ -1,0 +1,234 @@
+"""The TorchRL environment: N batched G1 simulations behind one ``EnvBase``.
+
+Contract (TorchRL's): specs are built once in ``__init__``; ``_reset`` honours the
+``"_reset"`` mask and touches only those envs; ``terminated`` (failure, no bootstrap) and
+``truncated`` (time-out, bootstrap) are kept apart; ``_step`` never resets an env by itself.
+The one exception is an env whose physics went unstable: its state is unusable, so it is
+restored to the default pose at once (so no NaN reaches the batch), flagged ``terminated``
+and counted in ``"sim_unstable"``; the collector then resets it through ``"_reset"``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import Bounded, Categorical, Composite, Unbounded
+from torchrl.envs import EnvBase
+
+from locomanip.envs.state import RobotState
+from locomanip.envs.task import Task
+from locomanip.robot.model import build_model
+from locomanip.sim.mjbatch_sim import MjBatchSim
+
+NAN_ACTION_MODES = ("raise", "reset")
+
+
+class NonFiniteActionError(ValueError):
+    pass
+
+
+class G1Env(EnvBase):
+    """Batched G1 env for one ``Task``. Observation keys are the task's; actions are joint
+    targets relative to the default pose: q_des = q_default + action_scale * action."""
+
+    batch_locked = True
+
+    def __init__(
+        self,
+        task: Task,
+        num_envs: int,
+        *,
+        seed: int = 0,
+        num_threads: int = 0,
+        decimation: int = 4,
+        action_clip: float = 10.0,
+        nan_actions: str = "raise",
+    ) -> None:
+        if nan_actions not in NAN_ACTION_MODES:
+            raise ValueError(f"env.nan_actions={nan_actions!r}; allowed: {NAN_ACTION_MODES}")
+        super().__init__(batch_size=torch.Size([num_envs]), device="cpu")
+        self.task = task
+        self.num_envs = num_envs
+        self.nan_actions = nan_actions
+        self.action_clip = action_clip
+        self.model, self.info = build_model(task.variant)
+        self.sim = MjBatchSim(self.model, num_envs, decimation, num_threads)
+        self.state = RobotState(self.sim, self.info)
+        self.step_dt_s = self.model.opt.timestep * decimation
+        self.max_episode_steps = int(round(task.episode_length_s / self.step_dt_s))
+        self.rng = torch.Generator().manual_seed(seed)
+
+        missing = [j for j in task.action_joints if j not in self.info.actuated_joints]
+        if missing:
+            raise ValueError(f"task {task.name!r} acts on joints the model does not actuate: {missing}")
+        self.action_ctrl_idx = torch.tensor(
+            [self.info.actuated_joints.index(j) for j in task.action_joints]
+        )
+        self.default_ctrl = torch.as_tensor(self.info.default_joint_pos, dtype=torch.float64)
+        self.ctrl = self.sim.field("ctrl")
+        self.num_actions = len(task.action_joints)
+        self.action = torch.zeros(num_envs, self.num_actions)
+        self.last_action = torch.zeros(num_envs, self.num_actions)
+        self.episode_step = torch.zeros(num_envs, dtype=torch.long)
+        self.episode_return = torch.zeros(num_envs)
+        self.episode_terms: dict[str, torch.Tensor] = {}
+        self.counters = {"sim_unstable": 0, "nan_action": 0}
+        self._finished: list[dict[str, torch.Tensor]] = []  # ended-episode stats for logging
+
+        task.bind(self)
+        self._make_specs()
+
+    # --- specs --------------------------------------------------------------------------
+    def _make_specs(self) -> None:
+        n = self.num_envs
+        obs = {
+            k: Unbounded(shape=(n, d), dtype=torch.float32)
+            for k, d in self.task.observation_dims().items()
+        }
+        self.observation_spec = Composite(**obs, shape=(n,))
+        self.action_spec = Bounded(
+            low=-self.action_clip, high=self.action_clip, shape=(n, self.num_actions),
+            dtype=torch.float32,
+        )  # fmt: skip
+        self.reward_spec = Unbounded(shape=(n, 1), dtype=torch.float32)
+        flag = Categorical(2, shape=(n, 1), dtype=torch.bool)
+        self.done_spec = Composite(done=flag, terminated=flag.clone(), truncated=flag.clone(), shape=(n,))
+        # per-step fault flags travel with the step output so trainers can count them
+        self.observation_spec["sim_unstable"] = flag.clone()
+        self.observation_spec["nan_action"] = flag.clone()
+
+    # --- TorchRL hooks ------------------------------------------------------------------
+    def _set_seed(self, seed: int | None) -> None:
+        self.rng.manual_seed(int(seed) if seed is not None else 0)
+
+    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+        mask = None
+        if tensordict is not None and "_reset" in tensordict.keys():
+            mask = tensordict.get("_reset").reshape(self.num_envs)
+        ids = torch.arange(self.num_envs) if mask is None else mask.nonzero().flatten()
+        self.reset_envs(ids)
+        zeros = torch.zeros(self.num_envs, 1, dtype=torch.bool)
+        return self._output(zeros, zeros, zeros, zeros, None)
+
+    def reset_envs(self, ids: torch.Tensor) -> None:
+        if ids.numel() == 0:
+            return
+        ids_np = ids.numpy()
+        self.sim.reset(ids_np)
+        self.action[ids] = 0.0
+        self.last_action[ids] = 0.0
+        self.episode_step[ids] = 0
+        self.episode_return[ids] = 0.0
+        for v in self.episode_terms.values():
+            v[ids] = 0.0
+        self.task.reset_envs(ids)
+        self.ctrl[ids_np] = self.default_ctrl
+        self.sim.forward(ids_np)
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        action = tensordict.get("action")
+        bad = ~torch.isfinite(action).all(dim=-1)
+        if bad.any():
+            bad_ids = bad.nonzero().flatten().tolist()
+            if self.nan_actions == "raise":
+                raise NonFiniteActionError(
+                    f"non-finite action (NaN or inf) for envs {bad_ids[:10]}"
+                    f"{'...' if len(bad_ids) > 10 else ''}; set env.nan_actions=reset to reset "
+                    "such envs and count them instead"
+                )
+            action = torch.where(bad[:, None], torch.zeros_like(action), action)
+            self.counters["nan_action"] += len(bad_ids)
+        self.last_action.copy_(self.action)
+        self.action.copy_(action.clamp(-self.action_clip, self.action_clip))
+        target = self.default_ctrl[self.action_ctrl_idx] + self.task.action_scale * self.action.double()
+        self.ctrl[:, self.action_ctrl_idx] = target
+
+        self.task.pre_physics()
+        unstable = self.sim.step()
+        if unstable.any():
+            ids = unstable.nonzero().flatten()
+            self.counters["sim_unstable"] += int(ids.numel())
+            self.reset_envs(ids)
+        self.episode_step += 1
+        self.task.post_physics()
+
+        reward, terms = self.task.compute_rewards()
+        terminated = self.task.terminated() | unstable | bad
+        reward = torch.where(unstable | bad, torch.zeros_like(reward), reward)
+        truncated = (self.episode_step >= self.max_episode_steps) & ~terminated
+        self._accumulate(reward, terms, terminated | truncated)
+        return self._output(
+            terminated[:, None], truncated[:, None], unstable[:, None], bad[:, None], reward
+        )
+
+    # --- helpers ------------------------------------------------------------------------
+    def _output(self, terminated, truncated, unstable, bad, reward) -> TensorDict:
+        out = dict(self.task.observations())
+        out["sim_unstable"] = unstable
+        out["nan_action"] = bad
+        out["terminated"] = terminated
+        out["truncated"] = truncated
+        out["done"] = terminated | truncated
+        if reward is not None:
+            out["reward"] = reward[:, None]
+        return TensorDict(out, batch_size=self.batch_size)
+
+    def _accumulate(self, reward, terms, done) -> None:
+        self.episode_return += reward
+        for k, v in terms.items():
+            buf = self.episode_terms.get(k)
+            if buf is None:
+                buf = self.episode_terms[k] = torch.zeros(self.num_envs)
+            buf += v
+        if done.any():
+            ids = done.nonzero().flatten()
+            ended = {
+                "return": self.episode_return[ids].clone(),
+                "length": self.episode_step[ids].float(),
+            }
+            for k, v in self.episode_terms.items():
+                # per-term values are reported per second of episode, comparable across lengths
+                ended[f"reward/{k}"] = v[ids] / (self.episode_step[ids].float() * self.step_dt_s)
+            self._finished.append(ended)
+            self.task.on_episodes_end(ids, ended["return"])
+
+    def pop_episode_stats(self) -> dict[str, float]:
+        """Means over the episodes that ended since the last call (empty if none did)."""
+        if not self._finished:
+            return {}
+        keys = self._finished[0].keys()
+        cat = {k: torch.cat([f[k] for f in self._finished]) for k in keys}
+        self._finished.clear()
+        out = {"reward_mean": cat["return"].mean().item(), "episode_length_mean": cat["length"].mean().item()}
+        out.update({k: v.mean().item() for k, v in cat.items() if k.startswith("reward/")})
+        out["episodes"] = int(cat["return"].numel())
+        return out
+
+    def get_env_state(self) -> dict:
+        """Everything needed to continue the env exactly (checkpoint/resume)."""
+        return {
+            "sim_state": self.sim.get_state(),
+            "rng": self.rng.get_state(),
+            "action": self.action.clone(),
+            "last_action": self.last_action.clone(),
+            "episode_step": self.episode_step.clone(),
+            "episode_return": self.episode_return.clone(),
+            "episode_terms": {k: v.clone() for k, v in self.episode_terms.items()},
+            "model_params": {k: v.clone() for k, v in self.sim._model_views.items()},
+            "task": self.task.state_dict(),
+        }
+
+    def set_env_state(self, state: dict) -> None:
+        for k, v in state["model_params"].items():
+            self.sim.model_field(k).copy_(v)
+        if state["model_params"]:
+            self.sim.set_const()
+        self.sim.set_state(np.asarray(state["sim_state"]))
+        self.rng.set_state(state["rng"])
+        self.action.copy_(state["action"])
+        self.last_action.copy_(state["last_action"])
+        self.episode_step.copy_(state["episode_step"])
+        self.episode_return.copy_(state["episode_return"])
+        self.episode_terms = {k: v.clone() for k, v in state["episode_terms"].items()}
+        self.task.load_state_dict(state["task"])

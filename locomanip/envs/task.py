@@ -1,0 +1,92 @@
+"""What a stage plugs into the G1 environment: observations, rewards, resets, terminations.
+
+The env owns the simulator, the action -> PD target map, episode bookkeeping and the TorchRL
+contract; a ``Task`` owns everything stage-specific. Tasks read simulator data through
+``RobotState`` (named torch views) and draw randomness only from ``env.rng``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Callable
+
+import torch
+
+if TYPE_CHECKING:
+    from locomanip.envs.g1_env import G1Env
+
+
+@dataclass
+class RewardTerm:
+    """One reward term: ``fn(task) -> Tensor[N]`` times ``weight``; weight 0 is never computed."""
+
+    fn: Callable[..., torch.Tensor]
+    weight: float
+    params: dict
+
+
+class Task:
+    """Base class; subclasses set the class attributes and override the hooks they need."""
+
+    name: str = "base"
+    variant: str = "floating"  # model variant, see locomanip.robot.model.VARIANTS
+    episode_length_s: float = 20.0
+
+    def __init__(self, action_joints: tuple[str, ...], action_scale: float) -> None:
+        self.action_joints = action_joints
+        self.action_scale = action_scale
+        self.reward_terms: dict[str, RewardTerm] = {}
+        self.env: G1Env | None = None
+
+    # --- wiring -------------------------------------------------------------------------
+    def bind(self, env: G1Env) -> None:
+        """Called once by the env after the simulator exists; allocate buffers here."""
+        self.env = env
+
+    # --- hooks --------------------------------------------------------------------------
+    def observation_dims(self) -> dict[str, int]:
+        raise NotImplementedError
+
+    def observations(self) -> dict[str, torch.Tensor]:
+        raise NotImplementedError
+
+    def reset_envs(self, env_ids: torch.Tensor) -> None:
+        """Write initial qpos/qvel of ``env_ids`` (already at the model default) and sample
+        their commands. The env runs forward kinematics afterwards."""
+
+    def pre_physics(self) -> None:
+        """Before the physics substeps of a policy step: external wrenches, perturbations."""
+
+    def post_physics(self) -> None:
+        """After the substeps, before observations and rewards: timers, goal resampling."""
+
+    def terminated(self) -> torch.Tensor:
+        return torch.zeros(self.env.num_envs, dtype=torch.bool)
+
+    def on_iteration(self, iteration: int) -> None:
+        """Called by the trainer once per PPO iteration (weight ramps and the like)."""
+
+    def on_episodes_end(self, env_ids: torch.Tensor, episode_reward: torch.Tensor) -> None:
+        """Called with the undiscounted returns of episodes that just ended (schedules)."""
+
+    def metrics(self) -> dict[str, float]:
+        """Stage-specific scalars for metrics.jsonl (schedule stage, tracking errors, ...)."""
+        return {}
+
+    def state_dict(self) -> dict:
+        return {}
+
+    def load_state_dict(self, state: dict) -> None:
+        pass
+
+    # --- rewards ------------------------------------------------------------------------
+    def compute_rewards(self) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        total = torch.zeros(self.env.num_envs)
+        terms: dict[str, torch.Tensor] = {}
+        for name, term in self.reward_terms.items():
+            if term.weight == 0.0:
+                continue
+            value = term.weight * term.fn(self, **term.params)
+            terms[name] = value
+            total += value
+        return total, terms
