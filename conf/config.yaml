@@ -17,8 +17,14 @@ smoke: false
 hydra:
   job:
     chdir: false
+    config:
+      override_dirname:
+        kv_sep: "-"  # "=" and "," would need quoting when the path is passed back as resume=
+        item_sep: "+"
+        exclude_keys: [resume, run_dir, logger.wandb.mode, logger.progress]
   run:
-    dir: runs/${stage.name}/${now:%Y-%m-%d_%H-%M-%S}${hydra:job.override_dirname}
+    # runs/<stage>/<time>_<overrides>; resume=<run> continues in that run's own folder
+    dir: ${run_dir_for:${resume},runs/${stage.name}/${now:%Y-%m-%d_%H-%M-%S}_${hydra:job.override_dirname}}
   sweep:
     dir: runs/${stage.name}/multirun_${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra:job.override_dirname}

@@ -193,17 +193,15 @@ class G1Env(EnvBase):
             self._finished.append(ended)
             self.task.on_episodes_end(ids, ended["return"])
 
-    def pop_episode_stats(self) -> dict[str, float]:
-        """Means over the episodes that ended since the last call (empty if none did)."""
+    def pop_finished_episodes(self) -> dict[str, torch.Tensor] | None:
+        """Per-episode stats (return, length, per-term reward per second) of the episodes that
+        ended since the last call, concatenated; None if none ended."""
         if not self._finished:
-            return {}
-        keys = self._finished[0].keys()
-        cat = {k: torch.cat([f[k] for f in self._finished]) for k in keys}
+            return None
+        keys = dict.fromkeys(k for f in self._finished for k in f)  # a term may start mid-run
+        cat = {k: torch.cat([f[k] for f in self._finished if k in f]) for k in keys}
         self._finished.clear()
-        out = {"reward_mean": cat["return"].mean().item(), "episode_length_mean": cat["length"].mean().item()}
-        out.update({k: v.mean().item() for k, v in cat.items() if k.startswith("reward/")})
-        out["episodes"] = int(cat["return"].numel())
-        return out
+        return cat
 
     def get_env_state(self) -> dict:
         """Everything needed to continue the env exactly (checkpoint/resume)."""
@@ -216,6 +214,8 @@ class G1Env(EnvBase):
             "episode_return": self.episode_return.clone(),
             "episode_terms": {k: v.clone() for k, v in self.episode_terms.items()},
             "model_params": {k: v.clone() for k, v in self.sim._model_views.items()},
+            "finished": [dict(f) for f in self._finished],
+            "counters": dict(self.counters),
             "task": self.task.state_dict(),
         }
 
@@ -231,4 +231,6 @@ class G1Env(EnvBase):
         self.episode_step.copy_(state["episode_step"])
         self.episode_return.copy_(state["episode_return"])
         self.episode_terms = {k: v.clone() for k, v in state["episode_terms"].items()}
+        self._finished = [dict(f) for f in state["finished"]]
+        self.counters = dict(state["counters"])
         self.task.load_state_dict(state["task"])

@@ -69,6 +69,15 @@ class Task:
     def on_episodes_end(self, env_ids: torch.Tensor, episode_reward: torch.Tensor) -> None:
         """Called with the undiscounted returns of episodes that just ended (schedules)."""
 
+    def trace(self, env_id: int) -> tuple[dict[str, float], dict]:
+        """Named scalars (and 3D points) of one env for the Rerun trace of an eval rollout."""
+        env = self.env
+        scalars = {
+            "torso/height_m": float(env.state.torso_pos_w[env_id, 2]),
+            "action/l2": float(env.action[env_id].norm()),
+        }
+        return scalars, {}
+
     def metrics(self) -> dict[str, float]:
         """Stage-specific scalars for metrics.jsonl (schedule stage, tracking errors, ...)."""
         return {}

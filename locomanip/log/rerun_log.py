@@ -1,0 +1,38 @@
+"""Rerun traces of evaluation rollouts, saved as .rrd (the only module importing rerun)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+class RerunTrace:
+    """One .rrd file; ``log`` writes one policy step of named scalars and 3D points.
+
+    Entity paths follow ``<group>/<name>`` (e.g. ``hand/left/pos_torso/goal``), so the viewer
+    groups goal and actual curves of the same quantity under one parent.
+    """
+
+    def __init__(self, path: str | Path, application_id: str = "locomanip", recording: str = "eval"):
+        import rerun as rr
+
+        self._rr = rr
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.rec = rr.RecordingStream(application_id, recording_id=recording)
+        self.rec.save(str(self.path))
+
+    def log(self, step: int, time_s: float, scalars: dict[str, float | np.ndarray],
+            points: dict[str, np.ndarray] | None = None) -> None:
+        rr = self._rr
+        self.rec.set_time("step", sequence=step)
+        self.rec.set_time("sim_time", duration=time_s)
+        for name, value in scalars.items():
+            self.rec.log(name, rr.Scalars(np.atleast_1d(np.asarray(value, dtype=np.float64))))
+        for name, xyz in (points or {}).items():
+            self.rec.log(name, rr.Points3D(np.asarray(xyz, dtype=np.float32).reshape(-1, 3), radii=0.01))
+
+    def close(self) -> None:
+        self.rec.flush()
+        self.rec.disconnect()

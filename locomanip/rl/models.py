@@ -1,0 +1,102 @@
+"""Actor and critic networks, running observation normalisation, and their TorchRL wrappers."""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from tensordict.nn import TensorDictModule
+from torch import nn
+from torchrl.modules import IndependentNormal, ProbabilisticActor, ValueOperator
+
+ACTIVATIONS = {"elu": nn.ELU, "relu": nn.ReLU, "tanh": nn.Tanh, "silu": nn.SiLU}
+
+POLICY_OBS_KEY = "policy_obs"
+CRITIC_OBS_KEY = "critic_obs"
+
+
+class RunningNorm(nn.Module):
+    """Per-feature running mean/variance (Chan et al. parallel update); statistics are
+    buffers, so they live in the state dict, the checkpoint and the exported policy."""
+
+    def __init__(self, dim: int, clip: float = 10.0, eps: float = 1e-8) -> None:
+        super().__init__()
+        self.register_buffer("mean", torch.zeros(dim))
+        self.register_buffer("var", torch.ones(dim))
+        self.register_buffer("count", torch.tensor(0.0))
+        self.clip, self.eps = clip, eps
+
+    @torch.no_grad()
+    def update(self, x: torch.Tensor) -> None:  # x [B, dim]
+        n = float(x.shape[0])
+        if n == 0:
+            return
+        batch_mean = x.mean(0)
+        batch_var = x.var(0, unbiased=False)
+        total = self.count + n
+        delta = batch_mean - self.mean
+        self.mean += delta * (n / total)
+        m2 = self.var * self.count + batch_var * n + delta.square() * self.count * n / total
+        self.var.copy_(m2 / total)
+        self.count.copy_(total)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return ((x - self.mean) / torch.sqrt(self.var + self.eps)).clamp(-self.clip, self.clip)
+
+
+def mlp(in_dim: int, hidden: list[int], out_dim: int, activation: str) -> nn.Sequential:
+    if activation not in ACTIVATIONS:
+        raise ValueError(f"algo.activation={activation!r}; allowed: {sorted(ACTIVATIONS)}")
+    layers: list[nn.Module] = []
+    d = in_dim
+    for h in hidden:
+        layers += [nn.Linear(d, h), ACTIVATIONS[activation]()]
+        d = h
+    layers.append(nn.Linear(d, out_dim))
+    return nn.Sequential(*layers)
+
+
+class ActorNet(nn.Module):
+    """obs -> (loc, scale) of a diagonal Gaussian with a learnable, state-independent std."""
+
+    def __init__(self, obs_dim, act_dim, hidden, activation, init_std, normalize=True):
+        super().__init__()
+        self.norm = RunningNorm(obs_dim) if normalize else nn.Identity()
+        self.mlp = mlp(obs_dim, hidden, act_dim, activation)
+        self.log_std = nn.Parameter(torch.full((act_dim,), math.log(init_std)))
+
+    def forward(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        loc = self.mlp(self.norm(obs))
+        return loc, self.log_std.exp().expand_as(loc)
+
+
+class CriticNet(nn.Module):
+    def __init__(self, obs_dim, hidden, activation, normalize=True):
+        super().__init__()
+        self.norm = RunningNorm(obs_dim) if normalize else nn.Identity()
+        self.mlp = mlp(obs_dim, hidden, 1, activation)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.mlp(self.norm(obs))
+
+
+def make_actor(net: ActorNet) -> ProbabilisticActor:
+    module = TensorDictModule(net, in_keys=[POLICY_OBS_KEY], out_keys=["loc", "scale"])
+    return ProbabilisticActor(
+        module, in_keys=["loc", "scale"], distribution_class=IndependentNormal,
+        return_log_prob=True, log_prob_key="action_log_prob",
+    )  # fmt: skip
+
+
+def make_critic(net: CriticNet) -> ValueOperator:
+    return ValueOperator(net, in_keys=[CRITIC_OBS_KEY], out_keys=["state_value"])
+
+
+def gaussian_kl(loc_old, scale_old, loc_new, scale_new) -> torch.Tensor:
+    """Mean over the batch of KL(old || new) for diagonal Gaussians (summed over dims)."""
+    kl = (
+        torch.log(scale_new / scale_old)
+        + (scale_old.square() + (loc_old - loc_new).square()) / (2.0 * scale_new.square())
+        - 0.5
+    )
+    return kl.sum(-1).mean()

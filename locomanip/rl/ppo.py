@@ -1,0 +1,224 @@
+"""PPO from TorchRL parts: a lean rollout loop over the already-batched env, TorchRL's GAE
+and ``ClipPPOLoss``, Adam with gradient-norm clipping, and the adaptive-KL learning rate.
+
+Why a lean loop and not ``SyncDataCollector``: the env is already batched, so a collector
+adds only per-step TensorDict bookkeeping; measured in docs/performance.md.
+"""
+
+from __future__ import annotations
+
+import time
+
+import torch
+from tensordict import TensorDict
+from torchrl.objectives import ClipPPOLoss
+from torchrl.objectives.value.functional import generalized_advantage_estimate
+
+from locomanip.config.schema import PPOConfig
+from locomanip.rl.models import (
+    CRITIC_OBS_KEY,
+    POLICY_OBS_KEY,
+    ActorNet,
+    CriticNet,
+    gaussian_kl,
+    make_actor,
+    make_critic,
+)
+
+
+def adaptive_kl_lr(lr: float, kl: float, desired_kl: float, lr_min: float, lr_max: float) -> float:
+    """The rule of rsl_rl and the locomotion peers: shrink the step 1.5x when the policy moved
+    more than twice the desired KL, grow it 1.5x when it moved less than half of it."""
+    if kl > 2.0 * desired_kl:
+        lr = lr / 1.5
+    elif 0.0 < kl < 0.5 * desired_kl:
+        lr = lr * 1.5
+    return min(max(lr, lr_min), lr_max)
+
+
+def compute_gae(values, next_values, rewards, terminated, truncated, gamma, lam):
+    """Advantages and value targets over [N, T, 1] tensors. Terminations do not bootstrap;
+    time-outs do (``next_values`` holds V of the pre-reset final observation there)."""
+    done = terminated | truncated
+    return generalized_advantage_estimate(
+        gamma, lam, values, next_values, rewards, done, terminated, time_dim=-2
+    )
+
+
+def concat_obs(td: TensorDict, keys: list[str]) -> torch.Tensor:
+    return torch.cat([td.get(k) for k in keys], dim=-1)
+
+
+class PPO:
+    def __init__(self, env, cfg: PPOConfig, policy_obs: list[str], critic_obs: list[str], seed: int):
+        self.env, self.cfg = env, cfg
+        spec = env.observation_spec
+        for group, keys in (("stage.policy_obs", policy_obs), ("stage.critic_obs", critic_obs)):
+            if not keys:
+                raise ValueError(f"{group} is empty; pick keys from {sorted(spec.keys())}")
+            unknown = [k for k in keys if k not in spec.keys()]
+            if unknown:
+                raise ValueError(f"{group} has unknown keys {unknown}; available: {sorted(spec.keys())}")
+        self.policy_keys, self.critic_keys = list(policy_obs), list(critic_obs)
+        self.obs_dims = {
+            "policy": [int(spec[k].shape[-1]) for k in self.policy_keys],
+            "critic": [int(spec[k].shape[-1]) for k in self.critic_keys],
+        }
+        torch.manual_seed(seed)
+        self.actor_net = ActorNet(
+            sum(self.obs_dims["policy"]), env.num_actions, cfg.actor_hidden, cfg.activation,
+            cfg.init_std, cfg.normalize_obs,
+        )  # fmt: skip
+        self.critic_net = CriticNet(
+            sum(self.obs_dims["critic"]), cfg.critic_hidden, cfg.activation, cfg.normalize_obs
+        )
+        self.actor = make_actor(self.actor_net)
+        self.critic = make_critic(self.critic_net)
+        self.loss = ClipPPOLoss(
+            self.actor, self.critic, clip_epsilon=cfg.clip_eps, entropy_bonus=cfg.entropy_coef > 0,
+            entropy_coeff=cfg.entropy_coef, critic_coeff=cfg.value_coef, loss_critic_type="l2",
+            normalize_advantage=True,
+        )  # fmt: skip
+        self.loss.set_keys(sample_log_prob="action_log_prob", value="state_value")
+        params = list(self.actor_net.parameters()) + list(self.critic_net.parameters())
+        self.optimizer = torch.optim.Adam(params, lr=cfg.learning_rate)
+        self.learning_rate = cfg.learning_rate
+        self.gen = torch.Generator().manual_seed(seed + 1)  # action noise and mini-batches
+        self.td: TensorDict | None = None  # the env's current step output
+
+    # --- rollout ------------------------------------------------------------------------
+    @torch.no_grad()
+    def collect(self) -> tuple[TensorDict, dict]:
+        env, T = self.env, self.cfg.steps_per_env
+        if self.td is None:
+            self.td = env.reset()
+        n, a = env.num_envs, env.num_actions
+        pdim, cdim = sum(self.obs_dims["policy"]), sum(self.obs_dims["critic"])
+        buf = {
+            POLICY_OBS_KEY: torch.empty(n, T, pdim), CRITIC_OBS_KEY: torch.empty(n, T, cdim),
+            "action": torch.empty(n, T, a), "action_log_prob": torch.empty(n, T),
+            "loc": torch.empty(n, T, a), "scale": torch.empty(n, T, a),
+            "state_value": torch.empty(n, T, 1), "next_value": torch.zeros(n, T, 1),
+            "reward": torch.empty(n, T, 1),
+            "terminated": torch.empty(n, T, 1, dtype=torch.bool),
+            "truncated": torch.empty(n, T, 1, dtype=torch.bool),
+        }  # fmt: skip
+        faults = {"sim_unstable": 0, "nan_action": 0}
+        t0 = time.perf_counter()
+        td = self.td
+        for t in range(T):
+            pobs, cobs = concat_obs(td, self.policy_keys), concat_obs(td, self.critic_keys)
+            loc, scale = self.actor_net(pobs)
+            action = loc + scale * torch.randn(loc.shape, generator=self.gen)
+            logp = torch.distributions.Normal(loc, scale).log_prob(action).sum(-1)
+            buf[POLICY_OBS_KEY][:, t], buf[CRITIC_OBS_KEY][:, t] = pobs, cobs
+            buf["action"][:, t], buf["action_log_prob"][:, t] = action, logp
+            buf["loc"][:, t], buf["scale"][:, t] = loc, scale
+            buf["state_value"][:, t] = self.critic_net(cobs)
+            td["action"] = action
+            stepped, td = env.step_and_maybe_reset(td)
+            nxt = stepped["next"]
+            buf["reward"][:, t] = nxt["reward"]
+            term, trunc = nxt["terminated"], nxt["truncated"]
+            buf["terminated"][:, t], buf["truncated"][:, t] = term, trunc
+            faults["sim_unstable"] += int(nxt["sim_unstable"].sum())
+            faults["nan_action"] += int(nxt["nan_action"].sum())
+            rows = trunc.squeeze(-1).nonzero().flatten()
+            if rows.numel():  # bootstrap time-outs from the pre-reset observation
+                buf["next_value"][rows, t] = self.critic_net(concat_obs(nxt, self.critic_keys)[rows])
+        self.td = td
+        # V(s_{t+1}) inside the rollout is the next step's V(s); after the last step, V(s_T)
+        last_value = self.critic_net(concat_obs(td, self.critic_keys))
+        inner = ~(buf["terminated"] | buf["truncated"])[:, :-1]
+        buf["next_value"][:, :-1] = torch.where(inner, buf["state_value"][:, 1:], buf["next_value"][:, :-1])
+        last_done = (buf["terminated"] | buf["truncated"])[:, -1]
+        buf["next_value"][:, -1] = torch.where(last_done, buf["next_value"][:, -1], last_value)
+        collect_s = time.perf_counter() - t0
+        rollout = TensorDict(buf, batch_size=[n, T])
+        return rollout, {"collect_s": collect_s, **faults}
+
+    # --- update -------------------------------------------------------------------------
+    def update(self, rollout: TensorDict) -> dict:
+        cfg = self.cfg
+        t0 = time.perf_counter()
+        with torch.no_grad():
+            adv, target = compute_gae(
+                rollout["state_value"], rollout["next_value"], rollout["reward"],
+                rollout["terminated"], rollout["truncated"], cfg.gamma, cfg.lam,
+            )  # fmt: skip
+        rollout["advantage"], rollout["value_target"] = adv, target
+        flat = rollout.reshape(-1)
+        n = flat.shape[0]
+        mb_size = max(1, n // cfg.minibatches)
+        sums = {"loss_policy": 0.0, "loss_value": 0.0, "loss_entropy": 0.0, "entropy": 0.0,
+                "approx_kl": 0.0, "clip_fraction": 0.0}  # fmt: skip
+        count = 0
+        for _ in range(cfg.epochs):
+            perm = torch.randperm(n, generator=self.gen)
+            for i in range(cfg.minibatches):
+                mb = flat[perm[i * mb_size : (i + 1) * mb_size]]
+                out = self.loss(mb)
+                loss = out["loss_objective"] + out["loss_critic"]
+                if "loss_entropy" in out.keys():
+                    loss = loss + out["loss_entropy"]
+                self.optimizer.zero_grad(set_to_none=True)
+                loss.backward()
+                torch.nn.utils.clip_grad_norm_(
+                    list(self.actor_net.parameters()) + list(self.critic_net.parameters()),
+                    cfg.max_grad_norm,
+                )
+                if cfg.lr_schedule == "adaptive":
+                    with torch.no_grad():
+                        loc, scale = self.actor_net(mb[POLICY_OBS_KEY])
+                        kl = gaussian_kl(mb["loc"], mb["scale"], loc, scale).item()
+                    self.learning_rate = adaptive_kl_lr(
+                        self.learning_rate, kl, cfg.desired_kl, cfg.lr_min, cfg.lr_max
+                    )
+                    for g in self.optimizer.param_groups:
+                        g["lr"] = self.learning_rate
+                self.optimizer.step()
+                sums["loss_policy"] += out["loss_objective"].item()
+                sums["loss_value"] += out["loss_critic"].item()
+                if "loss_entropy" in out.keys():
+                    sums["loss_entropy"] += out["loss_entropy"].item()
+                sums["entropy"] += out["entropy"].item()
+                sums["approx_kl"] += out["kl_approx"].item()
+                sums["clip_fraction"] += out["clip_fraction"].item()
+                count += 1
+        # the observation statistics stayed fixed while training on the rollout that used
+        # them (so old and new log-probs compare like with like); now they absorb it
+        if cfg.normalize_obs:
+            self.actor_net.norm.update(flat[POLICY_OBS_KEY])
+            self.critic_net.norm.update(flat[CRITIC_OBS_KEY])
+        metrics = {k: v / count for k, v in sums.items()}
+        ret, val = flat["value_target"].flatten(), flat["state_value"].flatten()
+        var = ret.var()
+        metrics["explained_variance"] = float(1.0 - (ret - val).var() / var) if var > 0 else 0.0
+        metrics["learning_rate"] = self.learning_rate
+        metrics["action_std"] = float(self.actor_net.log_std.detach().exp().mean())
+        metrics["step_reward_mean"] = float(rollout["reward"].mean())
+        metrics["update_s"] = time.perf_counter() - t0
+        return metrics
+
+    # --- state --------------------------------------------------------------------------
+    def state_dict(self) -> dict:
+        return {
+            "actor": self.actor_net.state_dict(),
+            "critic": self.critic_net.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "learning_rate": self.learning_rate,
+            "gen": self.gen.get_state(),
+            "td": None if self.td is None else self.td.clone(),
+        }
+
+    def load_state_dict(self, state: dict, *, weights_only: bool = False) -> None:
+        self.actor_net.load_state_dict(state["actor"])
+        self.critic_net.load_state_dict(state["critic"])
+        if weights_only:
+            return
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.learning_rate = state["learning_rate"]
+        for g in self.optimizer.param_groups:
+            g["lr"] = self.learning_rate
+        self.gen.set_state(state["gen"])
+        self.td = state["td"]

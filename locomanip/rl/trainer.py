@@ -1,0 +1,249 @@
+"""``train(cfg)``: the PPO loop with checkpoints, resume, metrics, wandb, Rerun and progress.
+
+Callable from tests and notebooks; ``python -m locomanip.train`` is a thin Hydra wrapper.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+import time
+from collections import deque
+from pathlib import Path
+
+import numpy as np
+import torch
+from omegaconf import OmegaConf
+
+from locomanip.config.schema import Config
+from locomanip.envs import make_env_from_config
+from locomanip.log.metrics import MetricsFile
+from locomanip.log.progress import Progress
+from locomanip.rl import checkpoint as ckpt_io
+from locomanip.rl.ppo import PPO
+
+CHECKPOINT_FORMAT = 1
+EPISODE_WINDOW = 100  # metrics average over the last 100 finished episodes, like rsl_rl
+
+
+def apply_smoke(cfg: Config) -> Config:
+    """Shrink any stage to a few envs, short episodes and a few iterations (seconds here)."""
+    cfg = copy.deepcopy(cfg)
+    cfg.env.num_envs = min(cfg.env.num_envs, 16)
+    cfg.iterations = cfg.iterations if cfg.iterations is not None else 3
+    cfg.algo.steps_per_env = 8
+    cfg.algo.minibatches = 2
+    cfg.algo.epochs = 2
+    cfg.algo.actor_hidden = [64, 64]
+    cfg.algo.critic_hidden = [64, 64]
+    cfg.stage.episode_length_s = 0.2  # 10 policy steps, so episodes end in every iteration
+    if hasattr(cfg.stage, "goal_period_s"):
+        cfg.stage.goal_period_s = 0.1
+    cfg.save_every = 1
+    cfg.logger.rerun.eval_steps = 20
+    cfg.logger.print_every = 1
+    return cfg
+
+
+def _config_yaml(cfg: Config) -> str:
+    return OmegaConf.to_yaml(OmegaConf.structured(cfg))
+
+
+def _rng_state() -> dict:
+    return {"torch": torch.get_rng_state(), "numpy": np.random.get_state()}
+
+
+def _set_rng_state(state: dict) -> None:
+    torch.set_rng_state(state["torch"])
+    np.random.set_state(state["numpy"])
+
+
+class Trainer:
+    def __init__(self, cfg: Config) -> None:
+        if cfg.smoke:
+            cfg = apply_smoke(cfg)
+        self.cfg = cfg
+        if cfg.run_dir is None:
+            raise ValueError("cfg.run_dir is not set; train() needs a run folder")
+        self.run_dir = Path(cfg.run_dir)
+        self.total = cfg.iterations if cfg.iterations is not None else cfg.stage.iterations
+        if cfg.algo.torch_threads > 0:
+            torch.set_num_threads(cfg.algo.torch_threads)
+        resume = ckpt_io.load(cfg.resume) if cfg.resume else None  # fail before building
+
+        self.env = make_env_from_config(cfg)
+        self.ppo = PPO(self.env, cfg.algo, cfg.stage.policy_obs, cfg.stage.critic_obs, cfg.seed)
+        self.window: dict[str, deque] = {}
+        self.env_steps = 0
+        self.start_iteration = 0
+        self.wandb_id = None
+        if resume is not None:
+            self._restore(resume)
+        else:
+            # spread the first episodes' ends over the episode length (as rsl_rl does), so
+            # episode statistics and schedules see a steady stream from the first iteration
+            self.ppo.td = self.env.reset()
+            self.env.episode_step.copy_(
+                torch.randint(0, self.env.max_episode_steps, (self.env.num_envs,), generator=self.env.rng)
+            )
+
+    # --- checkpoints --------------------------------------------------------------------
+    def obs_dims(self) -> dict:
+        return {"policy": self.ppo.obs_dims["policy"], "critic": self.ppo.obs_dims["critic"],
+                "policy_keys": self.ppo.policy_keys, "critic_keys": self.ppo.critic_keys}  # fmt: skip
+
+    def checkpoint(self, iteration: int) -> dict:
+        return {
+            "format": CHECKPOINT_FORMAT,
+            "stage": self.cfg.stage.name,
+            "ablation": self.cfg.ablation,
+            "iteration": iteration,
+            "env_steps": self.env_steps,
+            "obs_dims": self.obs_dims(),
+            "act_dim": self.env.num_actions,
+            "config_yaml": _config_yaml(self.cfg),
+            "run_dir": str(self.run_dir),
+            "ppo": self.ppo.state_dict(),
+            "env": self.env.get_env_state(),
+            "window": {k: list(v) for k, v in self.window.items()},
+            "rng": _rng_state(),
+            "wandb_id": self.wandb_id,
+        }
+
+    def _restore(self, ckpt: dict) -> None:
+        ckpt_io.check_compatible(
+            ckpt, stage=self.cfg.stage.name, obs_dims=self._dims_only(), act_dim=self.env.num_actions
+        )
+        if ckpt["env"]["sim_state"].shape[0] != self.env.num_envs:
+            raise ckpt_io.CheckpointError(
+                f"checkpoint {ckpt['path']!r} has {ckpt['env']['sim_state'].shape[0]} envs, "
+                f"this run env.num_envs={self.env.num_envs}"
+            )
+        self.ppo.load_state_dict(ckpt["ppo"])
+        self.env.set_env_state(ckpt["env"])
+        self.window = {k: deque(v, maxlen=EPISODE_WINDOW) for k, v in ckpt["window"].items()}
+        _set_rng_state(ckpt["rng"])
+        self.env_steps = ckpt["env_steps"]
+        self.start_iteration = ckpt["iteration"] + 1
+        self.wandb_id = ckpt.get("wandb_id")
+
+    def _dims_only(self) -> dict:
+        d = self.obs_dims()
+        return {"policy": d["policy"], "critic": d["critic"]}
+
+    def save(self, iteration: int) -> None:
+        state = self.checkpoint(iteration)
+        ckpt_dir = self.run_dir / "checkpoints"
+        ckpt_io.save_atomic(state, ckpt_dir / "last.pt")
+        if self.cfg.milestone_every > 0 and (iteration + 1) % self.cfg.milestone_every == 0:
+            ckpt_io.save_atomic(state, ckpt_dir / f"iter_{iteration + 1:06d}.pt")
+
+    # --- metrics ------------------------------------------------------------------------
+    def _episode_metrics(self) -> dict:
+        finished = self.env.pop_finished_episodes()
+        if finished is not None:
+            for k, v in finished.items():
+                self.window.setdefault(k, deque(maxlen=EPISODE_WINDOW)).extend(v.tolist())
+        out = {}
+        if self.window.get("return"):
+            out["reward_mean"] = float(np.mean(self.window["return"]))
+            out["episode_length_mean"] = float(np.mean(self.window["length"]))
+            for k, v in self.window.items():
+                if k.startswith("reward/") and v:
+                    out[k] = float(np.mean(v))
+        return out
+
+    # --- loop ---------------------------------------------------------------------------
+    def run(self) -> Path:
+        from locomanip.log.wandb_log import WandbLogger
+
+        cfg = self.cfg
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        (self.run_dir / "config.yaml").write_text(_config_yaml(cfg))
+        # a fresh run starts the file empty; a resumed one keeps the rows up to its checkpoint
+        metrics = MetricsFile(self.run_dir / "metrics.jsonl", truncate_after=self.start_iteration - 1)
+        wb = WandbLogger(
+            cfg.logger.wandb.mode, cfg.logger.wandb.project, cfg.logger.wandb.entity, self.run_dir,
+            OmegaConf.to_container(OmegaConf.structured(cfg)), name=self.run_dir.name,
+            resume_id=self.wandb_id,
+        )  # fmt: skip
+        self.wandb_id = wb.id
+        log_file = open(self.run_dir / "train.log", "a")
+        log_file.write(
+            f"{'resumed at' if cfg.resume else 'started'} iteration {self.start_iteration} of "
+            f"{self.total}: stage={cfg.stage.name} ablation={cfg.ablation} seed={cfg.seed} "
+            f"num_envs={self.env.num_envs}\n"
+        )
+        progress = Progress(
+            self.total, self.start_iteration, cfg.logger.progress, cfg.logger.print_every, log_file
+        )
+        steps_per_iter = self.env.num_envs * cfg.algo.steps_per_env
+        try:
+            for it in range(self.start_iteration, self.total):
+                self.env.task.on_iteration(it)
+                rollout, col = self.ppo.collect()
+                upd = self.ppo.update(rollout)
+                self.env_steps += steps_per_iter
+                wall = col["collect_s"] + upd["update_s"]
+                row = {
+                    "iteration": it,
+                    "env_steps": self.env_steps,
+                    "env_steps_per_s": steps_per_iter / wall,
+                    "collect_env_steps_per_s": steps_per_iter / col["collect_s"],
+                    **col, **upd, **self._episode_metrics(), **self.env.task.metrics(),
+                }  # fmt: skip
+                bad = [k for k, v in row.items() if isinstance(v, float) and not math.isfinite(v)]
+                if bad:
+                    raise FloatingPointError(f"iteration {it}: non-finite metrics {bad}; run stopped")
+                metrics.write(row)
+                wb.log(row, step=it)
+                progress.update(it, row["env_steps_per_s"], row.get("reward_mean"))
+                last = it == self.total - 1
+                if (it + 1) % cfg.save_every == 0 or last:
+                    self.save(it)
+                if cfg.logger.rerun.enabled and cfg.logger.rerun.eval_every > 0 and not last and (
+                    (it + 1) % cfg.logger.rerun.eval_every == 0
+                ):
+                    self.eval_trace(self.run_dir / "rerun" / f"eval_iter_{it + 1:06d}.rrd")
+            if self.start_iteration >= self.total:
+                self.save(self.total - 1)
+            if cfg.logger.rerun.enabled:
+                self.eval_trace(self.run_dir / "rerun" / "eval_final.rrd")
+        finally:
+            progress.close()
+            log_file.close()
+            metrics.close()
+            wb.finish()
+        return self.run_dir
+
+    @torch.no_grad()
+    def eval_trace(self, path: Path) -> None:
+        """A deterministic rollout of the current policy in a separate small env (the training
+        env's state is untouched, so tracing never changes the training run); env 0 traced."""
+        from locomanip.log.rerun_log import RerunTrace
+        from locomanip.rl.ppo import concat_obs
+
+        cfg = copy.deepcopy(self.cfg)
+        cfg.env = dataclasses.replace(cfg.env, num_envs=2, nan_actions="reset")
+        env = make_env_from_config(cfg, seed=cfg.seed + 10_000)
+        trace = RerunTrace(path, recording=f"{cfg.stage.name}-{path.stem}")
+        td = env.reset()
+        for step in range(cfg.logger.rerun.eval_steps):
+            loc, _ = self.ppo.actor_net(concat_obs(td, self.ppo.policy_keys))
+            td["action"] = loc
+            _, td = env.step_and_maybe_reset(td)
+            scalars, points = env.task.trace(0)
+            trace.log(step, step * env.step_dt_s, scalars, points)
+        trace.close()
+        env.close()
+
+
+def train(cfg: Config) -> Path:
+    """Train ``cfg.stage``; returns the run folder (also printed as the last line)."""
+    trainer = Trainer(cfg)
+    t0 = time.perf_counter()
+    run_dir = trainer.run()
+    print(f"trained {trainer.total - trainer.start_iteration} iterations in {time.perf_counter() - t0:.1f} s")
+    print(f"run dir: {run_dir}")
+    return run_dir

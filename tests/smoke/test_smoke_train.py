@@ -1,0 +1,73 @@
+"""Smoke tier: every stage trains for a few iterations and leaves a usable run folder."""
+
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from locomanip.log.metrics import read_metrics
+from locomanip.rl import checkpoint as ckpt_io
+from locomanip.rl.trainer import train
+from locomanip.stages import STAGES
+from tests.helpers import smoke_cfg
+
+pytestmark = pytest.mark.smoke
+REPO = Path(__file__).resolve().parents[2]
+
+
+def _check_run_folder(run: Path, iterations: int) -> None:
+    ckpt = ckpt_io.load(str(run))
+    assert ckpt["iteration"] == iterations - 1
+    rows = read_metrics(run / "metrics.jsonl")
+    assert [r["iteration"] for r in rows] == list(range(iterations))
+    for r in rows:
+        assert all(math.isfinite(v) for v in r.values() if isinstance(v, (int, float)))
+    rrd = list(run.rglob("*.rrd"))
+    assert rrd and all(f.stat().st_size > 0 for f in rrd)
+    assert (run / "config.yaml").is_file() and (run / "train.log").is_file()
+
+
+@pytest.mark.parametrize("stage", sorted(STAGES))
+def test_every_stage_trains_in_smoke_mode(tmp_path, stage):
+    run = train(smoke_cfg(tmp_path, stage=stage))
+    _check_run_folder(run, 3)
+
+
+def _cli(*args, cwd):
+    env = dict(os.environ, WANDB_MODE="disabled", PYTHONUNBUFFERED="1")
+    out = subprocess.run(
+        [sys.executable, "-m", "locomanip.train", *args], cwd=cwd, env=env,
+        capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr[-3000:]
+    return out.stdout.strip().splitlines()
+
+
+def test_cli_run_resume_and_multirun(tmp_path):
+    lines = _cli("stage=whole_body", "smoke=true", "iterations=2", cwd=tmp_path)
+    assert lines[-1].startswith("run dir: ")
+    run = Path(lines[-1].removeprefix("run dir: "))
+    assert run.parent == tmp_path / "runs" / "whole_body"
+    assert "stage-whole_body" in run.name and "iterations-2" in run.name
+    _check_run_folder(run, 2)
+
+    lines = _cli("stage=whole_body", "smoke=true", "iterations=3", f"resume={run}", cwd=tmp_path)
+    assert Path(lines[-1].removeprefix("run dir: ")) == run
+    _check_run_folder(run, 3)
+
+    lines = _cli("-m", "stage=whole_body", "smoke=true", "iterations=1", "seed=0,1", cwd=tmp_path)
+    runs = [Path(line.removeprefix("run dir: ")) for line in lines if line.startswith("run dir: ")]
+    assert [r.name.split("+")[1] for r in runs] == ["seed-0", "seed-1"]
+    assert runs[0].parent == runs[1].parent and runs[0].parent.name.startswith("multirun_")
+    for r in runs:
+        _check_run_folder(r, 1)
+
+
+@pytest.mark.parametrize("launcher", ["local_parallel", "slurm"])
+def test_sweep_launcher_configs_compose(tmp_path, launcher):
+    lines = _cli(f"hydra/launcher={launcher}", "stage=whole_body", "--cfg", "hydra", cwd=tmp_path)
+    text = "\n".join(lines)
+    assert ("JoblibLauncher" if launcher == "local_parallel" else "SlurmLauncher") in text

@@ -1,0 +1,97 @@
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+
+from locomanip.rl import checkpoint as ckpt_io
+from locomanip.rl.trainer import train
+from tests.helpers import metrics_without_timing, smoke_cfg
+
+
+def test_same_seed_same_metrics(tmp_path):
+    a = train(smoke_cfg(tmp_path / "a", "iterations=3"))
+    b = train(smoke_cfg(tmp_path / "b", "iterations=3"))
+    c = train(smoke_cfg(tmp_path / "c", "iterations=3", "seed=1"))
+    ma, mb, mc = (metrics_without_timing(p) for p in (a, b, c))
+    assert len(ma) == 3 and ma == mb
+    assert ma != mc
+
+
+def test_resume_after_2_equals_4_uninterrupted(tmp_path):
+    full = train(smoke_cfg(tmp_path / "full", "iterations=4"))
+    part = train(smoke_cfg(tmp_path / "part", "iterations=2"))
+    resumed = train(smoke_cfg(tmp_path / "part", "iterations=4", f"resume={part}"))
+    assert resumed == part
+    assert metrics_without_timing(resumed) == metrics_without_timing(full)
+
+
+def test_killed_save_leaves_previous_checkpoint_intact(tmp_path, monkeypatch):
+    path = tmp_path / "last.pt"
+    ckpt_io.save_atomic({"format": 1, "iteration": 1}, path)
+
+    def dying_save(obj, f, *a, **k):
+        f.write(b"half a checkpoint")
+        raise KeyboardInterrupt  # the process is killed mid-write
+
+    monkeypatch.setattr(torch, "save", dying_save)
+    with pytest.raises(KeyboardInterrupt):
+        ckpt_io.save_atomic({"format": 1, "iteration": 2}, path)
+    monkeypatch.undo()
+    assert torch.load(path, weights_only=False)["iteration"] == 1
+    assert [p.name for p in tmp_path.iterdir()] == ["last.pt"]  # no temp file left behind
+
+
+def test_resume_rejects_missing_and_incompatible_checkpoints(tmp_path):
+    with pytest.raises(ckpt_io.CheckpointError, match="does not exist"):
+        train(smoke_cfg(tmp_path / "x", f"resume={tmp_path / 'nowhere'}"))
+    run = train(smoke_cfg(tmp_path / "wb", "iterations=1"))
+    other = torch.load(run / "checkpoints" / "last.pt", weights_only=False)
+    other["stage"] = "delta"
+    torch.save(other, tmp_path / "other_stage.pt")
+    with pytest.raises(ckpt_io.CheckpointError, match=r"stage: checkpoint 'delta', run 'whole_body'"):
+        train(smoke_cfg(tmp_path / "up", f"resume={tmp_path / 'other_stage.pt'}"))
+    with pytest.raises(ckpt_io.CheckpointError, match=r"policy observation sizes"):
+        train(smoke_cfg(tmp_path / "obs", f"resume={run}", "stage.policy_obs=[joint_pos_rel]"))
+
+
+def test_nonfinite_metrics_stop_the_run(tmp_path, monkeypatch):
+    from locomanip.rl import ppo
+
+    real_update = ppo.PPO.update
+
+    def bad_update(self, rollout):
+        out = real_update(self, rollout)
+        out["loss_value"] = float("nan")
+        return out
+
+    monkeypatch.setattr(ppo.PPO, "update", bad_update)
+    with pytest.raises(FloatingPointError, match="loss_value"):
+        train(smoke_cfg(tmp_path, "iterations=1"))
+
+
+def test_wandb_offline_mirror_writes_a_run(tmp_path):
+    run = train(smoke_cfg(tmp_path, "iterations=1", "logger.wandb.mode=offline"))
+    assert list((run / "wandb").glob("offline-run-*")), "no offline wandb run written"
+
+
+def test_view_finds_the_recording(tmp_path):
+    run = train(smoke_cfg(tmp_path, "iterations=1"))
+    out = subprocess.run(
+        [sys.executable, "-m", "locomanip.view", str(run), "--print"], capture_output=True, text=True, check=True
+    )
+    files = [Path(line) for line in out.stdout.split()]
+    assert files and all(f.suffix == ".rrd" and f.stat().st_size > 0 for f in files)
+
+
+def test_metrics_are_finite_and_complete(tmp_path):
+    run = train(smoke_cfg(tmp_path, "iterations=2"))
+    rows = metrics_without_timing(run)
+    required = {"iteration", "env_steps", "reward_mean", "episode_length_mean", "loss_policy",
+                "loss_value", "approx_kl", "clip_fraction", "explained_variance", "learning_rate"}
+    for row in rows:
+        assert required <= row.keys()
+        assert any(k.startswith("reward/") for k in row)
+        assert all(math.isfinite(v) for v in row.values() if isinstance(v, float))
