@@ -2,11 +2,12 @@
 # locomanip/config/schema.py (a wrong key or type fails at compose time).
 defaults:
   - config_schema
-  - stage: whole_body
+  - stage: upper
   - ablation: none
   - env: default
   - algo: ppo
   - logger: default
+  - optional experiment: null   # e.g. experiment=upper_cpu (conf/experiment/)
   - override hydra/job_logging: none
   - override hydra/hydra_logging: none
   - _self_

@@ -58,7 +58,7 @@ class WorkspaceConfig:
     # pi (Sec. IV-A) admits every orientation.
     aperture_rad: float = 3.141592653589793
     max_elbow_angle_rad: float = 1.5707963267948966  # elbow-link vs hand direction filter
-    max_tries: int = 50
+    max_tries: int = 200
 
 
 @dataclass
@@ -116,7 +116,6 @@ class UpperStageConfig(StageConfig):
     joint_vel: WeightRamp = field(default_factory=lambda: WeightRamp(-1e-4, -2e-3, 1000))
     workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
     randomization: RandomizationConfig = field(default_factory=RandomizationConfig)
-    settle_s: float = 2.0  # eval: error measured after the hand had this long on a goal
 
 
 @dataclass
@@ -166,6 +165,17 @@ class LoggerConfig:
 
 
 @dataclass
+class EvalConfig:
+    """``python -m locomanip.eval``: the held-out goal set and how errors are measured."""
+
+    num_goals: int = 1000  # one goal per env, all evaluated in parallel
+    seed: int = 12345  # fixed: every evaluation sees the same goals
+    settle_s: float = 2.0  # the hand gets this long to reach each goal from the default pose
+    measure_s: float = 0.5  # errors are averaged over this window after settling
+    randomization: bool = False  # evaluate on the nominal model, without pushes
+
+
+@dataclass
 class Config:
     stage: Any = MISSING
     env: EnvConfig = field(default_factory=EnvConfig)
@@ -177,6 +187,8 @@ class Config:
     save_every: int = 50
     milestone_every: int = 500
     resume: Optional[str] = None
+    checkpoint: Optional[str] = None  # eval: run folder, .pt file or pretrained:<stage>
+    eval: EvalConfig = field(default_factory=EvalConfig)
     run_dir: Optional[str] = None  # set by train(); Hydra's output dir by default
     smoke: bool = False
 

@@ -72,6 +72,9 @@ class G1Env(EnvBase):
         self.last_action = torch.zeros(num_envs, self.num_actions)
         self.episode_step = torch.zeros(num_envs, dtype=torch.long)
         self.episode_return = torch.zeros(num_envs)
+        # episodes that did not start from a reset (see stagger_episodes) are left out of
+        # episode statistics and schedules
+        self.partial_episode = torch.zeros(num_envs, dtype=torch.bool)
         self.episode_terms: dict[str, torch.Tensor] = {}
         self.counters = {"sim_unstable": 0, "nan_action": 0}
         self._finished: list[dict[str, torch.Tensor]] = []  # ended-episode stats for logging
@@ -119,6 +122,7 @@ class G1Env(EnvBase):
         self.action[ids] = 0.0
         self.last_action[ids] = 0.0
         self.episode_step[ids] = 0
+        self.partial_episode[ids] = False
         self.episode_return[ids] = 0.0
         for v in self.episode_terms.values():
             v[ids] = 0.0
@@ -181,6 +185,7 @@ class G1Env(EnvBase):
             if buf is None:
                 buf = self.episode_terms[k] = torch.zeros(self.num_envs)
             buf += v
+        done = done & ~self.partial_episode
         if done.any():
             ids = done.nonzero().flatten()
             ended = {
@@ -192,6 +197,13 @@ class G1Env(EnvBase):
                 ended[f"reward/{k}"] = v[ids] / (self.episode_step[ids].float() * self.step_dt_s)
             self._finished.append(ended)
             self.task.on_episodes_end(ids, ended["return"])
+
+    def stagger_episodes(self) -> None:
+        """Start every env at a random point of its episode (as rsl_rl does), so episode ends
+        and statistics arrive at a steady rate from the first iteration. These first,
+        shortened episodes are marked partial and not reported."""
+        self.episode_step.copy_(torch.randint(0, self.max_episode_steps, (self.num_envs,), generator=self.rng))
+        self.partial_episode[:] = True
 
     def pop_finished_episodes(self) -> dict[str, torch.Tensor] | None:
         """Per-episode stats (return, length, per-term reward per second) of the episodes that
@@ -212,6 +224,7 @@ class G1Env(EnvBase):
             "last_action": self.last_action.clone(),
             "episode_step": self.episode_step.clone(),
             "episode_return": self.episode_return.clone(),
+            "partial_episode": self.partial_episode.clone(),
             "episode_terms": {k: v.clone() for k, v in self.episode_terms.items()},
             "model_params": {k: v.clone() for k, v in self.sim._model_views.items()},
             "finished": [dict(f) for f in self._finished],
@@ -230,6 +243,7 @@ class G1Env(EnvBase):
         self.last_action.copy_(state["last_action"])
         self.episode_step.copy_(state["episode_step"])
         self.episode_return.copy_(state["episode_return"])
+        self.partial_episode.copy_(state["partial_episode"])
         self.episode_terms = {k: v.clone() for k, v in state["episode_terms"].items()}
         self._finished = [dict(f) for f in state["finished"]]
         self.counters = dict(state["counters"])

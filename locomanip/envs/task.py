@@ -90,12 +90,15 @@ class Task:
 
     # --- rewards ------------------------------------------------------------------------
     def compute_rewards(self) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        """Sum of weight x term x dt: weights are in IsaacLab's convention (the paper's
+        simulator), where a term's contribution per second does not depend on the step rate."""
         total = torch.zeros(self.env.num_envs)
+        dt = self.env.step_dt_s
         terms: dict[str, torch.Tensor] = {}
         for name, term in self.reward_terms.items():
             if term.weight == 0.0:
                 continue
-            value = term.weight * term.fn(self, **term.params)
+            value = (term.weight * dt) * term.fn(self, **term.params)
             terms[name] = value
             total += value
         return total, terms

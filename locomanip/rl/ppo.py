@@ -86,6 +86,14 @@ class PPO:
         self.gen = torch.Generator().manual_seed(seed + 1)  # action noise and mini-batches
         self.td: TensorDict | None = None  # the env's current step output
 
+    @torch.no_grad()
+    def warm_start_normalizers(self, td: TensorDict) -> None:
+        """Seed the observation statistics with the first observations, so the first update
+        does not see raw-scale inputs (which moved the policy by KL ~0.3 in one step)."""
+        if self.cfg.normalize_obs:
+            self.actor_net.norm.update(concat_obs(td, self.policy_keys))
+            self.critic_net.norm.update(concat_obs(td, self.critic_keys))
+
     # --- rollout ------------------------------------------------------------------------
     @torch.no_grad()
     def collect(self) -> tuple[TensorDict, dict]:

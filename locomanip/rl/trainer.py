@@ -37,9 +37,9 @@ def apply_smoke(cfg: Config) -> Config:
     cfg.algo.epochs = 2
     cfg.algo.actor_hidden = [64, 64]
     cfg.algo.critic_hidden = [64, 64]
-    cfg.stage.episode_length_s = 0.2  # 10 policy steps, so episodes end in every iteration
+    cfg.stage.episode_length_s = 0.08  # 4 policy steps: full episodes end in every iteration
     if hasattr(cfg.stage, "goal_period_s"):
-        cfg.stage.goal_period_s = 0.1
+        cfg.stage.goal_period_s = 0.04
     cfg.save_every = 1
     cfg.logger.rerun.eval_steps = 20
     cfg.logger.print_every = 1
@@ -81,12 +81,9 @@ class Trainer:
         if resume is not None:
             self._restore(resume)
         else:
-            # spread the first episodes' ends over the episode length (as rsl_rl does), so
-            # episode statistics and schedules see a steady stream from the first iteration
             self.ppo.td = self.env.reset()
-            self.env.episode_step.copy_(
-                torch.randint(0, self.env.max_episode_steps, (self.env.num_envs,), generator=self.env.rng)
-            )
+            self.ppo.warm_start_normalizers(self.ppo.td)
+            self.env.stagger_episodes()
 
     # --- checkpoints --------------------------------------------------------------------
     def obs_dims(self) -> dict:

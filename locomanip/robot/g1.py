@@ -74,7 +74,7 @@ DEFAULT_JOINT_POS = _per_joint(
         "left_shoulder_roll": 0.2,
         "right_shoulder_roll": -0.2,
         "shoulder_pitch": 0.2,
-        "elbow": 1.28,
+        "elbow": 0.6,
     },
     default=0.0,
 )

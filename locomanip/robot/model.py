@@ -64,7 +64,8 @@ def _standing_height(spec_model: mujoco.MjModel) -> float:
 
 
 def _add_sensors(spec: mujoco.MjSpec, floating: bool) -> None:
-    obj_site, obj_body = mujoco.mjtObj.mjOBJ_SITE, mujoco.mjtObj.mjOBJ_BODY
+    # XBODY is a body's own frame; plain BODY would be its inertial (CoM) frame
+    obj_site, obj_body = mujoco.mjtObj.mjOBJ_SITE, mujoco.mjtObj.mjOBJ_XBODY
     S = mujoco.mjtSensor
 
     def add(name, stype, objtype, objname, reftype=None, refname=None):
@@ -85,17 +86,13 @@ def _add_sensors(spec: mujoco.MjSpec, floating: bool) -> None:
         add(f"{side}_hand_linvel_w", S.mjSENS_FRAMELINVEL, obj_site, site)
     if floating:
         # IMU angular velocity and gravity direction, in the IMU (pelvis) frame
-        add("imu_gravity_z", S.mjSENS_FRAMEZAXIS, obj_body, "world", obj_site, g1.IMU_SITE)
+        add("imu_gravity_z", S.mjSENS_FRAMEZAXIS, mujoco.mjtObj.mjOBJ_BODY, "world", obj_site, g1.IMU_SITE)
         # foot contact forces are read from cfrc_ext of the foot bodies (world-frame net
         # external force; the model's accelerometer already makes MuJoCo compute it)
 
 
-@functools.lru_cache(maxsize=None)
-def build_model(variant: str = "floating") -> tuple[mujoco.MjModel, ModelInfo]:
-    """Compile the G1 model. ``floating``: free base, all 29 joints under PD, on a floor.
-    ``fixed_torso``: the upper stage's robot — pelvis welded in the air, legs and waist baked
-    rigid at the default pose, only the 14 arm joints actuated.
-    """
+def make_spec(variant: str = "floating") -> mujoco.MjSpec:
+    """The G1 MjSpec of a variant, before compilation (see ``build_model``)."""
     if variant not in VARIANTS:
         raise ValueError(f"model variant {variant!r} unknown; allowed: {VARIANTS}")
     floating = variant == "floating"
@@ -164,6 +161,23 @@ def build_model(variant: str = "floating") -> tuple[mujoco.MjModel, ModelInfo]:
         act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
 
     _add_sensors(spec, floating)
+    return spec
+
+
+def model_xml(variant: str = "floating") -> str:
+    """MJCF text of a variant (mesh-free), e.g. for FK libraries such as pytorch-kinematics."""
+    return make_spec(variant).to_xml()
+
+
+@functools.lru_cache(maxsize=None)
+def build_model(variant: str = "floating") -> tuple[mujoco.MjModel, ModelInfo]:
+    """Compile the G1 model. ``floating``: free base, all 29 joints under PD, on a floor.
+    ``fixed_torso``: the upper stage's robot — pelvis welded in the air, legs and waist baked
+    rigid at the default pose, only the 14 arm joints actuated.
+    """
+    spec = make_spec(variant)
+    floating = variant == "floating"
+    actuated = g1.JOINT_NAMES if floating else g1.UPPER_JOINTS
     model = spec.compile()
     if floating:
         # place the robot with its feet on the floor at the default pose

@@ -1,0 +1,142 @@
+"""Evaluate an upper-body policy on a fixed held-out goal set.
+
+    python -m locomanip.eval stage=upper checkpoint=<run dir | .pt | pretrained:upper> [eval.num_goals=1000]
+
+Goals: ``eval.num_goals`` goals from Alg. 1 with the fixed seed ``eval.seed`` (the same set on
+every call), one per env, all evaluated in parallel on the nominal model (no randomisation
+unless ``eval.randomization=true``). Each env starts at the default pose with its goal; after
+``eval.settle_s`` the errors are averaged over the next ``eval.measure_s`` (the hand has
+settled), then over goals and hands. Writes ``eval.json`` and a Rerun trace (env 0 over time,
+plus every goal against its reached pose) into ``runs/eval/<time>_<stage>/``; the last printed
+line is ``run dir: <path>``.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import sys
+import time
+from datetime import datetime
+from pathlib import Path
+
+import torch
+from omegaconf import OmegaConf
+
+from locomanip.config import compose, to_typed
+from locomanip.config.schema import Config
+from locomanip.envs import make_env_from_config
+from locomanip.rl import checkpoint as ckpt_io
+from locomanip.rl.models import ActorNet
+from locomanip.rl.ppo import concat_obs
+from locomanip.robot import g1
+
+EVAL_STAGES = ("upper",)
+
+
+def config_from_checkpoint(ckpt: dict, base: Config) -> Config:
+    """The training run's stage and algo config (so observations and networks match), with
+    this command's env, eval and logger settings."""
+    trained = OmegaConf.merge(OmegaConf.structured(Config), OmegaConf.create(ckpt["config_yaml"]))
+    trained = OmegaConf.to_object(trained)
+    cfg = copy.deepcopy(base)
+    cfg.stage, cfg.algo = trained.stage, trained.algo
+    return cfg
+
+
+def load_policy(ckpt: dict, cfg: Config, env) -> tuple[ActorNet, list[str]]:
+    dims = ckpt["obs_dims"]
+    keys = dims["policy_keys"]
+    net = ActorNet(sum(dims["policy"]), ckpt["act_dim"], cfg.algo.actor_hidden, cfg.algo.activation,
+                   cfg.algo.init_std, cfg.algo.normalize_obs)  # fmt: skip
+    net.load_state_dict(ckpt["ppo"]["actor"])
+    net.eval()
+    run_dims = [int(env.observation_spec[k].shape[-1]) for k in keys]
+    if run_dims != dims["policy"]:
+        raise ckpt_io.CheckpointError(f"policy observation sizes: checkpoint {dims['policy']}, env {run_dims}")
+    return net, keys
+
+
+@torch.no_grad()
+def evaluate_upper(cfg: Config, ckpt: dict, run_dir: Path) -> dict:
+    from locomanip.log.rerun_log import RerunTrace
+
+    ev = cfg.eval
+    cfg = copy.deepcopy(cfg)
+    cfg.env.num_envs = ev.num_goals
+    cfg.env.nan_actions = "reset"
+    cfg.stage.randomization.enabled = ev.randomization
+    step_dt = cfg.env.decimation * g1.PHYSICS_DT_S
+    settle_steps, measure_steps = round(ev.settle_s / step_dt), max(1, round(ev.measure_s / step_dt))
+    cfg.stage.episode_length_s = (settle_steps + measure_steps + 1) * step_dt  # no time-out inside
+    cfg.stage.goal_period_s = cfg.stage.episode_length_s * 10  # goals are pinned anyway
+    env = make_env_from_config(cfg, seed=ev.seed)
+    policy, keys = load_policy(ckpt, cfg, env)
+    goals = env.task.sampler.sample(ev.num_goals, torch.Generator().manual_seed(ev.seed))
+    env.task.set_fixed_goals(goals)
+    td = env.reset()
+    trace = RerunTrace(run_dir / "eval.rrd", recording=f"eval-{cfg.stage.name}")
+    pos_sum, ori_sum = torch.zeros(ev.num_goals, 2), torch.zeros(ev.num_goals, 2)
+    for step in range(settle_steps + measure_steps):
+        loc, _ = policy(concat_obs(td, keys))
+        td["action"] = loc
+        td = env.step(td)["next"]
+        if step >= settle_steps:
+            pos_err, ori_err = env.task.tracking_errors()
+            pos_sum += pos_err
+            ori_sum += ori_err
+        scalars, points = env.task.trace(0)
+        trace.log(step, step * step_dt, scalars, points)
+    pos, ori = pos_sum / measure_steps, ori_sum / measure_steps  # [goals, hand]
+    reached = env.state.hand_pos_torso()
+    trace.log(settle_steps + measure_steps, (settle_steps + measure_steps) * step_dt, {},
+              {"all_goals/goal_torso": goals.pos_torso.reshape(-1, 3).numpy(),
+               "all_goals/reached_torso": reached.reshape(-1, 3).numpy()})  # fmt: skip
+    trace.close()
+    return {
+        "position_error_m": float(pos.mean()),
+        "orientation_error_rad": float(ori.mean()),
+        "left": {"position_error_m": float(pos[:, 0].mean()), "orientation_error_rad": float(ori[:, 0].mean())},
+        "right": {"position_error_m": float(pos[:, 1].mean()), "orientation_error_rad": float(ori[:, 1].mean())},
+        "position_error_m_median": float(pos.median()),
+        "orientation_error_rad_median": float(ori.median()),
+        "num_goals": ev.num_goals,
+        "goal_seed": ev.seed,
+        "settle_s": ev.settle_s,
+        "measure_s": ev.measure_s,
+        "randomization": ev.randomization,
+        "sim_unstable": env.counters["sim_unstable"],
+    }
+
+
+def main(argv: list[str] | None = None) -> dict:
+    overrides = sys.argv[1:] if argv is None else argv
+    base = to_typed(compose(overrides))
+    if base.stage.name not in EVAL_STAGES:
+        raise SystemExit(f"eval: stage={base.stage.name!r} has no evaluation; allowed: {list(EVAL_STAGES)}")
+    if not base.checkpoint:
+        raise SystemExit("eval: checkpoint=<run dir | .pt | pretrained:upper> is required")
+    ckpt = ckpt_io.load(base.checkpoint)
+    if ckpt["stage"] != base.stage.name:
+        raise ckpt_io.CheckpointError(
+            f"checkpoint {ckpt['path']!r} is of stage {ckpt['stage']!r}, not stage={base.stage.name!r}"
+        )
+    cfg = config_from_checkpoint(ckpt, base)
+    stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
+    run_dir = Path(base.run_dir) if base.run_dir else Path("runs") / "eval" / f"{stamp}_{cfg.stage.name}"
+    run_dir.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    result = evaluate_upper(cfg, ckpt, run_dir)
+    result.update({"checkpoint": ckpt["path"], "ablation": ckpt.get("ablation"), "iteration": ckpt["iteration"],
+                   "env_steps": ckpt["env_steps"], "eval_wall_s": time.perf_counter() - t0})  # fmt: skip
+    (run_dir / "eval.json").write_text(json.dumps(result, indent=2))
+    print(
+        f"position error {result['position_error_m']:.4f} m  orientation error "
+        f"{result['orientation_error_rad']:.4f} rad  ({result['num_goals']} goals)"
+    )
+    print(f"run dir: {run_dir}")
+    return result
+
+
+if __name__ == "__main__":
+    main()

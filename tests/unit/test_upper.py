@@ -1,0 +1,204 @@
+import math
+
+import mujoco
+import numpy as np
+import pytest
+import torch
+from omegaconf import OmegaConf
+
+from locomanip import make_env
+from locomanip.config import compose
+from locomanip.config.schema import ScheduleStage, WorkspaceConfig
+from locomanip.mdp.goals import GoalSampler, GoalSamplingError, mirror_pose
+from locomanip.mdp.math import quat_error_angle
+from locomanip.mdp.schedule import PlateauSchedule
+from locomanip.robot import g1
+from locomanip.robot.model import build_model
+from locomanip.stages.upper import heuristic_joint, heuristic_pose
+
+
+@pytest.fixture(scope="module")
+def sampler():
+    return GoalSampler(WorkspaceConfig())
+
+
+@pytest.fixture(scope="module")
+def goals(sampler):
+    return sampler.sample(256, torch.Generator().manual_seed(0))
+
+
+def _mujoco_palm_poses(q_arms: np.ndarray):
+    """Palm poses in the torso frame from MuJoCo's own kinematics of the fixed-torso model."""
+    model, info = build_model("fixed_torso")
+    data = mujoco.MjData(model)
+    out_pos, out_quat, frames = [], [], []
+    torso = model.body(g1.TORSO_BODY).id
+    for q in q_arms:
+        data.qpos[info.qpos_adr] = q
+        mujoco.mj_kinematics(model, data)
+        r_t = data.xmat[torso].reshape(3, 3)
+        pos, quat = [], []
+        for site in g1.HAND_SITES:
+            s = model.site(site).id
+            pos.append(r_t.T @ (data.site_xpos[s] - data.xpos[torso]))
+            q_rel = np.zeros(4)
+            mujoco.mju_mat2Quat(q_rel, (r_t.T @ data.site_xmat[s].reshape(3, 3)).ravel())
+            quat.append(q_rel)
+        elbow = model.body("left_elbow_link").id
+        wrist = model.body("left_wrist_roll_link").id
+        frames.append((r_t.T @ (data.xpos[wrist] - data.xpos[elbow]),
+                       r_t.T @ data.site_xmat[model.site(g1.HAND_SITES[0]).id].reshape(3, 3)[:, 0]))
+        out_pos.append(pos)
+        out_quat.append(quat)
+    return np.array(out_pos), np.array(out_quat), frames
+
+
+def test_sampler_goals_equal_mujoco_forward_kinematics(goals):
+    pos, quat, _ = _mujoco_palm_poses(goals.joint_pos.double().numpy())
+    assert np.abs(pos - goals.pos_torso.numpy()).max() < 1e-5
+    ang = quat_error_angle(torch.as_tensor(quat), goals.quat_torso.double())
+    assert ang.max() < 1e-5
+
+
+def test_every_accepted_goal_passes_both_filters(goals):
+    ws = WorkspaceConfig()
+    pos, _, frames = _mujoco_palm_poses(goals.joint_pos.double().numpy())
+    left = pos[:, 0]
+    lo, hi = np.array([ws.x[0], ws.y[0], ws.z[0]]), np.array([ws.x[1], ws.y[1], ws.z[1]])
+    assert ((left >= lo - 1e-9) & (left <= hi + 1e-9)).all()
+    for forearm, hand_dir in frames:
+        cos = forearm @ hand_dir / (np.linalg.norm(forearm) * np.linalg.norm(hand_dir))
+        assert math.acos(np.clip(cos, -1, 1)) < math.pi / 2
+        assert hand_dir[0] >= -1e-9  # aperture pi: within 90 deg of the torso's forward axis
+    # the joint samples respect the left arm's limits
+    _, info = build_model("fixed_torso")
+    q = goals.joint_pos.numpy()
+    assert (q[:, :7] >= info.joint_range[:7, 0] - 1e-6).all() and (q[:, :7] <= info.joint_range[:7, 1] + 1e-6).all()
+
+
+def test_right_goal_is_the_left_mirrored_through_torso_xz_plane(goals):
+    pos_m, quat_m = mirror_pose(goals.pos_torso[:, 0], goals.quat_torso[:, 0])
+    # the vendored model is symmetric to ~2e-5 m (shoulder offsets 0.10022 vs -0.10021)
+    assert (pos_m - goals.pos_torso[:, 1]).abs().max() < 1e-4
+    assert quat_error_angle(quat_m, goals.quat_torso[:, 1]).max() < 1e-4
+    torch.testing.assert_close(goals.joint_pos[:, 7:], goals.joint_pos[:, :7] * torch.as_tensor(g1.ARM_MIRROR_SIGN).float())
+
+
+def test_sampler_fails_clearly_when_filters_accept_nothing():
+    s = GoalSampler(WorkspaceConfig(x=(5.0, 6.0), max_tries=3))
+    with pytest.raises(GoalSamplingError, match=r"max_tries=3.*widen stage.workspace"):
+        s.sample(4, torch.Generator().manual_seed(0))
+
+
+def _env_at_goal():
+    env = make_env("upper", 4, stage__randomization__enabled=False)
+    env.reset()
+    qpos = env.sim.field("qpos")
+    qpos[:, torch.as_tensor(env.info.qpos_adr)] = env.task.goal_joint_pos.double()
+    env.sim.forward()
+    return env
+
+
+def test_joint_reward_is_one_and_pose_term_zero_at_the_goal():
+    env = _env_at_goal()
+    torch.testing.assert_close(heuristic_joint(env.task), torch.ones(4))
+    assert heuristic_pose(env.task).abs().max() < 1e-4
+    # and away from the goal the joint term drops below one and the pose term grows
+    qpos = env.sim.field("qpos")
+    qpos[:, torch.as_tensor(env.info.qpos_adr)] += 0.2
+    env.sim.forward()
+    assert (heuristic_joint(env.task) < 1).all() and (heuristic_pose(env.task) > 0.01).all()
+
+
+def test_joint_reward_follows_the_paper_formula():
+    env = _env_at_goal()
+    qpos = env.sim.field("qpos")
+    delta = torch.linspace(-0.3, 0.3, 14, dtype=torch.float64)
+    qpos[:, torch.as_tensor(env.info.qpos_adr)] += delta
+    env.sim.forward()
+    sigma = env.task.schedule.current.sigma
+    expected = math.exp(-delta.norm().item() / sigma**2)
+    torch.testing.assert_close(heuristic_joint(env.task), torch.full((4,), expected), rtol=1e-5, atol=1e-6)
+
+
+def test_schedule_advances_exactly_when_the_window_is_flat():
+    stages = [ScheduleStage(1, 0, 2), ScheduleStage(1, -0.2, 1), ScheduleStage(1, -2, 0.8)]
+    s = PlateauSchedule(stages, window=5, threshold=1.5)
+    assert not s.add([0.0, 10.0, 10.5, 10.0], [0] * 4)  # window not full
+    assert not s.add([10.2], [0])  # full, but spread 10.5 - 0 >= 1.5
+    assert s.index == 0
+    assert s.add([10.1], [0])  # window [10, 10.5, 10, 10.2, 10.1]: spread 0.5 < 1.5
+    assert s.index == 1 and len(s.window) == 0 and s.current.sigma == 1
+    # episodes that started in the old stage do not count for the new one
+    assert not s.add([5.0] * 10, [0] * 10) and len(s.window) == 0
+    assert not s.add([5.0, 6.4, 5.0, 5.0], [1] * 4)
+    assert not s.add([6.6], [1])  # spread exactly 1.6 >= 1.5
+    assert s.add([5.1, 5.2, 5.3, 5.4, 5.5], [1] * 5)  # spread 0.4
+    assert s.index == 2
+    assert not s.add([1.0] * 20, [2] * 20) and s.index == 2  # the last stage is final
+
+
+TABLE_IV = {  # (alpha_joint, alpha_pose, sigma) per stage
+    "optimal_sigma": [(1, 0, 2), (1, -0.2, 1), (1, -2, 0.8)],
+    "poor_sigma": [(1, 0, 2), (1, -0.2, 0.5), (1, -2, 0.5)],
+    "wo_pose": [(1, 0, 2), (1, 0, 1), (1, 0, 0.8)],
+    "wo_joint": [(0, -0.2, 2), (0, -2, 2), (0, -2, 2)],
+}
+
+
+def _flat(cfg):
+    return {k: v for k, v in _walk(OmegaConf.to_container(cfg, resolve=True))}
+
+
+def _walk(d, prefix=""):
+    for k, v in d.items():
+        if isinstance(v, dict):
+            yield from _walk(v, f"{prefix}{k}.")
+        else:
+            yield f"{prefix}{k}", v
+
+
+@pytest.mark.parametrize("ablation", sorted(TABLE_IV))
+def test_ablation_configs_compose_and_change_only_the_schedule(ablation):
+    base = _flat(compose(["stage=upper"]))
+    abl = _flat(compose(["stage=upper", f"ablation={ablation}"]))
+    changed = {k for k in base.keys() | abl.keys() if base.get(k) != abl.get(k)}
+    assert changed <= {"ablation", "stage.schedule"}, changed
+    assert abl["ablation"] == ablation
+    got = [(s["alpha_joint"], s["alpha_pose"], s["sigma"]) for s in abl["stage.schedule"]]
+    assert got == [tuple(float(x) for x in row) for row in TABLE_IV[ablation]]
+
+
+def test_ablation_on_a_stage_without_schedule_is_rejected():
+    with pytest.raises(Exception, match="schedule"):
+        compose(["stage=whole_body", "ablation=poor_sigma"])
+
+
+def test_unknown_ablation_names_the_choices():
+    with pytest.raises(Exception, match=r"ablation/nope[\s\S]*poor_sigma"):
+        compose(["stage=upper", "ablation=nope"])
+
+
+def test_domain_randomisation_of_table_iii():
+    env = make_env("upper", 64, seed=3)
+    env.reset()
+    model, info = env.model, env.info
+    hands = list(info.hand_bodies)
+    scale = env.sim.model_field("body_mass")[:, hands] / torch.as_tensor(model.body_mass[hands])
+    assert scale.min() >= 1.0 - 1e-9 and scale.max() <= 1.5 + 1e-9 and scale.std() > 0.05
+    mu = env.sim.model_field("geom_friction")[:, :, 0]
+    assert mu.min() >= 0.6 - 1e-9 and mu.max() <= 1.0 + 1e-9
+    q = env.state.joint_pos
+    default = torch.as_tensor(info.default_joint_pos, dtype=torch.float32)
+    nz = default.abs() > 0
+    ratio = q[:, nz] / default[nz]
+    assert ratio.min() >= 0.5 - 1e-4 and ratio.max() <= 1.5 + 1e-4 and ratio.std() > 0.1
+    # pushes on the hands: some env gets a force within 5 s, never above 35 N
+    seen = 0.0
+    for _ in range(int(5.0 / env.step_dt_s)):
+        td = env.reset() if False else None
+        env.task.pre_physics()
+        f = env.sim.field("xfrc_applied")[:, hands, :3].norm(dim=-1)
+        assert f.max() <= 35.0 + 1e-6
+        seen = max(seen, float(f.max()))
+    assert seen > 0.0
