@@ -24,7 +24,7 @@ import torch
 from omegaconf import OmegaConf
 
 from locomanip.config import compose, to_typed
-from locomanip.config.schema import Config
+from locomanip.config.schema import STAGE_SCHEMAS, Config, PPOConfig
 from locomanip.envs import make_env_from_config
 from locomanip.rl import checkpoint as ckpt_io
 from locomanip.rl.models import ActorNet
@@ -37,10 +37,11 @@ EVAL_STAGES = ("upper",)
 def config_from_checkpoint(ckpt: dict, base: Config) -> Config:
     """The training run's stage and algo config (so observations and networks match), with
     this command's env, eval and logger settings."""
-    trained = OmegaConf.merge(OmegaConf.structured(Config), OmegaConf.create(ckpt["config_yaml"]))
-    trained = OmegaConf.to_object(trained)
+    saved = OmegaConf.create(ckpt["config_yaml"])
+    schema = STAGE_SCHEMAS[saved.stage.name]
     cfg = copy.deepcopy(base)
-    cfg.stage, cfg.algo = trained.stage, trained.algo
+    cfg.stage = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(schema), saved.stage))
+    cfg.algo = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(PPOConfig), saved.algo))
     return cfg
 
 

@@ -5,7 +5,8 @@
 # - actor/critic [256, 128, 64] instead of [512, 256, 128]: the PPO update is ~70% of the wall
 #   time on a CPU; halving the widths doubles env-steps/s (measured: 2.9k -> 5.7k on one core)
 # - 300 iterations of 1024 envs x 24 steps (7.4M env steps) instead of 3000 x 4096 x 24
-# - the Table II weight ramps span those 300 iterations
+# - the Table II weight ramps keep the paper-scale curve (3000 iterations, conf/stage/upper.yaml):
+#   these 300 iterations see its first tenth
 env:
   num_envs: 1024
   num_threads: 1
@@ -16,6 +17,3 @@ algo:
 iterations: 300
 save_every: 10
 milestone_every: 100
-stage:
-  action_rate: {start: -1.0e-4, end: -0.1, iterations: 300}
-  joint_vel: {start: -1.0e-4, end: -2.0e-3, iterations: 300}

@@ -17,8 +17,11 @@ schedule:
 plateau_window: 100
 plateau_threshold: 1.5
 collision_weight: -1.0
-action_rate: {start: -1.0e-4, end: -0.1, iterations: 1000}   # Table II: -1e-4 -> -0.1
-joint_vel: {start: -1.0e-4, end: -2.0e-3, iterations: 1000}  # Table II: -1e-4 -> -2e-3
+# Table II's growing weights, linear over Table I's 3000 iterations: a shorter run follows the
+# same per-iteration curve rather than a compressed one (penalties that grow before the arm
+# tracks anything stall learning).
+action_rate: {start: -1.0e-4, end: -0.1, iterations: 3000}   # Table II: -1e-4 -> -0.1
+joint_vel: {start: -1.0e-4, end: -2.0e-3, iterations: 3000}  # Table II: -1e-4 -> -2e-3
 workspace:
   x: [0.05, 0.55]
   y: [0.0, 0.55]

@@ -112,8 +112,8 @@ class UpperStageConfig(StageConfig):
     plateau_window: int = 100
     plateau_threshold: float = 1.5
     collision_weight: float = -1.0
-    action_rate: WeightRamp = field(default_factory=lambda: WeightRamp(-1e-4, -0.1, 1000))
-    joint_vel: WeightRamp = field(default_factory=lambda: WeightRamp(-1e-4, -2e-3, 1000))
+    action_rate: WeightRamp = field(default_factory=lambda: WeightRamp(-1e-4, -0.1, 3000))
+    joint_vel: WeightRamp = field(default_factory=lambda: WeightRamp(-1e-4, -2e-3, 3000))
     workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
     randomization: RandomizationConfig = field(default_factory=RandomizationConfig)
 

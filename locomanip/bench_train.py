@@ -1,0 +1,117 @@
+"""Training throughput: whole PPO iterations against env-only stepping, in one run.
+
+    python -m locomanip.bench_train [stage=upper] [iterations=5] [out=train_bench.json] [hydra overrides...]
+
+Measures, on the stage's default config (Table I network, 24 steps x num_envs per iteration):
+- env only: ``G1Env.step_and_maybe_reset`` with random actions (as ``locomanip.bench``);
+- PPO collection with the lean loop of ``locomanip.rl.ppo`` (policy + critic inference);
+- PPO collection with TorchRL's ``Collector`` (single process) over the same env and policy;
+- the PPO update (GAE, epochs x mini-batches of ClipPPOLoss, Adam);
+and reports env-steps/s of each and of whole iterations (collection + update).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+
+import torch
+
+from locomanip.config import compose, to_typed
+from locomanip.envs import make_env_from_config
+from locomanip.rl.ppo import PPO
+
+
+def main(argv: list[str] | None = None) -> dict:
+    args = sys.argv[1:] if argv is None else argv
+    opts = {"stage": "upper", "iterations": "5", "out": None}
+    overrides = []
+    for a in args:
+        k, _, v = a.partition("=")
+        if k in ("iterations", "out"):
+            opts[k] = v
+        else:
+            if k == "stage":
+                opts["stage"] = v
+            overrides.append(a)
+    if not any(o.startswith("stage=") for o in overrides):
+        overrides.append(f"stage={opts['stage']}")
+    cfg = to_typed(compose(overrides))
+    if cfg.algo.torch_threads > 0:
+        torch.set_num_threads(cfg.algo.torch_threads)
+    iters = int(opts["iterations"])
+    env = make_env_from_config(cfg)
+    n, T = env.num_envs, cfg.algo.steps_per_env
+    ppo = PPO(env, cfg.algo, cfg.stage.policy_obs, cfg.stage.critic_obs, cfg.seed)
+    ppo.td = env.reset()
+    ppo.warm_start_normalizers(ppo.td)
+
+    # env only
+    gen = torch.Generator().manual_seed(0)
+    td = env.reset()
+    t0 = time.perf_counter()
+    for _ in range(T * iters):
+        td["action"] = torch.rand(n, env.num_actions, generator=gen) * 2 - 1
+        _, td = env.step_and_maybe_reset(td)
+    env_sps = T * iters * n / (time.perf_counter() - t0)
+
+    # PPO iterations with the lean loop
+    ppo.collect(), ppo.update(ppo.collect()[0])  # warm-up
+    col_s = upd_s = 0.0
+    for _ in range(iters):
+        rollout, c = ppo.collect()
+        u = ppo.update(rollout)
+        col_s += c["collect_s"]
+        upd_s += u["update_s"]
+    steps = T * iters * n
+
+    # the same collection through TorchRL's single-process Collector
+    from tensordict.nn import TensorDictModule
+    from torchrl.collectors import Collector
+
+    class _Policy(torch.nn.Module):
+        def forward(self, *obs):
+            loc, scale = ppo.actor_net(torch.cat(obs, -1))
+            return loc + scale * torch.randn(loc.shape, generator=gen)
+
+    policy = TensorDictModule(_Policy(), in_keys=ppo.policy_keys, out_keys=["action"])
+    collector = Collector(env, policy, frames_per_batch=n * T, total_frames=n * T * (iters + 1))
+    it = iter(collector)
+    next(it)  # warm-up
+    t0 = time.perf_counter()
+    for _ in range(iters):
+        batch = next(it)
+        # the lean loop also evaluates the critic; here that is one batched pass afterwards
+        with torch.no_grad():
+            ppo.critic_net(torch.cat([batch.get(k) for k in ppo.critic_keys], -1))
+            ppo.critic_net(torch.cat([batch.get(("next", k)) for k in ppo.critic_keys], -1))
+    sync_s = time.perf_counter() - t0
+    collector.shutdown()
+
+    result = {
+        "stage": cfg.stage.name, "num_envs": n, "steps_per_env": T, "iterations": iters,
+        "actor_hidden": cfg.algo.actor_hidden, "torch_threads": torch.get_num_threads(),
+        "env_only_env_steps_per_s": env_sps,
+        "collect_env_steps_per_s": steps / col_s,
+        "torchrl_collector_env_steps_per_s": steps / sync_s,
+        "update_env_steps_per_s": steps / upd_s,
+        "train_env_steps_per_s": steps / (col_s + upd_s),
+        "collect_fraction": col_s / (col_s + upd_s),
+        "seconds_per_iteration": (col_s + upd_s) / iters,
+    }  # fmt: skip
+    print(f"stage={result['stage']} num_envs={n} steps/iter={n * T} actor={result['actor_hidden']}")
+    for k in ("env_only_env_steps_per_s", "collect_env_steps_per_s", "torchrl_collector_env_steps_per_s",
+              "update_env_steps_per_s", "train_env_steps_per_s"):  # fmt: skip
+        print(f"  {k:<34} {result[k]:>10,.0f}")
+    print(f"  collect share of an iteration      {result['collect_fraction']:>10.1%}")
+    print(f"  seconds per iteration              {result['seconds_per_iteration']:>10.2f}")
+    if opts["out"]:
+        with open(opts["out"], "w") as f:
+            json.dump(result, f, indent=2)
+        print(f"wrote {opts['out']}")
+    return result
+
+
+if __name__ == "__main__":
+    main()

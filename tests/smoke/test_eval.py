@@ -1,0 +1,59 @@
+import json
+import math
+
+import pytest
+import torch
+
+from locomanip import eval as eval_mod
+from locomanip.rl import checkpoint as ckpt_io
+from locomanip.rl.trainer import train
+from locomanip.ship import strip
+from tests.helpers import smoke_cfg
+
+pytestmark = pytest.mark.smoke
+
+
+@pytest.fixture(scope="module")
+def upper_run(tmp_path_factory):
+    return train(smoke_cfg(tmp_path_factory.mktemp("upper"), "iterations=2", stage="upper"))
+
+
+def test_eval_writes_errors_and_trace(upper_run, tmp_path, capsys):
+    out_dir = tmp_path / "eval"
+    result = eval_mod.main(
+        ["stage=upper", f"checkpoint={upper_run}", "eval.num_goals=8", "eval.settle_s=0.2",
+         "eval.measure_s=0.1", f"run_dir={out_dir}"]  # fmt: skip
+    )
+    assert capsys.readouterr().out.strip().splitlines()[-1] == f"run dir: {out_dir}"
+    saved = json.loads((out_dir / "eval.json").read_text())
+    assert saved == result
+    for key in ("position_error_m", "orientation_error_rad"):
+        assert math.isfinite(saved[key]) and saved[key] >= 0
+        assert saved[key] == pytest.approx((saved["left"][key] + saved["right"][key]) / 2, rel=1e-5)
+    assert saved["num_goals"] == 8 and (out_dir / "eval.rrd").stat().st_size > 0
+
+
+def test_eval_goal_set_is_fixed(upper_run, tmp_path):
+    args = ["stage=upper", f"checkpoint={upper_run}", "eval.num_goals=4", "eval.settle_s=0.1", "eval.measure_s=0.04"]
+    a = eval_mod.main(args + [f"run_dir={tmp_path / 'a'}"])
+    b = eval_mod.main(args + [f"run_dir={tmp_path / 'b'}"])
+    assert a["position_error_m"] == b["position_error_m"]
+
+
+def test_shipped_checkpoint_is_small_and_evaluates_the_same(upper_run, tmp_path):
+    ckpt = ckpt_io.load(str(upper_run))
+    stripped = strip(ckpt)
+    assert "optimizer" not in stripped["ppo"] and "env" not in stripped
+    torch.save(stripped, tmp_path / "upper.pt")
+    args = ["stage=upper", "eval.num_goals=4", "eval.settle_s=0.1", "eval.measure_s=0.04"]
+    full = eval_mod.main(args + [f"checkpoint={upper_run}", f"run_dir={tmp_path / 'f'}"])
+    small = eval_mod.main(args + [f"checkpoint={tmp_path / 'upper.pt'}", f"run_dir={tmp_path / 's'}"])
+    assert full["position_error_m"] == small["position_error_m"]
+
+
+def test_eval_rejects_wrong_stage_checkpoint(tmp_path):
+    run = train(smoke_cfg(tmp_path / "wb", "iterations=1"))
+    with pytest.raises(ckpt_io.CheckpointError, match="stage 'whole_body'"):
+        eval_mod.main(["stage=upper", f"checkpoint={run}", f"run_dir={tmp_path / 'e'}"])
+    with pytest.raises(ckpt_io.CheckpointError, match="no shipped policy 'lower'"):
+        eval_mod.main(["stage=upper", "checkpoint=pretrained:lower", f"run_dir={tmp_path / 'e'}"])
