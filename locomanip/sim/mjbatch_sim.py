@@ -20,6 +20,9 @@ _UNSTABLE_WARNINGS = (
 )
 
 
+ALWAYS_BOUND = ("qpos", "qvel", "qacc", "ctrl", "sensordata", "cfrc_ext", "xfrc_applied", "xpos", "xquat")
+
+
 def _as_ids(env_ids) -> np.ndarray | None:
     if env_ids is None:
         return None
@@ -52,6 +55,10 @@ class MjBatchSim:
         self._reset_key = 0 if model.nkey > 0 else -1
         self._warning = self._batch.bind("warning")  # [N, nwarning, 2] (last info, count)
         self._warn_count = self._warning[:, _UNSTABLE_WARNINGS, 1].copy()
+        # mjbatch fills a derived field only from the first call after it is bound: bind every
+        # field the envs read before the first reset, so none is ever read empty
+        for name in ALWAYS_BOUND:
+            self.field(name)
         self.reset()
 
     @property
@@ -59,6 +66,8 @@ class MjBatchSim:
         return self._batch.num_threads
 
     def field(self, name: str) -> torch.Tensor:
+        """Live view of an MjData field. Derived fields not in ALWAYS_BOUND are valid from the
+        first physics call after their first ``field`` call."""
         view = self._views.get(name)
         if view is None:
             view = torch.from_numpy(self._batch.bind(name))

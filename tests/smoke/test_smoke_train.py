@@ -71,3 +71,14 @@ def test_sweep_launcher_configs_compose(tmp_path, launcher):
     lines = _cli(f"hydra/launcher={launcher}", "stage=whole_body", "--cfg", "hydra", cwd=tmp_path)
     text = "\n".join(lines)
     assert ("JoblibLauncher" if launcher == "local_parallel" else "SlurmLauncher") in text
+
+
+def test_upper_resume_equals_uninterrupted(tmp_path):
+    """The upper stage carries randomised model parameters, pushes and a schedule: all must
+    survive a resume bit for bit."""
+    from tests.helpers import metrics_without_timing
+
+    full = train(smoke_cfg(tmp_path / "full", "iterations=4", stage="upper"))
+    part = train(smoke_cfg(tmp_path / "part", "iterations=2", stage="upper"))
+    resumed = train(smoke_cfg(tmp_path / "part", "iterations=4", f"resume={part}", stage="upper"))
+    assert metrics_without_timing(resumed) == metrics_without_timing(full)
