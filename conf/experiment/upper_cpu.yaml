@@ -4,9 +4,9 @@
 # What changes against the paper (Table I) and why:
 # - actor/critic [256, 128, 64] instead of [512, 256, 128]: the PPO update is ~70% of the wall
 #   time on a CPU; halving the widths doubles env-steps/s (measured: 2.9k -> 5.7k on one core)
-# - 300 iterations of 1024 envs x 24 steps (7.4M env steps) instead of 3000 x 4096 x 24
+# - 400 iterations of 1024 envs x 24 steps (9.8M env steps) instead of 3000 x 4096 x 24
 # - the Table II weight ramps keep the paper-scale curve (3000 iterations, conf/stage/upper.yaml):
-#   these 300 iterations see its first tenth
+#   these 400 iterations see its first 13%
 env:
   num_envs: 1024
   num_threads: 1
@@ -14,6 +14,6 @@ algo:
   actor_hidden: [256, 128, 64]
   critic_hidden: [256, 128, 64]
   torch_threads: 1
-iterations: 300
+iterations: 400
 save_every: 10
 milestone_every: 100

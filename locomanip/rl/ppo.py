@@ -189,7 +189,8 @@ class PPO:
                 sums["loss_value"] += out["loss_critic"].item()
                 if "loss_entropy" in out.keys():
                     sums["loss_entropy"] += out["loss_entropy"].item()
-                sums["entropy"] += out["entropy"].item()
+                if "entropy" in out.keys():  # absent when entropy_coef is 0
+                    sums["entropy"] += out["entropy"].item()
                 sums["approx_kl"] += out["kl_approx"].item()
                 sums["clip_fraction"] += out["clip_fraction"].item()
                 count += 1

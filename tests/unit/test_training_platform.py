@@ -95,3 +95,9 @@ def test_metrics_are_finite_and_complete(tmp_path):
         assert required <= row.keys()
         assert any(k.startswith("reward/") for k in row)
         assert all(math.isfinite(v) for v in row.values() if isinstance(v, float))
+
+
+def test_training_without_entropy_bonus(tmp_path):
+    run = train(smoke_cfg(tmp_path, "iterations=1", "algo.entropy_coef=0.0"))
+    row = metrics_without_timing(run)[0]
+    assert row["loss_entropy"] == 0.0 and math.isfinite(row["loss_policy"])

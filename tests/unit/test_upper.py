@@ -196,7 +196,6 @@ def test_domain_randomisation_of_table_iii():
     # pushes on the hands: some env gets a force within 5 s, never above 35 N
     seen = 0.0
     for _ in range(int(5.0 / env.step_dt_s)):
-        td = env.reset() if False else None
         env.task.pre_physics()
         f = env.sim.field("xfrc_applied")[:, hands, :3].norm(dim=-1)
         assert f.max() <= 35.0 + 1e-6
