@@ -10,4 +10,4 @@ def make_env(stage: str, num_envs: int = 64, **overrides):
     return _make_env(stage, num_envs, **overrides)
 
 
-__all__ = ["make_env", "__version__"]
+__all__ = ["__version__", "make_env"]

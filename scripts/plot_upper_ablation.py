@@ -14,11 +14,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import yaml  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import yaml
 
-from locomanip.log.metrics import read_metrics  # noqa: E402
+from locomanip.log.metrics import read_metrics
 
 LABELS = {"optimal_sigma": "optimal σ", "poor_sigma": "poor σ", "wo_pose": "w/o pose", "wo_joint": "w/o joint"}
 

@@ -8,7 +8,7 @@ receives these objects (``OmegaConf.to_object``), never a raw ``DictConfig``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Optional
+from typing import Any
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
@@ -146,7 +146,7 @@ class PPOConfig:
 class WandbConfig:
     mode: str = "offline"  # offline | online | disabled
     project: str = "locomanip"
-    entity: Optional[str] = None
+    entity: str | None = None
 
 
 @dataclass
@@ -183,13 +183,13 @@ class Config:
     logger: LoggerConfig = field(default_factory=LoggerConfig)
     ablation: str = "none"
     seed: int = 0
-    iterations: Optional[int] = None  # None: the stage's own number
+    iterations: int | None = None  # None: the stage's own number
     save_every: int = 50
     milestone_every: int = 500
-    resume: Optional[str] = None
-    checkpoint: Optional[str] = None  # eval: run folder, .pt file or pretrained:<stage>
+    resume: str | None = None
+    checkpoint: str | None = None  # eval: run folder, .pt file or pretrained:<stage>
     eval: EvalConfig = field(default_factory=EvalConfig)
-    run_dir: Optional[str] = None  # set by train(); Hydra's output dir by default
+    run_dir: str | None = None  # set by train(); Hydra's output dir by default
     smoke: bool = False
 
 

@@ -7,8 +7,9 @@ contract; a ``Task`` owns everything stage-specific. Tasks read simulator data t
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING
 
 import torch
 

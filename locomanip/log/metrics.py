@@ -15,8 +15,7 @@ class MetricsFile:
         if truncate_after is not None and self.path.exists():
             keep = [r for r in read_metrics(self.path) if r["iteration"] <= truncate_after]
             with open(self.path, "w") as f:
-                for r in keep:
-                    f.write(json.dumps(r) + "\n")
+                f.writelines(json.dumps(r) + "\n" for r in keep)
         self._f = open(self.path, "a")
 
     def write(self, row: dict) -> None:

@@ -169,7 +169,7 @@ def model_xml(variant: str = "floating") -> str:
     return make_spec(variant).to_xml()
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def build_model(variant: str = "floating") -> tuple[mujoco.MjModel, ModelInfo]:
     """Compile the G1 model. ``floating``: free base, all 29 joints under PD, on a floor.
     ``fixed_torso``: the upper stage's robot — pelvis welded in the air, legs and waist baked

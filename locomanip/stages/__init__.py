@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 from locomanip.config.schema import StageConfig
 from locomanip.envs.task import Task

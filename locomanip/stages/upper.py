@@ -23,13 +23,13 @@ ORIENTATION_ENCODINGS = {"rot6d": 6, "euler": 3}
 
 
 # --- the heuristic reward (Eq. 6-8), one term per function -------------------------------
-def heuristic_joint(task: "UpperTask") -> torch.Tensor:
+def heuristic_joint(task: UpperTask) -> torch.Tensor:
     """r_joint = exp(-||q^u - q^{u*}|| / sigma^2), as the paper writes it (norm, not squared)."""
     err = (task.env.state.joint_pos - task.goal_joint_pos).norm(dim=-1)
     return torch.exp(-err / task.schedule.current.sigma**2)
 
 
-def heuristic_pose(task: "UpperTask") -> torch.Tensor:
+def heuristic_pose(task: UpperTask) -> torch.Tensor:
     """r_pose = sum_i ||d*_i - d_i|| + 1/2 sum_i ||Log(eta_i conj(eta*_i))||, i in {L, R}:
     a distance [m + rad], so its weight alpha_pose is negative."""
     pos_err, ori_err = task.tracking_errors()
