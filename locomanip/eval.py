@@ -128,8 +128,12 @@ def main(argv: list[str] | None = None) -> dict:
     run_dir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     result = evaluate_upper(cfg, ckpt, run_dir)
+    stage_final = ckpt.get("schedule_stage")
+    if stage_final is None and "env" in ckpt:
+        stage_final = ckpt["env"]["task"].get("schedule", {}).get("index")
     result.update({"checkpoint": ckpt["path"], "ablation": ckpt.get("ablation"), "iteration": ckpt["iteration"],
-                   "env_steps": ckpt["env_steps"], "eval_wall_s": time.perf_counter() - t0})  # fmt: skip
+                   "env_steps": ckpt["env_steps"], "schedule_stage_final": stage_final,
+                   "eval_wall_s": time.perf_counter() - t0})  # fmt: skip
     (run_dir / "eval.json").write_text(json.dumps(result, indent=2))
     print(
         f"position error {result['position_error_m']:.4f} m  orientation error "

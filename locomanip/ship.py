@@ -12,11 +12,14 @@ import sys
 
 from locomanip.rl import checkpoint as ckpt_io
 
-KEEP = ("format", "stage", "ablation", "iteration", "env_steps", "obs_dims", "act_dim", "config_yaml", "run_dir")
+KEEP = ("format", "stage", "ablation", "iteration", "env_steps", "obs_dims", "act_dim", "config_yaml", "run_dir",
+        "schedule_stage")
 
 
 def strip(ckpt: dict) -> dict:
-    out = {k: ckpt[k] for k in KEEP}
+    out = {k: ckpt.get(k) for k in KEEP}
+    if out["schedule_stage"] is None and "env" in ckpt:  # checkpoints from before the field
+        out["schedule_stage"] = ckpt["env"]["task"].get("schedule", {}).get("index")
     out["ppo"] = {"actor": ckpt["ppo"]["actor"], "critic": ckpt["ppo"]["critic"]}
     out["source_checkpoint"] = ckpt["path"]
     return out

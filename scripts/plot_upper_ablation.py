@@ -1,9 +1,10 @@
 """Figure in the style of the paper's upper-body ablation figure: left-hand position and
 orientation errors during training for the four groups, from the runs' metrics.jsonl.
 
-    python scripts/plot_upper_ablation.py out=docs/figures/upper_ablation.png <run dir> [<run dir> ...]
+    python scripts/plot_upper_ablation.py out=docs/figures/upper_ablation.png <run dir>[::label] ...
 
-Each run folder's ablation name (from its config.yaml) labels its curves.
+Each run folder's ablation name (from its config.yaml) labels its curves unless ``::label``
+gives another.
 """
 
 from __future__ import annotations
@@ -36,17 +37,18 @@ def main(argv: list[str]) -> None:
         if a.startswith("out="):
             out = Path(a[4:])
         else:
-            runs.append(Path(a))
+            path, _, label = a.partition("::")
+            runs.append((Path(path), label or None))
     if not runs:
         raise SystemExit(__doc__)
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
-    for run in runs:
+    for run, label in runs:
         ablation = yaml.safe_load((run / "config.yaml").read_text())["ablation"]
         rows = read_metrics(run / "metrics.jsonl")
         steps = np.array([r["env_steps"] for r in rows]) / 1e6
         for ax, key in zip(axes, ("left_position_error_m", "left_orientation_error_rad")):
             y = np.array([r[key] for r in rows], dtype=float)
-            ax.plot(steps, smooth(y), label=LABELS.get(ablation, ablation))
+            ax.plot(steps, smooth(y), label=label or LABELS.get(ablation, ablation))
     axes[0].set_ylabel("left hand position error [m]")
     axes[1].set_ylabel("left hand orientation error [rad]")
     for ax in axes:

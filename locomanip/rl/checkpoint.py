@@ -26,6 +26,7 @@ def save_atomic(obj: dict, path: str | Path) -> None:
             torch.save(obj, f)
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, 0o644)  # mkstemp creates 0600; checkpoints are shared like any output
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

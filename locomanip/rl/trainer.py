@@ -106,7 +106,12 @@ class Trainer:
             "window": {k: list(v) for k, v in self.window.items()},
             "rng": _rng_state(),
             "wandb_id": self.wandb_id,
+            "schedule_stage": self._schedule_stage(),
         }
+
+    def _schedule_stage(self) -> int | None:
+        schedule = getattr(self.env.task, "schedule", None)
+        return None if schedule is None else schedule.index
 
     def _restore(self, ckpt: dict) -> None:
         ckpt_io.check_compatible(

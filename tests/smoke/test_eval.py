@@ -57,3 +57,10 @@ def test_eval_rejects_wrong_stage_checkpoint(tmp_path):
         eval_mod.main(["stage=upper", f"checkpoint={run}", f"run_dir={tmp_path / 'e'}"])
     with pytest.raises(ckpt_io.CheckpointError, match="no shipped policy 'lower'"):
         eval_mod.main(["stage=upper", "checkpoint=pretrained:lower", f"run_dir={tmp_path / 'e'}"])
+
+
+def test_pretrained_upper_is_shipped_and_evaluates(tmp_path):
+    ckpt = ckpt_io.load("pretrained:upper")
+    assert ckpt["stage"] == "upper" and ckpt["ablation"] == "optimal_sigma"
+    r = eval_mod.main(["stage=upper", "checkpoint=pretrained:upper", "eval.num_goals=16", f"run_dir={tmp_path}"])
+    assert math.isfinite(r["position_error_m"]) and r["iteration"] == ckpt["iteration"]
