@@ -84,6 +84,11 @@ def test_view_finds_the_recording(tmp_path):
     )
     files = [Path(line) for line in out.stdout.split()]
     assert files and all(f.suffix == ".rrd" and f.stat().st_size > 0 for f in files)
+    # the viewer's own loader accepts the file, and the env-0 traces are in it
+    rerun_cli = str(Path(sys.executable).with_name("rerun"))
+    subprocess.run([rerun_cli, "rrd", "verify", str(files[0])], check=True, capture_output=True)
+    printed = subprocess.run([rerun_cli, "rrd", "print", str(files[0])], check=True, capture_output=True, text=True)
+    assert "torso/height_m" in printed.stdout
 
 
 def test_metrics_are_finite_and_complete(tmp_path):
