@@ -226,7 +226,7 @@ class G1Env(EnvBase):
             "episode_return": self.episode_return.clone(),
             "partial_episode": self.partial_episode.clone(),
             "episode_terms": {k: v.clone() for k, v in self.episode_terms.items()},
-            "model_params": {k: v.clone() for k, v in self.sim._model_views.items()},
+            "model_params": {k: v.clone() for k, v in self.sim.expanded_model_fields().items()},
             "finished": [dict(f) for f in self._finished],
             "counters": dict(self.counters),
             "task": self.task.state_dict(),

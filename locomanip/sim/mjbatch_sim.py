@@ -97,6 +97,10 @@ class MjBatchSim:
     def set_const(self, env_ids=None) -> None:
         self._batch.set_const(_as_ids(env_ids))
 
+    def expanded_model_fields(self) -> dict[str, torch.Tensor]:
+        """The per-env model fields expanded so far (what randomisation changed)."""
+        return dict(self._model_views)
+
     def step(self) -> torch.Tensor:
         self._batch.step(nstep=self.decimation)
         counts = self._warning[:, _UNSTABLE_WARNINGS, 1]
