@@ -42,13 +42,15 @@ def main(argv: list[str]) -> None:
     if not runs:
         raise SystemExit(__doc__)
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
-    for run, label in runs:
+    styles = ["-", "--", ":", "-."]  # identical curves stay visible on top of each other
+    for i, (run, label) in enumerate(runs):
         ablation = yaml.safe_load((run / "config.yaml").read_text())["ablation"]
         rows = read_metrics(run / "metrics.jsonl")
         steps = np.array([r["env_steps"] for r in rows]) / 1e6
         for ax, key in zip(axes, ("left_position_error_m", "left_orientation_error_rad")):
             y = np.array([r[key] for r in rows], dtype=float)
-            ax.plot(steps, smooth(y), label=label or LABELS.get(ablation, ablation))
+            ax.plot(steps, smooth(y), styles[i % len(styles)], lw=2.2 - 0.4 * (i % 4),
+                    label=label or LABELS.get(ablation, ablation))
     axes[0].set_ylabel("left hand position error [m]")
     axes[1].set_ylabel("left hand orientation error [rad]")
     for ax in axes:
