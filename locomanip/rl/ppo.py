@@ -1,8 +1,8 @@
 """PPO from TorchRL parts: a lean rollout loop over the already-batched env, TorchRL's GAE
 and ``ClipPPOLoss``, Adam with gradient-norm clipping, and the adaptive-KL learning rate.
 
-Why a lean loop and not ``SyncDataCollector``: the env is already batched, so a collector
-adds only per-step TensorDict bookkeeping; measured in docs/performance.md.
+Why a lean loop and not TorchRL's ``Collector``: the env is already batched, so a collector
+adds only per-step TensorDict bookkeeping (the lean loop measured 11% faster, docs/performance.md).
 """
 
 from __future__ import annotations
