@@ -128,9 +128,7 @@ def main(argv: list[str] | None = None) -> dict:
     run_dir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     result = evaluate_upper(cfg, ckpt, run_dir)
-    stage_final = ckpt.get("schedule_stage")
-    if stage_final is None and "env" in ckpt:
-        stage_final = ckpt["env"]["task"].get("schedule", {}).get("index")
+    stage_final = ckpt_io.schedule_stage(ckpt)
     result.update({"checkpoint": ckpt["path"], "ablation": ckpt.get("ablation"), "iteration": ckpt["iteration"],
                    "env_steps": ckpt["env_steps"], "schedule_stage_final": stage_final,
                    "eval_wall_s": time.perf_counter() - t0})  # fmt: skip

@@ -18,8 +18,7 @@ KEEP = ("format", "stage", "ablation", "iteration", "env_steps", "obs_dims", "ac
 
 def strip(ckpt: dict) -> dict:
     out = {k: ckpt.get(k) for k in KEEP}
-    if out["schedule_stage"] is None and "env" in ckpt:  # checkpoints from before the field
-        out["schedule_stage"] = ckpt["env"]["task"].get("schedule", {}).get("index")
+    out["schedule_stage"] = ckpt_io.schedule_stage(ckpt)
     out["ppo"] = {"actor": ckpt["ppo"]["actor"], "critic": ckpt["ppo"]["critic"]}
     out["source_checkpoint"] = ckpt["path"]
     return out

@@ -63,6 +63,15 @@ def load(ref: str) -> dict:
     return ckpt
 
 
+def schedule_stage(ckpt: dict) -> int | None:
+    """The plateau-schedule stage a checkpoint reached (None for stages without one); read
+    from the env state for checkpoints written before the top-level field existed."""
+    stage = ckpt.get("schedule_stage")
+    if stage is None and "env" in ckpt:
+        stage = ckpt["env"]["task"].get("schedule", {}).get("index")
+    return stage
+
+
 def check_compatible(ckpt: dict, *, stage: str, obs_dims: dict[str, int], act_dim: int) -> None:
     """Raise naming every difference between the checkpoint and the run that loads it."""
     problems = []

@@ -80,8 +80,8 @@ class PPO:
             normalize_advantage=True,
         )  # fmt: skip
         self.loss.set_keys(sample_log_prob="action_log_prob", value="state_value")
-        params = list(self.actor_net.parameters()) + list(self.critic_net.parameters())
-        self.optimizer = torch.optim.Adam(params, lr=cfg.learning_rate)
+        self.params = list(self.actor_net.parameters()) + list(self.critic_net.parameters())
+        self.optimizer = torch.optim.Adam(self.params, lr=cfg.learning_rate)
         self.learning_rate = cfg.learning_rate
         self.gen = torch.Generator().manual_seed(seed + 1)  # action noise and mini-batches
         self.td: TensorDict | None = None  # the env's current step output
@@ -171,10 +171,7 @@ class PPO:
                     loss = loss + out["loss_entropy"]
                 self.optimizer.zero_grad(set_to_none=True)
                 loss.backward()
-                torch.nn.utils.clip_grad_norm_(
-                    list(self.actor_net.parameters()) + list(self.critic_net.parameters()),
-                    cfg.max_grad_norm,
-                )
+                torch.nn.utils.clip_grad_norm_(self.params, cfg.max_grad_norm)
                 if cfg.lr_schedule == "adaptive":
                     with torch.no_grad():
                         loc, scale = self.actor_net(mb[POLICY_OBS_KEY])

@@ -115,7 +115,7 @@ class Trainer:
 
     def _restore(self, ckpt: dict) -> None:
         ckpt_io.check_compatible(
-            ckpt, stage=self.cfg.stage.name, obs_dims=self._dims_only(), act_dim=self.env.num_actions
+            ckpt, stage=self.cfg.stage.name, obs_dims=self.ppo.obs_dims, act_dim=self.env.num_actions
         )
         if ckpt["env"]["sim_state"].shape[0] != self.env.num_envs:
             raise ckpt_io.CheckpointError(
@@ -129,10 +129,6 @@ class Trainer:
         self.env_steps = ckpt["env_steps"]
         self.start_iteration = ckpt["iteration"] + 1
         self.wandb_id = ckpt.get("wandb_id")
-
-    def _dims_only(self) -> dict:
-        d = self.obs_dims()
-        return {"policy": d["policy"], "critic": d["critic"]}
 
     def save(self, iteration: int) -> None:
         state = self.checkpoint(iteration)
