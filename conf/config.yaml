@@ -24,11 +24,12 @@ hydra:
         item_sep: "+"
         exclude_keys: [resume, run_dir, logger.wandb.mode, logger.progress]
   run:
-    # runs/<stage>/<time>_<overrides>; resume=<run> continues in that run's own folder
-    dir: ${run_dir_for:${resume},runs/${stage.name}/${now:%Y-%m-%d_%H-%M-%S}_${hydra:job.override_dirname}}
+    # runs/<stage>/<time>_<overrides>; resume=<run> continues in that run's own folder and
+    # run_dir=<path> is used as given; long override lists are shortened (short_name)
+    dir: ${run_dir_for:${resume},${run_dir},runs/${stage.name}/${now:%Y-%m-%d_%H-%M-%S}_${short_name:${hydra:job.override_dirname}}}
   sweep:
     dir: runs/${stage.name}/multirun_${now:%Y-%m-%d_%H-%M-%S}
-    subdir: ${hydra:job.override_dirname}
+    subdir: ${short_name:${hydra:job.override_dirname}}
   job_logging:
     version: 1
   output_subdir: .hydra

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import torch
 from omegaconf import OmegaConf
+from tensordict import TensorDict
 
 from locomanip.config import compose, to_typed
 from locomanip.config.schema import STAGE_SCHEMAS, Config, PPOConfig
@@ -58,23 +59,53 @@ def load_policy(ckpt: dict, cfg: Config, env) -> tuple[ActorNet, list[str]]:
     return net, keys
 
 
-@torch.no_grad()
-def evaluate_upper(cfg: Config, ckpt: dict, run_dir: Path) -> dict:
-    from locomanip.log.rerun_log import RerunTrace
-
+def _upper_eval_env(cfg: Config):
+    """The eval env (one pinned held-out goal per env) and its step counts."""
     ev = cfg.eval
     cfg = copy.deepcopy(cfg)
     cfg.env.num_envs = ev.num_goals
     cfg.env.nan_actions = "reset"
     cfg.stage.randomization.enabled = ev.randomization
+    cfg.stage.workspace.collision_free = True  # the held-out set is collision-free for every run
     step_dt = cfg.env.decimation * g1.PHYSICS_DT_S
     settle_steps, measure_steps = round(ev.settle_s / step_dt), max(1, round(ev.measure_s / step_dt))
     cfg.stage.episode_length_s = (settle_steps + measure_steps + 1) * step_dt  # no time-out inside
     cfg.stage.goal_period_s = cfg.stage.episode_length_s * 10  # goals are pinned anyway
     env = make_env_from_config(cfg, seed=ev.seed)
-    policy, keys = load_policy(ckpt, cfg, env)
     goals = env.task.sampler.sample(ev.num_goals, torch.Generator().manual_seed(ev.seed))
     env.task.set_fixed_goals(goals)
+    return cfg, env, goals, settle_steps, measure_steps, step_dt
+
+
+@torch.no_grad()
+def oracle_upper(cfg: Config) -> dict:
+    """The floor of the task on the same goals: the PD targets set straight to the goal's own
+    joints q* (no policy, no randomisation unless eval.randomization), measured exactly as a
+    policy is. What is left is the PD law's steady-state error under gravity."""
+    cfg, env, goals, settle_steps, measure_steps, _ = _upper_eval_env(cfg)
+    env.reset()
+    default = torch.as_tensor(env.info.default_joint_pos, dtype=torch.float32)
+    action = (goals.joint_pos - default) / env.task.action_scale
+    td = TensorDict({"action": action}, batch_size=[env.num_envs])
+    pos_sum, ori_sum = torch.zeros(goals.joint_pos.shape[0], 2), torch.zeros(goals.joint_pos.shape[0], 2)
+    for step in range(settle_steps + measure_steps):
+        env.step(td)
+        if step >= settle_steps:
+            pos_err, ori_err = env.task.tracking_errors()
+            pos_sum += pos_err
+            ori_sum += ori_err
+    env.close()
+    return {"oracle_position_error_m": float((pos_sum / measure_steps).mean()),
+            "oracle_orientation_error_rad": float((ori_sum / measure_steps).mean())}  # fmt: skip
+
+
+@torch.no_grad()
+def evaluate_upper(cfg: Config, ckpt: dict, run_dir: Path) -> dict:
+    from locomanip.log.rerun_log import RerunTrace
+
+    ev = cfg.eval
+    cfg, env, goals, settle_steps, measure_steps, step_dt = _upper_eval_env(cfg)
+    policy, keys = load_policy(ckpt, cfg, env)
     td = env.reset()
     trace = RerunTrace(run_dir / "eval.rrd", recording=f"eval-{cfg.stage.name}")
     pos_sum, ori_sum = torch.zeros(ev.num_goals, 2), torch.zeros(ev.num_goals, 2)
@@ -128,9 +159,9 @@ def main(argv: list[str] | None = None) -> dict:
     run_dir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     result = evaluate_upper(cfg, ckpt, run_dir)
-    stage_final = ckpt_io.schedule_stage(ckpt)
+    result.update(oracle_upper(cfg))
     result.update({"checkpoint": ckpt["path"], "ablation": ckpt.get("ablation"), "iteration": ckpt["iteration"],
-                   "env_steps": ckpt["env_steps"], "schedule_stage_final": stage_final,
+                   "trained_env_steps": ckpt["env_steps"], "schedule_phase": ckpt_io.schedule_phase(ckpt),
                    "eval_wall_s": time.perf_counter() - t0})  # fmt: skip
     (run_dir / "eval.json").write_text(json.dumps(result, indent=2))
     print(

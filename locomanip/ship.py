@@ -13,12 +13,12 @@ import sys
 from locomanip.rl import checkpoint as ckpt_io
 
 KEEP = ("format", "stage", "ablation", "iteration", "env_steps", "obs_dims", "act_dim", "config_yaml", "run_dir",
-        "schedule_stage")
+        "schedule_phase")
 
 
 def strip(ckpt: dict) -> dict:
     out = {k: ckpt.get(k) for k in KEEP}
-    out["schedule_stage"] = ckpt_io.schedule_stage(ckpt)
+    out["schedule_phase"] = ckpt_io.schedule_phase(ckpt)
     out["ppo"] = {"actor": ckpt["ppo"]["actor"], "critic": ckpt["ppo"]["critic"]}
     out["source_checkpoint"] = ckpt["path"]
     return out

@@ -6,6 +6,7 @@ folder under ``runs/<stage>/`` and the last printed line is ``run dir: <path>``.
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 
 import hydra
@@ -16,17 +17,37 @@ from locomanip.config import CONF_DIR, to_typed
 from locomanip.rl.trainer import train
 
 
-def _run_dir_for(resume, default: str) -> str:
-    """A resumed run continues in its own folder; anything else gets Hydra's new one."""
-    if resume in (None, "", "None", "null"):
-        return default
+def _unset(v) -> bool:
+    return v in (None, "", "None", "null")
+
+
+def _run_dir_for(resume, run_dir, default: str) -> str:
+    """A resumed run continues in its own folder, ``run_dir=`` is used as given, anything
+    else gets Hydra's new one (so Hydra writes no stray folder of its own)."""
+    if _unset(resume):
+        return default if _unset(run_dir) else str(run_dir)
     p = Path(str(resume))
     if p.is_file():  # runs/<stage>/<run>/checkpoints/last.pt
         return str(p.resolve().parent.parent)
     return str(p)
 
 
+MAX_NAME_CHARS = 80  # of the override part of a run folder's name (filesystems allow 255)
+
+
+def short_name(overrides: str) -> str:
+    """The override list as a folder name, cut to MAX_NAME_CHARS with an 8-hex digest of the
+    whole list appended, so two long sweeps never share a folder; the full list is in
+    config.yaml and .hydra/overrides.yaml."""
+    overrides = str(overrides).replace("/", "_")
+    if len(overrides) <= MAX_NAME_CHARS:
+        return overrides
+    digest = hashlib.sha1(overrides.encode()).hexdigest()[:8]
+    return f"{overrides[: MAX_NAME_CHARS - 9]}~{digest}"
+
+
 OmegaConf.register_new_resolver("run_dir_for", _run_dir_for, replace=True)
+OmegaConf.register_new_resolver("short_name", short_name, replace=True)
 
 
 @hydra.main(config_path=str(CONF_DIR), config_name="config", version_base="1.3")

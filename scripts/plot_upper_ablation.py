@@ -1,7 +1,7 @@
 """Figure in the style of the paper's upper-body ablation figure: left-hand position and
 orientation errors during training for the four groups, from the runs' metrics.jsonl.
 
-    python scripts/plot_upper_ablation.py out=docs/figures/upper_ablation.png <run dir>[::label] ...
+    python scripts/plot_upper_ablation.py out=docs/figures/upper_ablation.png [max_steps=N] <run dir>[::label] ...
 
 Each run folder's ablation name (from its config.yaml) labels its curves unless ``::label``
 gives another.
@@ -21,7 +21,7 @@ import yaml
 
 from locomanip.log.metrics import read_metrics
 
-LABELS = {"optimal_sigma": "optimal σ", "poor_sigma": "poor σ", "wo_pose": "w/o pose", "wo_joint": "w/o joint"}
+LABELS = {"none": "optimal σ", "optimal_sigma": "optimal σ", "poor_sigma": "poor σ", "wo_pose": "w/o pose", "wo_joint": "w/o joint"}
 
 
 def smooth(y: np.ndarray, k: int = 5) -> np.ndarray:
@@ -33,9 +33,12 @@ def smooth(y: np.ndarray, k: int = 5) -> np.ndarray:
 def main(argv: list[str]) -> None:
     out = Path("docs/figures/upper_ablation.png")
     runs = []
+    max_steps = None  # cut every curve at this many env steps (a common budget)
     for a in argv:
         if a.startswith("out="):
             out = Path(a[4:])
+        elif a.startswith("max_steps="):
+            max_steps = int(float(a[10:]))
         else:
             path, _, label = a.partition("::")
             runs.append((Path(path), label or None))
@@ -46,6 +49,8 @@ def main(argv: list[str]) -> None:
     for i, (run, label) in enumerate(runs):
         ablation = yaml.safe_load((run / "config.yaml").read_text())["ablation"]
         rows = read_metrics(run / "metrics.jsonl")
+        if max_steps is not None:
+            rows = [r for r in rows if r["env_steps"] <= max_steps]
         steps = np.array([r["env_steps"] for r in rows]) / 1e6
         for ax, key in zip(axes, ("left_position_error_m", "left_orientation_error_rad")):
             y = np.array([r[key] for r in rows], dtype=float)

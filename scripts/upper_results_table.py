@@ -24,15 +24,21 @@ SCHEDULE = {  # Table IV: alpha_joint; alpha_pose I/II/III; sigma I/II/III
 }
 
 
+PHASE = ("I", "II", "III")
+
+
 def main(paths: list[str]) -> None:
-    print("| group | Table IV: alpha_joint; alpha_pose I/II/III; sigma I/II/III | stage reached | position error [m] ours | paper | orientation error [rad] ours | paper |")
-    print("|---|---|---|---|---|---|---|")
+    print("| group | Table IV: alpha_joint; alpha_pose I/II/III; sigma I/II/III | env steps | phase reached | position error [m] ours | paper | orientation error [rad] ours | paper |")
+    print("|---|---|---:|---|---:|---:|---:|---:|")
     for p in paths:
         r = json.loads(open(p).read())
-        g = r["ablation"]
+        g = r["ablation"] if r["ablation"] != "none" else "optimal_sigma"  # the stage default
         pp, po = PAPER[g]
+        phase = r.get("schedule_phase", r.get("schedule_stage_final"))
+        reached = PHASE[phase] if phase is not None else "?"
+        steps = r.get("trained_env_steps", r.get("env_steps"))
         print(
-            f"| {g} | {SCHEDULE[g]} | {'I II III'.split()[r['schedule_stage_final']] if r.get('schedule_stage_final') is not None else '?'} (of III) | {r['position_error_m']:.3f} | {pp:.2f} "
+            f"| {g} | {SCHEDULE[g]} | {steps:,} | {reached} (of III) | {r['position_error_m']:.3f} | {pp:.2f} "
             f"| {r['orientation_error_rad']:.3f} | {po:.2f} |"
         )
 

@@ -58,6 +58,8 @@ class WorkspaceConfig:
     # pi (Sec. IV-A) admits every orientation.
     aperture_rad: float = 3.141592653589793
     max_elbow_angle_rad: float = 1.5707963267948966  # elbow-link vs hand direction filter
+    # our addition to Alg. 1: reject goals whose q* is in self-collision (MuJoCo contact check)
+    collision_free: bool = True
     max_tries: int = 200
 
 
@@ -75,14 +77,32 @@ class RandomizationConfig:
     hand_force_duration_s: float = 0.5
 
 
+RAMP_MODES = ("linear", "step", "off")
+
+
 @dataclass
 class WeightRamp:
-    """A reward weight that grows from ``start`` to ``end`` (Table II's arrows), linearly over
-    ``iterations`` PPO iterations."""
+    """A reward weight that grows from ``start`` to ``end`` (Table II's arrows).
+
+    ``mode``: ``linear`` over ``iterations`` PPO iterations (our first reading of the arrows);
+    ``step``: ``start`` until iteration ``iterations``, then ``end`` at once (IsaacLab's reach
+    task switches such weights once at a step count); ``off``: ``start`` throughout."""
 
     start: float = 0.0
     end: float = 0.0
     iterations: int = 1000
+    mode: str = "linear"
+
+    def __post_init__(self) -> None:
+        _check_choice("stage.<ramp>.mode", self.mode, RAMP_MODES)
+
+    def at(self, iteration: int) -> float:
+        if self.mode == "off":
+            return self.start
+        if self.mode == "step":
+            return self.end if iteration >= self.iterations else self.start
+        frac = min(1.0, iteration / max(1, self.iterations))
+        return self.start + (self.end - self.start) * frac
 
 
 @dataclass
@@ -139,7 +159,13 @@ class PPOConfig:
     critic_hidden: list[int] = field(default_factory=lambda: [512, 256, 128])
     activation: str = "elu"
     normalize_obs: bool = True
+    obs_norm_warm_start: str = "rollout"  # "rollout" | "reset" | "none" (see PPO.warm_start_normalizers)
     torch_threads: int = 0  # 0: leave torch's default
+
+
+    def __post_init__(self) -> None:
+        _check_choice("algo.lr_schedule", self.lr_schedule, ("adaptive", "fixed"))
+        _check_choice("algo.obs_norm_warm_start", self.obs_norm_warm_start, ("rollout", "reset", "none"))
 
 
 @dataclass

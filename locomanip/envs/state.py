@@ -81,13 +81,21 @@ class RobotState:
     def hand_quat_w(self) -> torch.Tensor:  # [N, 2, 4]
         return torch.stack((self.sensor("left_hand_quat_w"), self.sensor("right_hand_quat_w")), 1)
 
-    def foot_force_w(self) -> torch.Tensor:  # [N, 2, 3] net external (contact) force
-        cfrc = self.sim.field("cfrc_ext")
-        return cfrc[:, list(self.info.foot_bodies), 3:6].float()
+    def foot_force_w(self) -> torch.Tensor:  # [N, 2, 3] contact force (applied wrenches removed)
+        feet = list(self.info.foot_bodies)
+        return (self.sim.field("cfrc_ext")[:, feet, 3:6] - self.sim.field("xfrc_applied")[:, feet, 0:3]).float()
 
     def contact_force_norm(self, body_ids: list[int] | None = None) -> torch.Tensor:
-        """[N, nbody] norm of the net external (contact) force on each body [N]; mjbatch
-        exposes no ncon, and cfrc_ext is already computed for the accelerometer."""
+        """[N, nbody] norm of the contact force on each body [N].
+
+        MuJoCo's ``cfrc_ext`` is the net external force on a body: contacts plus
+        ``xfrc_applied`` (the randomisation pushes, a wrench on the torso). The force part of
+        an applied wrench is the same vector in any frame, so subtracting ``xfrc_applied``
+        leaves only what contacts (and equality constraints) exert: a push on a free hand is
+        not a collision. mjbatch exposes no ncon; cfrc_ext is computed for the accelerometer.
+        """
         cfrc = self.sim.field("cfrc_ext")
-        f = cfrc[:, 1:, 3:6] if body_ids is None else cfrc[:, body_ids, 3:6]
+        xfrc = self.sim.field("xfrc_applied")
+        rows = slice(1, None) if body_ids is None else body_ids
+        f = cfrc[:, rows, 3:6] - xfrc[:, rows, 0:3]
         return f.norm(dim=-1).float()

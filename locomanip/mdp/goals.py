@@ -7,7 +7,12 @@ pytorch-kinematics.
    the orientation cone (aperture delta around the torso's forward axis) and whose elbow-link
    direction makes an angle < 90 deg with the palm direction; redraw the rest (vectorised,
    bounded retries);
-4. mirror the left joints onto the right arm and run its FK.
+4. mirror the left joints onto the right arm and run its FK;
+5. (our addition, ``workspace.collision_free``, on by default) reject goals whose two-arm
+   configuration q* is in self-collision: MuJoCo's own collision detection on the
+   fixed-torso model at q*. Without it 25.6 % of Alg. 1's goals collide (torso against
+   shoulder-yaw, elbow against elbow, hand against hand); approaching them is penalised by
+   the collision term, and even driving the joints straight to q* leaves 0.095 m there.
 
 Directions: the palm direction e_L is the palm site's x-axis (the hand points along it); the
 elbow-link direction e_elbow is the forearm, from the elbow joint to the wrist-roll joint.
@@ -17,6 +22,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import mujoco
+import numpy as np
 import pytorch_kinematics as pk
 import pytorch_kinematics.mjcf as pk_mjcf
 import torch
@@ -63,6 +70,8 @@ class GoalSampler:
         self.mirror = torch.as_tensor(g1.ARM_MIRROR_SIGN, dtype=torch.float64)
         self.box_lo = torch.tensor([workspace.x[0], workspace.y[0], workspace.z[0]], dtype=torch.float64)
         self.box_hi = torch.tensor([workspace.x[1], workspace.y[1], workspace.z[1]], dtype=torch.float64)
+        self._cmodel, self._cinfo = build_model("fixed_torso")
+        self._cdata = mujoco.MjData(self._cmodel)
         names = self.chains[0].get_frame_names()
         self._elbow, self._wrist = g1.ELBOW_BODIES[0], "left_wrist_roll_link"
         assert self._elbow in names and self._wrist in names, names
@@ -84,6 +93,19 @@ class GoalSampler:
         elbow_ok = cos.clamp(-1, 1).acos() < self.ws.max_elbow_angle_rad
         return in_box & in_cone & elbow_ok
 
+    def in_collision(self, q_arms: torch.Tensor) -> torch.Tensor:
+        """bool [B]: the fixed-torso G1 at these 14 arm joints (UPPER order) has at least one
+        contact. The model has no floor and no contact at the default pose, so any contact is
+        a self-collision; every collision geom has margin 0, so a contact means penetration."""
+        m, d, adr = self._cmodel, self._cdata, self._cinfo.qpos_adr
+        out = np.zeros(q_arms.shape[0], dtype=bool)
+        for i, q in enumerate(q_arms.detach().cpu().numpy()):
+            d.qpos[adr] = q
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_collision(m, d)
+            out[i] = d.ncon > 0
+        return torch.from_numpy(out)
+
     def sample(self, n: int, generator: torch.Generator) -> HandGoals:
         q_left = torch.empty(n, 7, dtype=torch.float64)
         todo = torch.arange(n)
@@ -91,6 +113,9 @@ class GoalSampler:
             u = torch.rand(todo.numel(), 7, generator=generator, dtype=torch.float64)
             q = self.left_lo + u * (self.left_hi - self.left_lo)
             ok = self.accept(self.fk(0, q))
+            if self.ws.collision_free and ok.any():
+                rows = ok.nonzero().flatten()
+                ok[rows[self.in_collision(torch.cat([q[rows], q[rows] * self.mirror], dim=1))]] = False
             q_left[todo[ok]] = q[ok]
             todo = todo[~ok]
             if todo.numel() == 0:
@@ -99,7 +124,8 @@ class GoalSampler:
             raise GoalSamplingError(
                 f"goal sampler: {todo.numel()} of {n} samples still rejected after "
                 f"stage.workspace.max_tries={self.ws.max_tries}; widen stage.workspace "
-                f"(x={self.ws.x}, y={self.ws.y}, z={self.ws.z}, aperture_rad={self.ws.aperture_rad})"
+                f"(x={self.ws.x}, y={self.ws.y}, z={self.ws.z}, aperture_rad={self.ws.aperture_rad}, "
+                f"collision_free={self.ws.collision_free})"
             )
         q_right = q_left * self.mirror
         palms = [self.fk(0, q_left)[g1.HAND_SITES[0]], self.fk(1, q_right)[g1.HAND_SITES[1]]]

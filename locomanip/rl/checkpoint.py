@@ -63,13 +63,14 @@ def load(ref: str) -> dict:
     return ckpt
 
 
-def schedule_stage(ckpt: dict) -> int | None:
-    """The plateau-schedule stage a checkpoint reached (None for stages without one); read
-    from the env state for checkpoints written before the top-level field existed."""
-    stage = ckpt.get("schedule_stage")
-    if stage is None and "env" in ckpt:
-        stage = ckpt["env"]["task"].get("schedule", {}).get("index")
-    return stage
+def schedule_phase(ckpt: dict) -> int | None:
+    """The 0-based plateau-schedule phase a checkpoint reached (None for stages without a
+    schedule); read from the env state, or the older ``schedule_stage`` name, for checkpoints
+    written before the top-level field existed."""
+    phase = ckpt.get("schedule_phase", ckpt.get("schedule_stage"))
+    if phase is None and "env" in ckpt:
+        phase = ckpt["env"]["task"].get("schedule", {}).get("index")
+    return phase
 
 
 def check_compatible(ckpt: dict, *, stage: str, obs_dims: dict[str, int], act_dim: int) -> None:

@@ -17,9 +17,16 @@ CRITIC_OBS_KEY = "critic_obs"
 
 class RunningNorm(nn.Module):
     """Per-feature running mean/variance (Chan et al. parallel update); statistics are
-    buffers, so they live in the state dict, the checkpoint and the exported policy."""
+    buffers, so they live in the state dict, the checkpoint and the exported policy.
 
-    def __init__(self, dim: int, clip: float = 10.0, eps: float = 1e-8) -> None:
+    Inputs are divided by ``std + eps`` with ``eps = 1e-2`` (rsl_rl's EmpiricalNormalization),
+    not by ``sqrt(var + 1e-8)``: many inputs are constant over the first observations
+    (velocities, the last action and zero-default joints at reset), and with a 1e-4 scale
+    the first move of such an input is multiplied by 1e4 and clips at +-10. That put 60 % of
+    the upper stage's inputs at the clip in iteration 0 (KL 0.076, the KL rule then dropped
+    the learning rate to its floor at once)."""
+
+    def __init__(self, dim: int, clip: float = 10.0, eps: float = 1e-2) -> None:
         super().__init__()
         self.register_buffer("mean", torch.zeros(dim))
         self.register_buffer("var", torch.ones(dim))
@@ -41,7 +48,7 @@ class RunningNorm(nn.Module):
         self.count.copy_(total)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return ((x - self.mean) / torch.sqrt(self.var + self.eps)).clamp(-self.clip, self.clip)
+        return ((x - self.mean) / (torch.sqrt(self.var) + self.eps)).clamp(-self.clip, self.clip)
 
 
 def mlp(in_dim: int, hidden: list[int], out_dim: int, activation: str) -> nn.Sequential:

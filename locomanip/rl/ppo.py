@@ -88,11 +88,25 @@ class PPO:
 
     @torch.no_grad()
     def warm_start_normalizers(self, td: TensorDict) -> None:
-        """Seed the observation statistics with the first observations, so the first update
-        does not see raw-scale inputs (which moved the policy by KL ~0.3 in one step)."""
-        if self.cfg.normalize_obs:
-            self.actor_net.norm.update(concat_obs(td, self.policy_keys))
-            self.critic_net.norm.update(concat_obs(td, self.critic_keys))
+        """Seed the observation statistics before the first update (``algo.obs_norm_warm_start``).
+
+        ``rollout`` (default): one rollout of the initial policy (raw-scale inputs, unit
+        statistics), whose observations seed the statistics; it is not trained on, and the
+        env carries on from where it ended. ``reset``: the reset observations only; inputs
+        that are constant there (velocities, last action, zero-default joints) then have a
+        zero variance, and their first real values sit at the clip (48 % of the upper
+        stage's first-rollout inputs, KL 0.9 in the first update at init_std 0.5).
+        ``none``: unit statistics until the first update absorbs the first rollout."""
+        if not self.cfg.normalize_obs or self.cfg.obs_norm_warm_start == "none":
+            return
+        self.actor_net.norm.update(concat_obs(td, self.policy_keys))
+        self.critic_net.norm.update(concat_obs(td, self.critic_keys))
+        if self.cfg.obs_norm_warm_start == "rollout":
+            self.td = td
+            rollout, _ = self.collect()
+            flat = rollout.reshape(-1)
+            self.actor_net.norm.update(flat[POLICY_OBS_KEY])
+            self.critic_net.norm.update(flat[CRITIC_OBS_KEY])
 
     # --- rollout ------------------------------------------------------------------------
     @torch.no_grad()

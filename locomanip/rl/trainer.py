@@ -83,6 +83,8 @@ class Trainer:
         else:
             self.ppo.td = self.env.reset()
             self.ppo.warm_start_normalizers(self.ppo.td)
+            if cfg.algo.normalize_obs and cfg.algo.obs_norm_warm_start == "rollout":
+                self.env_steps += self.env.num_envs * cfg.algo.steps_per_env  # simulated, not trained on
             self.env.stagger_episodes()
 
     # --- checkpoints --------------------------------------------------------------------
@@ -106,10 +108,10 @@ class Trainer:
             "window": {k: list(v) for k, v in self.window.items()},
             "rng": _rng_state(),
             "wandb_id": self.wandb_id,
-            "schedule_stage": self._schedule_stage(),
+            "schedule_phase": self._schedule_phase(),
         }
 
-    def _schedule_stage(self) -> int | None:
+    def _schedule_phase(self) -> int | None:
         schedule = getattr(self.env.task, "schedule", None)
         return None if schedule is None else schedule.index
 

@@ -69,7 +69,7 @@ class UpperTask(Task):
         self.goal_quat = torch.zeros(n, 2, 4)
         self.goal_quat[..., 0] = 1.0
         self.goal_timer_s = torch.zeros(n)
-        self.episode_stage = torch.zeros(n, dtype=torch.long)
+        self.episode_phase = torch.zeros(n, dtype=torch.long)
         self.period_steps = max(1, int(round(self.cfg.goal_period_s / env.step_dt_s)))
         self._err_sum = torch.zeros(2, 2)  # [pos/ori, hand]
         self._err_count = 0
@@ -106,7 +106,7 @@ class UpperTask(Task):
             qpos = env.sim.field("qpos")
             adr = torch.as_tensor(env.info.qpos_adr)
             qpos[env_ids[:, None], adr] = self.default_pos.double() * scale
-        self.episode_stage[env_ids] = self.schedule.index
+        self.episode_phase[env_ids] = self.schedule.index
         self._resample(env_ids)
 
     def pre_physics(self) -> None:
@@ -135,12 +135,10 @@ class UpperTask(Task):
 
     def on_iteration(self, iteration: int) -> None:
         for name in ("action_rate", "joint_vel"):
-            ramp = getattr(self.cfg, name)
-            frac = min(1.0, iteration / max(1, ramp.iterations))
-            self.reward_terms[name].weight = ramp.start + (ramp.end - ramp.start) * frac
+            self.reward_terms[name].weight = getattr(self.cfg, name).at(iteration)
 
     def on_episodes_end(self, env_ids: torch.Tensor, episode_reward: torch.Tensor) -> None:
-        if self.schedule.add(episode_reward.tolist(), self.episode_stage[env_ids].tolist()):
+        if self.schedule.add(episode_reward.tolist(), self.episode_phase[env_ids].tolist()):
             self._apply_schedule()
 
     def _apply_schedule(self) -> None:
@@ -155,27 +153,43 @@ class UpperTask(Task):
 
     def observation_dims(self) -> dict[str, int]:
         k = ORIENTATION_ENCODINGS[self.cfg.orientation_encoding]
-        return {"joint_pos_rel": 14, "joint_vel": 14, "last_action": 14, "hand_goal_torso": 2 * (3 + k)}
+        return {
+            "joint_pos_rel": 14, "joint_vel": 14, "last_action": 14, "hand_goal_torso": 2 * (3 + k),
+            # privileged (critic) inputs; also usable by the policy where a config says so
+            "goal_joint_error": 14,  # q* - q [rad]: what the joint-space term rewards
+            "hand_pose_error": 8,  # goal - hand position [m, torso frame] x2, orientation error [rad] x2
+            "hand_pose_torso": 2 * (3 + k),  # the hands' own pose, torso frame
+        }  # fmt: skip
 
     def observations(self) -> dict[str, torch.Tensor]:
         s = self.env.state
+        hand_pos, hand_quat = s.hand_pos_torso(), s.hand_quat_torso()
+        ori_err = quat_error_angle(hand_quat, self.goal_quat)
         return {
             "joint_pos_rel": s.joint_pos - self.default_pos,
             "joint_vel": s.joint_vel,
             "last_action": self.env.action.clone(),
             "hand_goal_torso": torch.cat((self.goal_pos.flatten(1), self._encode(self.goal_quat)), dim=-1),
+            "goal_joint_error": self.goal_joint_pos - s.joint_pos,
+            "hand_pose_error": torch.cat(((self.goal_pos - hand_pos).flatten(1), ori_err), dim=-1),
+            "hand_pose_torso": torch.cat((hand_pos.flatten(1), self._encode(hand_quat)), dim=-1),
         }
 
     # --- logging ------------------------------------------------------------------------
     def metrics(self) -> dict[str, float]:
+        mean_new, mean_old = self.schedule.means()
         out = {
-            "schedule_stage": self.schedule.index,
+            "schedule_phase": self.schedule.index,
             "sigma": self.schedule.current.sigma,
             "alpha_pose": self.schedule.current.alpha_pose,
             "alpha_joint": self.schedule.current.alpha_joint,
             "weight/action_rate": self.reward_terms["action_rate"].weight,
             "weight/joint_vel": self.reward_terms["joint_vel"].weight,
-            "schedule_window_spread": self.schedule.spread() if self.schedule.window else None,
+            # the plateau rule's inputs: mean return of the newest 100 episodes of this phase,
+            # of the 100 before, and |difference| (advance when < plateau_threshold)
+            "plateau_mean_new": mean_new,
+            "plateau_mean_old": mean_old,
+            "plateau_criterion": self.schedule.criterion(),
         }
         if self._err_count:
             e = self._err_sum / self._err_count
@@ -217,7 +231,7 @@ class UpperTask(Task):
             "schedule": self.schedule.state_dict(),
             "goal_joint_pos": self.goal_joint_pos.clone(), "goal_pos": self.goal_pos.clone(),
             "goal_quat": self.goal_quat.clone(), "goal_timer_s": self.goal_timer_s.clone(),
-            "episode_stage": self.episode_stage.clone(),
+            "episode_phase": self.episode_phase.clone(),
             "weights": {k: t.weight for k, t in self.reward_terms.items()},
             "err": (self._err_sum.clone(), self._err_count),
             "pushes": None if self.pushes is None else (
@@ -231,7 +245,7 @@ class UpperTask(Task):
         self.goal_pos.copy_(state["goal_pos"])
         self.goal_quat.copy_(state["goal_quat"])
         self.goal_timer_s.copy_(state["goal_timer_s"])
-        self.episode_stage.copy_(state["episode_stage"])
+        self.episode_phase.copy_(state["episode_phase"] if "episode_phase" in state else state["episode_stage"])
         for k, w in state["weights"].items():
             self.reward_terms[k].weight = w
         self._err_sum.copy_(state["err"][0])

@@ -31,6 +31,20 @@ def test_eval_writes_errors_and_trace(upper_run, tmp_path, capsys):
         assert math.isfinite(saved[key]) and saved[key] >= 0
         assert saved[key] == pytest.approx((saved["left"][key] + saved["right"][key]) / 2, rel=1e-5)
     assert saved["num_goals"] == 8 and (out_dir / "eval.rrd").stat().st_size > 0
+    ckpt = ckpt_io.load(str(upper_run))
+    assert saved["trained_env_steps"] == ckpt["env_steps"] > 0
+    assert saved["schedule_phase"] == ckpt_io.schedule_phase(ckpt) in (0, 1, 2)
+    assert 0 <= saved["oracle_position_error_m"] and 0 <= saved["oracle_orientation_error_rad"]
+
+
+def test_oracle_floor_drives_the_joints_to_the_goal(tmp_path):
+    """Driving the PD targets to q* reaches the collision-free goals to ~1.6 cm (issue 7):
+    the floor any policy is measured against."""
+    from locomanip.config import compose, to_typed
+
+    cfg = to_typed(compose(["stage=upper", "eval.num_goals=32", "eval.settle_s=2.0", "eval.measure_s=0.2"]))
+    floor = eval_mod.oracle_upper(cfg)
+    assert floor["oracle_position_error_m"] < 0.03 and floor["oracle_orientation_error_rad"] < 0.1
 
 
 def test_eval_goal_set_is_fixed(upper_run, tmp_path):

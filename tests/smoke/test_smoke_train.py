@@ -82,3 +82,31 @@ def test_upper_resume_equals_uninterrupted(tmp_path):
     part = train(smoke_cfg(tmp_path / "part", "iterations=2", stage="upper"))
     resumed = train(smoke_cfg(tmp_path / "part", "iterations=4", f"resume={part}", stage="upper"))
     assert metrics_without_timing(resumed) == metrics_without_timing(full)
+
+
+def test_long_override_lists_get_short_unique_folder_names(tmp_path):
+    """A long override list used to raise OSError: File name too long (255 bytes)."""
+    many = [f"algo.gamma=0.99{'0' * 40}{i}" for i in range(1)] + [
+        "algo.lam=0.950000000000000000000000000000000000000000000",
+        "algo.clip_eps=0.2000000000000000000000000000000000000000000000",
+        "algo.value_coef=1.00000000000000000000000000000000000000000000000",
+        "algo.max_grad_norm=1.00000000000000000000000000000000000000000000000",
+        "algo.entropy_coef=0.00500000000000000000000000000000000000000000000",
+    ]
+    assert len("+".join(many)) > 255
+    lines = _cli("stage=whole_body", "smoke=true", "iterations=1", *many, cwd=tmp_path)
+    run = Path(lines[-1].removeprefix("run dir: "))
+    assert run.is_dir() and len(run.name) <= 100 and "~" in run.name
+    _check_run_folder(run, 1)
+    # run_dir= is used as given, and Hydra leaves no folder of its own beside it
+    lines = _cli("stage=whole_body", "smoke=true", "iterations=1", "run_dir=mine", *many, cwd=tmp_path)
+    assert lines[-1] == "run dir: mine"
+    assert sorted(p.name for p in (tmp_path / "runs" / "whole_body").iterdir()) == [run.name]
+
+
+def test_short_name_is_stable_and_distinguishes_lists():
+    from locomanip.train import MAX_NAME_CHARS, short_name
+
+    assert short_name("seed-1+stage-upper") == "seed-1+stage-upper"
+    a, b = short_name("x" * 300 + "a"), short_name("x" * 300 + "b")
+    assert len(a) == MAX_NAME_CHARS and a != b and a == short_name("x" * 300 + "a")

@@ -121,21 +121,55 @@ def test_joint_reward_follows_the_paper_formula():
     torch.testing.assert_close(heuristic_joint(env.task), torch.full((4,), expected), rtol=1e-5, atol=1e-6)
 
 
-def test_schedule_advances_exactly_when_the_window_is_flat():
-    stages = [ScheduleStage(1, 0, 2), ScheduleStage(1, -0.2, 1), ScheduleStage(1, -2, 0.8)]
-    s = PlateauSchedule(stages, window=5, threshold=1.5)
-    assert not s.add([0.0, 10.0, 10.5, 10.0], [0] * 4)  # window not full
-    assert not s.add([10.2], [0])  # full, but spread 10.5 - 0 >= 1.5
-    assert s.index == 0
-    assert s.add([10.1], [0])  # window [10, 10.5, 10, 10.2, 10.1]: spread 0.5 < 1.5
-    assert s.index == 1 and len(s.window) == 0 and s.current.sigma == 1
-    # episodes that started in the old stage do not count for the new one
-    assert not s.add([5.0] * 10, [0] * 10) and len(s.window) == 0
-    assert not s.add([5.0, 6.4, 5.0, 5.0], [1] * 4)
-    assert not s.add([6.6], [1])  # spread exactly 1.6 >= 1.5
-    assert s.add([5.1, 5.2, 5.3, 5.4, 5.5], [1] * 5)  # spread 0.4
+STAGES = [ScheduleStage(1, 0, 2), ScheduleStage(1, -0.2, 1), ScheduleStage(1, -2, 0.8)]
+
+
+def test_schedule_advances_when_the_mean_return_stops_moving():
+    s = PlateauSchedule(STAGES, window=5, threshold=1.5)
+    assert not s.add([0.0, 10.0, 10.5, 10.0, 10.2], [0] * 5)  # one window: no criterion yet
+    assert s.criterion() is None and s.index == 0
+    assert not s.add([10.1, 10.0, 10.3, 10.2], [0] * 4)  # 9 of the 10 episodes needed
+    # newest 5 [10.1, 10, 10.3, 10.2, 10.2] mean 10.16; before [0, 10, 10.5, 10, 10.2] mean 8.14
+    assert not s.add([10.2], [0])
+    assert abs(s.criterion() - (10.16 - 8.14)) < 1e-9
+    assert s.add([10.4], [0])  # before [10, 10.5, 10, 10.2, 10.1] 10.16, newest 10.22
+    assert s.index == 1 and len(s.history) == 0 and s.current.sigma == 1
+    # episodes that started in the old phase do not count for the new one
+    assert not s.add([5.0] * 10, [0] * 10) and len(s.history) == 0
+    assert not s.add([5.0] * 5 + [6.5] * 4, [1] * 9)
+    assert not s.add([6.5], [1])  # |6.5 - 5.0| = 1.5 is not < 1.5
+    assert s.add([6.4], [1])  # newest [6.5]*4 + [6.4] vs [5]*4 + [6.5]: 6.48 - 5.3 = 1.18
     assert s.index == 2
-    assert not s.add([1.0] * 20, [2] * 20) and s.index == 2  # the last stage is final
+    assert not s.add([1.0] * 20, [2] * 20) and s.index == 2  # the last phase is final
+
+
+def test_a_rising_return_stream_never_advances():
+    s = PlateauSchedule(STAGES, window=100, threshold=1.5)
+    rng = torch.Generator().manual_seed(0)
+    # returns rise by 0.02 per episode (2 per window) under noise of spread ~8
+    for i in range(2000):
+        assert not s.add([0.02 * i + 4.0 * float(torch.rand(1, generator=rng))], [0])
+    assert s.index == 0 and s.criterion() > 1.5
+
+
+def test_a_flat_stream_with_a_large_spread_advances():
+    """A constant mean with a spread of ~10 (random goals and pushes): the old max - min rule
+    could never fire on it; the mean rule fires as soon as 2W episodes are in."""
+    s = PlateauSchedule(STAGES, window=100, threshold=1.5)
+    rng = torch.Generator().manual_seed(1)
+    returns = (5.0 + 10.0 * (torch.rand(199, generator=rng) - 0.5)).tolist()
+    assert not s.add(returns, [0] * 199)
+    assert max(returns) - min(returns) > 9.0
+    assert s.add([5.0], [0]) and s.index == 1
+
+
+def test_schedule_state_round_trips():
+    s = PlateauSchedule(STAGES, window=5, threshold=1.5)
+    s.add([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0], [0] * 7)
+    t = PlateauSchedule(STAGES, window=5, threshold=1.5)
+    t.load_state_dict(s.state_dict())
+    assert t.means() == s.means() and t.index == s.index
+    assert s.add([9.0, 9.0, 9.0], [0] * 3) == t.add([9.0, 9.0, 9.0], [0] * 3)
 
 
 TABLE_IV = {  # (alpha_joint, alpha_pose, sigma) per stage

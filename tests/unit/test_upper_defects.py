@@ -1,0 +1,95 @@
+"""One test per upper-stage defect of issue 7; each fails on the code before its fix."""
+
+import mujoco
+import torch
+from tensordict import TensorDict
+
+from locomanip import make_env
+from locomanip.config.schema import WeightRamp, WorkspaceConfig
+from locomanip.mdp import rewards
+from locomanip.mdp.goals import GoalSampler
+from locomanip.rl.models import RunningNorm
+
+
+def _zero_action(env):
+    return TensorDict({"action": torch.zeros(env.num_envs, env.num_actions)}, batch_size=[env.num_envs])
+
+
+def test_hand_pushes_are_not_counted_as_collisions():
+    """Defect 1: cfrc_ext includes xfrc_applied, so a pushed free hand read as a 'contact'
+    (17 % of steps penalised with zero actions). Only contact forces count now."""
+    # start at the default pose, where nothing touches
+    env = make_env("upper", 64, seed=0, stage__randomization__joint_pos_scale=[1.0, 1.0])
+    env.reset()
+    hands = list(env.info.hand_bodies)
+    td, pushed, penalised = _zero_action(env), 0, 0.0
+    for _ in range(250):  # 5 s: every hand is pushed at least once (interval 2-5 s)
+        env.step(td)
+        pushed += int((env.sim.field("xfrc_applied")[:, hands, :3].norm(dim=-1) > 1.0).any(-1).sum())
+        penalised += float(rewards.self_collision(env.task).sum())
+    assert pushed > 500  # pushes above the 1 N threshold were acting on many steps
+    # was 17 % of env-steps; what is left are pushes that really press a hand into the body
+    assert penalised / (64 * 250) < 0.002
+
+
+def test_a_real_self_collision_is_still_penalised():
+    sampler = GoalSampler(WorkspaceConfig(collision_free=False))
+    goals = sampler.sample(400, torch.Generator().manual_seed(0))
+    colliding = goals.joint_pos[sampler.in_collision(goals.joint_pos.double())][:8]
+    env = make_env("upper", 8, seed=0, stage__randomization__enabled=False)
+    env.reset()
+    default = torch.as_tensor(env.info.default_joint_pos, dtype=torch.float32)
+    td = TensorDict({"action": (colliding - default) / env.task.action_scale}, batch_size=[8])
+    hits = torch.zeros(8)
+    for _ in range(50):
+        env.step(td)
+        hits = torch.maximum(hits, rewards.self_collision(env.task))
+    assert hits.mean() >= 0.75  # the arms press into each other or the torso
+
+
+def test_sampled_goals_are_collision_free_by_default():
+    """Defect 3: 25.6 % of Alg. 1's goals are in self-collision at their own q*."""
+    gen = torch.Generator().manual_seed(0)
+    raw = GoalSampler(WorkspaceConfig(collision_free=False))
+    g = raw.sample(1000, gen)
+    frac = float(raw.in_collision(g.joint_pos.double()).float().mean())
+    assert 0.20 < frac < 0.31
+    filt = GoalSampler(WorkspaceConfig())
+    g = filt.sample(1000, torch.Generator().manual_seed(0))
+    # checked with MuJoCo's full mj_forward, independently of the filter's own call
+    model, data, adr = filt._cmodel, mujoco.MjData(filt._cmodel), filt._cinfo.qpos_adr
+    for q in g.joint_pos.double().numpy():
+        data.qpos[adr] = q
+        mujoco.mj_forward(model, data)
+        assert data.ncon == 0
+
+
+def test_normaliser_does_not_blow_up_inputs_constant_at_reset():
+    """Defect 4: with a zero variance from the warm start, the first move of a constant input
+    was divided by 1e-4 and clipped at 10."""
+    norm = RunningNorm(3)
+    norm.update(torch.tensor([[0.0, 1.0, 2.0]]).repeat(512, 1))  # constant columns
+    out = norm(torch.tensor([[0.01, 1.01, 2.01]]))
+    assert out.abs().max() <= 1.0 + 1e-6  # 0.01 / (0 + 0.01)
+
+
+def test_first_rollout_of_the_upper_stage_is_not_clipped():
+    from locomanip.config import compose, to_typed
+    from locomanip.envs import make_env_from_config
+    from locomanip.rl.ppo import PPO
+
+    cfg = to_typed(compose(["stage=upper", "env.num_envs=64", "algo.steps_per_env=8"]))
+    env = make_env_from_config(cfg)
+    ppo = PPO(env, cfg.algo, cfg.stage.policy_obs, cfg.stage.critic_obs, seed=0)
+    ppo.td = env.reset()
+    ppo.warm_start_normalizers(ppo.td)
+    rollout, _ = ppo.collect()
+    x = ppo.actor_net.norm(rollout["policy_obs"].reshape(-1, rollout["policy_obs"].shape[-1]))
+    assert float((x.abs() >= 10.0).float().mean()) < 0.01  # was 0.6
+
+
+def test_weight_ramp_modes():
+    lin, step, off = (WeightRamp(-1e-4, -0.1, 3000, m) for m in ("linear", "step", "off"))
+    assert abs(lin.at(1500) - (-1e-4 + 0.5 * (-0.1 + 1e-4))) < 1e-12 and lin.at(9000) == -0.1
+    assert step.at(2999) == -1e-4 and step.at(3000) == -0.1
+    assert off.at(10**6) == -1e-4
