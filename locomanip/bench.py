@@ -145,4 +145,6 @@ def main(argv: list[str] | None = None) -> list[dict]:
 
 
 if __name__ == "__main__":
-    main()
+    from locomanip.cli import run_cli
+
+    run_cli(main, "locomanip.bench")

@@ -173,4 +173,6 @@ def main(argv: list[str] | None = None) -> dict:
 
 
 if __name__ == "__main__":
-    main()
+    from locomanip.cli import run_cli
+
+    run_cli(main, "locomanip.eval")

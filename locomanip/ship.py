@@ -37,4 +37,6 @@ def main(argv: list[str] | None = None) -> str:
 
 
 if __name__ == "__main__":
-    main()
+    from locomanip.cli import run_cli
+
+    run_cli(main, "locomanip.ship")

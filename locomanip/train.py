@@ -52,11 +52,19 @@ OmegaConf.register_new_resolver("short_name", short_name, replace=True)
 
 @hydra.main(config_path=str(CONF_DIR), config_name="config", version_base="1.3")
 def main(cfg: DictConfig) -> None:
-    typed = to_typed(cfg)
-    if typed.run_dir is None:
-        typed.run_dir = HydraConfig.get().runtime.output_dir
-    train(typed)
+    from locomanip.cli import run_cli
+
+    def job() -> None:
+        typed = to_typed(cfg)
+        if typed.run_dir is None:
+            typed.run_dir = HydraConfig.get().runtime.output_dir
+        train(typed)
+
+    # errors inside the job are reported here too: Hydra would print its own banner first
+    run_cli(job, "locomanip.train")
 
 
 if __name__ == "__main__":
-    main()
+    from locomanip.cli import run_cli
+
+    run_cli(main, "locomanip.train")

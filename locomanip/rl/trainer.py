@@ -23,7 +23,7 @@ from locomanip.log.progress import Progress
 from locomanip.rl import checkpoint as ckpt_io
 from locomanip.rl.ppo import PPO
 
-CHECKPOINT_FORMAT = 1
+CHECKPOINT_FORMAT = 2  # 2: plain tensors and containers (weights_only=True)
 EPISODE_WINDOW = 100  # metrics average over the last 100 finished episodes, like rsl_rl
 
 

@@ -1,0 +1,39 @@
+"""Bad input to any CLI prints one line (the traceback only with HYDRA_FULL_ERROR=1)."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+
+def _run(module, *args, cwd, full=False):
+    env = dict(os.environ, WANDB_MODE="disabled")
+    env.pop("HYDRA_FULL_ERROR", None)
+    if full:
+        env["HYDRA_FULL_ERROR"] = "1"
+    return subprocess.run([sys.executable, "-m", module, *args], cwd=cwd, env=env,
+                          capture_output=True, text=True, timeout=300)  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "module,args,expect",
+    [
+        ("locomanip.eval", ["stage=upper", "checkpoint=nowhere.pt"], "does not exist"),
+        ("locomanip.eval", ["stage=upper", "checkpoint=garbage.pt"], "could not be read"),
+        ("locomanip.train", ["stage=upper", "algo.nope=1"], "Key 'nope' not in 'PPOConfig'"),
+        ("locomanip.train", ["stage=upper", "env.num_envs=0"], "env.num_envs=0 must be >= 1"),
+        ("locomanip.ship", ["nowhere"], "does not exist"),
+    ],
+)
+def test_bad_input_prints_one_line(tmp_path, module, args, expect):
+    (tmp_path / "garbage.pt").write_bytes(b"not a checkpoint")
+    out = _run(module, *args, cwd=tmp_path)
+    lines = [line for line in out.stderr.splitlines() if line.strip()]
+    assert out.returncode == 2, out.stderr
+    assert len(lines) == 1 and expect in lines[0] and lines[0].startswith(f"{module}: error: "), out.stderr
+
+
+def test_full_error_keeps_the_traceback(tmp_path):
+    out = _run("locomanip.eval", "stage=upper", "checkpoint=nowhere.pt", cwd=tmp_path, full=True)
+    assert out.returncode != 0 and "Traceback" in out.stderr and "CheckpointError" in out.stderr
