@@ -19,8 +19,9 @@ import time
 import torch
 
 from locomanip.config import compose, to_typed
-from locomanip.envs import make_env_from_config
+from locomanip.envs import make_training_env
 from locomanip.rl.ppo import PPO
+from locomanip.transforms import CRITIC_OBS_KEY, POLICY_OBS_KEY
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -41,9 +42,9 @@ def main(argv: list[str] | None = None) -> dict:
     if cfg.algo.torch_threads > 0:
         torch.set_num_threads(cfg.algo.torch_threads)
     iters = int(opts["iterations"])
-    env = make_env_from_config(cfg)
+    env = make_training_env(cfg)
     n, T = env.num_envs, cfg.algo.steps_per_env
-    ppo = PPO(env, cfg.algo, cfg.stage.policy_obs, cfg.stage.critic_obs, cfg.seed)
+    ppo = PPO(env, cfg.algo, cfg.seed)
     ppo.td = env.reset()
     ppo.warm_start_normalizers(ppo.td)
 
@@ -52,7 +53,7 @@ def main(argv: list[str] | None = None) -> dict:
     td = env.reset()
     t0 = time.perf_counter()
     for _ in range(T * iters):
-        td["action"] = torch.rand(n, env.num_actions, generator=gen) * 2 - 1
+        td["action"] = torch.rand(n, ppo.num_actions, generator=gen) * 2 - 1
         _, td = env.step_and_maybe_reset(td)
     env_sps = T * iters * n / (time.perf_counter() - t0)
 
@@ -71,11 +72,11 @@ def main(argv: list[str] | None = None) -> dict:
     from torchrl.collectors import Collector
 
     class _Policy(torch.nn.Module):
-        def forward(self, *obs):
-            loc, scale = ppo.actor_net(torch.cat(obs, -1))
+        def forward(self, obs):
+            loc, scale = ppo.actor_net(obs)
             return loc + scale * torch.randn(loc.shape, generator=gen)
 
-    policy = TensorDictModule(_Policy(), in_keys=ppo.policy_keys, out_keys=["action"])
+    policy = TensorDictModule(_Policy(), in_keys=[POLICY_OBS_KEY], out_keys=["action"])
     collector = Collector(env, policy, frames_per_batch=n * T, total_frames=n * T * (iters + 1))
     it = iter(collector)
     next(it)  # warm-up
@@ -84,8 +85,8 @@ def main(argv: list[str] | None = None) -> dict:
         batch = next(it)
         # the lean loop also evaluates the critic; here that is one batched pass afterwards
         with torch.no_grad():
-            ppo.critic_net(torch.cat([batch.get(k) for k in ppo.critic_keys], -1))
-            ppo.critic_net(torch.cat([batch.get(("next", k)) for k in ppo.critic_keys], -1))
+            ppo.critic_net(batch.get(CRITIC_OBS_KEY))
+            ppo.critic_net(batch.get(("next", CRITIC_OBS_KEY)))
     sync_s = time.perf_counter() - t0
     collector.shutdown()
 

@@ -17,6 +17,21 @@ def make_env_from_config(cfg, *, seed: int | None = None) -> G1Env:
     )  # fmt: skip
 
 
+def make_training_env(cfg, *, seed: int | None = None, base: G1Env | None = None):
+    """The env a learner trains on: ``TransformedEnv(G1Env, Compose(stage transforms...,
+    observation_groups))``. The stage's own transforms (a frozen policy, a force command)
+    come from its registry entry; the observation groups are last, so they can concatenate
+    what the others add."""
+    from torchrl.envs import Compose, TransformedEnv
+
+    from locomanip.stages import stage_transforms
+    from locomanip.transforms import observation_groups
+
+    base = make_env_from_config(cfg, seed=seed) if base is None else base
+    transforms = [*stage_transforms(cfg, base), observation_groups(cfg.stage.policy_obs, cfg.stage.critic_obs)]
+    return TransformedEnv(base, Compose(*transforms))
+
+
 def make_env(stage: str, num_envs: int = 64, **overrides) -> G1Env:
     """The ready environment of a stage.
 
@@ -45,4 +60,4 @@ def _hydra_value(v) -> str:
     return str(v)
 
 
-__all__ = ["G1Env", "NonFiniteActionError", "make_env", "make_env_from_config"]
+__all__ = ["G1Env", "NonFiniteActionError", "make_env", "make_env_from_config", "make_training_env"]

@@ -29,8 +29,17 @@ class NonFiniteActionError(ValueError):
 
 
 class G1Env(EnvBase):
-    """Batched G1 env for one ``Task``. Observation keys are the task's; actions are joint
-    targets relative to the default pose: q_des = q_default + action_scale * action."""
+    """Batched G1 env for one ``Task``. Observation keys are the task's.
+
+    Inputs (what transforms send, see ``locomanip/transforms``):
+    - ``"action"`` [N, len(task.action_joints)]: joint targets of the named joints relative to
+      the default pose, q_des = q_default + scale * action, with one scale per joint
+      (``task.action_scale``, a float or one per joint: the upper policy's arms are 0.5 and
+      the lower policy's legs 0.1 in the same action);
+    - ``"wrench"`` [N, len(task.wrench_bodies), 6], only for tasks that name wrench bodies:
+      an external force [N] and torque [N m] in the world frame at each named body's CoM,
+      held over the step's substeps (the force command's reaction on the torso).
+    """
 
     batch_locked = True
 
@@ -65,6 +74,15 @@ class G1Env(EnvBase):
         self.action_ctrl_idx = torch.tensor(
             [self.info.actuated_joints.index(j) for j in task.action_joints]
         )
+        scale = torch.as_tensor(task.action_scale, dtype=torch.float64)
+        if scale.ndim and scale.shape != (len(task.action_joints),):
+            raise ValueError(
+                f"task {task.name!r}: {scale.numel()} action scales for {len(task.action_joints)} joints"
+            )
+        # a float stays a float: the product is then bit-identical to the scalar formula
+        self.action_scale = float(scale) if scale.ndim == 0 else scale
+        self.wrench_bodies = tuple(getattr(task, "wrench_bodies", ()))
+        self.wrench_body_ids = [self.model.body(b).id for b in self.wrench_bodies]
         self.default_ctrl = torch.as_tensor(self.info.default_joint_pos, dtype=torch.float64)
         self.ctrl = self.sim.field("ctrl")
         self.num_actions = len(task.action_joints)
@@ -94,6 +112,8 @@ class G1Env(EnvBase):
             low=-self.action_clip, high=self.action_clip, shape=(n, self.num_actions),
             dtype=torch.float32,
         )  # fmt: skip
+        if self.wrench_bodies:
+            self.full_action_spec["wrench"] = Unbounded(shape=(n, len(self.wrench_bodies), 6), dtype=torch.float32)
         self.reward_spec = Unbounded(shape=(n, 1), dtype=torch.float32)
         flag = Categorical(2, shape=(n, 1), dtype=torch.bool)
         self.done_spec = Composite(done=flag, terminated=flag.clone(), truncated=flag.clone(), shape=(n,))
@@ -145,8 +165,12 @@ class G1Env(EnvBase):
             self.counters["nan_action"] += len(bad_ids)
         self.last_action.copy_(self.action)
         self.action.copy_(action.clamp(-self.action_clip, self.action_clip))
-        target = self.default_ctrl[self.action_ctrl_idx] + self.task.action_scale * self.action.double()
+        target = self.default_ctrl[self.action_ctrl_idx] + self.action_scale * self.action.double()
         self.ctrl[:, self.action_ctrl_idx] = target
+        if self.wrench_bodies:
+            wrench = tensordict.get("wrench", None)
+            xfrc = self.sim.field("xfrc_applied")
+            xfrc[:, self.wrench_body_ids] = 0.0 if wrench is None else wrench.to(xfrc.dtype)
 
         self.task.pre_physics()
         unstable = self.sim.step()

@@ -32,8 +32,11 @@ class Task:
     name: str = "base"
     variant: str = "floating"  # model variant, see locomanip.robot.model.VARIANTS
     episode_length_s: float = 20.0
+    # bodies that take an external wrench from the action tensordict's "wrench" entry
+    wrench_bodies: tuple[str, ...] = ()
 
-    def __init__(self, action_joints: tuple[str, ...], action_scale: float) -> None:
+    def __init__(self, action_joints: tuple[str, ...], action_scale) -> None:
+        """``action_scale``: one float, or one per action joint."""
         self.action_joints = action_joints
         self.action_scale = action_scale
         self.reward_terms: dict[str, RewardTerm] = {}

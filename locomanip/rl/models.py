@@ -11,8 +11,7 @@ from torchrl.modules import IndependentNormal, ProbabilisticActor, ValueOperator
 
 ACTIVATIONS = {"elu": nn.ELU, "relu": nn.ReLU, "tanh": nn.Tanh, "silu": nn.SiLU}
 
-POLICY_OBS_KEY = "policy_obs"
-CRITIC_OBS_KEY = "critic_obs"
+from locomanip.transforms.obs_groups import CRITIC_OBS_KEY, POLICY_OBS_KEY  # noqa: E402
 
 
 class RunningNorm(nn.Module):

@@ -16,14 +16,13 @@ from torchrl.objectives.value.functional import generalized_advantage_estimate
 
 from locomanip.config.schema import PPOConfig
 from locomanip.rl.models import (
-    CRITIC_OBS_KEY,
-    POLICY_OBS_KEY,
     ActorNet,
     CriticNet,
     gaussian_kl,
     make_actor,
     make_critic,
 )
+from locomanip.transforms.obs_groups import CRITIC_OBS_KEY, POLICY_OBS_KEY
 
 
 def adaptive_kl_lr(lr: float, kl: float, desired_kl: float, lr_min: float, lr_max: float) -> float:
@@ -49,29 +48,48 @@ def concat_obs(td: TensorDict, keys: list[str]) -> torch.Tensor:
     return torch.cat([td.get(k) for k in keys], dim=-1)
 
 
+def group_keys(env) -> tuple[list[str], list[str]]:
+    """The named keys behind ``policy_obs`` and ``critic_obs``, from the env's
+    ``observation_groups`` transform (its two CatTensors)."""
+    from torchrl.envs import CatTensors
+
+    found = {}
+    for t in env.transform.transforms if hasattr(env.transform, "transforms") else [env.transform]:
+        stack = [t]
+        while stack:
+            x = stack.pop()
+            if isinstance(x, CatTensors):
+                found[x.out_keys[0]] = [str(k) for k in x.in_keys]
+            stack.extend(getattr(x, "transforms", []))
+    if POLICY_OBS_KEY not in found or CRITIC_OBS_KEY not in found:
+        raise ValueError("the training env has no observation_groups transform (policy_obs / critic_obs)")
+    return found[POLICY_OBS_KEY], found[CRITIC_OBS_KEY]
+
+
 class PPO:
-    def __init__(self, env, cfg: PPOConfig, policy_obs: list[str], critic_obs: list[str], seed: int):
+    """PPO on a TransformedEnv whose transforms provide ``policy_obs`` and ``critic_obs``;
+    the networks are sized from the env's specs."""
+
+    def __init__(self, env, cfg: PPOConfig, seed: int):
         self.env, self.cfg = env, cfg
-        spec = env.observation_spec
-        for group, keys in (("stage.policy_obs", policy_obs), ("stage.critic_obs", critic_obs)):
-            if not keys:
-                raise ValueError(f"{group} is empty; pick keys from {sorted(spec.keys())}")
-            unknown = [k for k in keys if k not in spec.keys()]
+        spec = env.base_env.observation_spec
+        self.policy_keys, self.critic_keys = group_keys(env)
+        for group, keys in (("stage.policy_obs", self.policy_keys), ("stage.critic_obs", self.critic_keys)):
+            unknown = [k for k in keys if k not in env.observation_spec.keys()]
             if unknown:
                 raise ValueError(f"{group} has unknown keys {unknown}; available: {sorted(spec.keys())}")
-        self.policy_keys, self.critic_keys = list(policy_obs), list(critic_obs)
+        full = env.observation_spec
         self.obs_dims = {
-            "policy": [int(spec[k].shape[-1]) for k in self.policy_keys],
-            "critic": [int(spec[k].shape[-1]) for k in self.critic_keys],
+            "policy": [int(full[k].shape[-1]) for k in self.policy_keys],
+            "critic": [int(full[k].shape[-1]) for k in self.critic_keys],
         }
+        self.num_actions = int(env.action_spec.shape[-1])
+        policy_dim, critic_dim = int(full[POLICY_OBS_KEY].shape[-1]), int(full[CRITIC_OBS_KEY].shape[-1])
         torch.manual_seed(seed)
         self.actor_net = ActorNet(
-            sum(self.obs_dims["policy"]), env.num_actions, cfg.actor_hidden, cfg.activation,
-            cfg.init_std, cfg.normalize_obs,
+            policy_dim, self.num_actions, cfg.actor_hidden, cfg.activation, cfg.init_std, cfg.normalize_obs,
         )  # fmt: skip
-        self.critic_net = CriticNet(
-            sum(self.obs_dims["critic"]), cfg.critic_hidden, cfg.activation, cfg.normalize_obs
-        )
+        self.critic_net = CriticNet(critic_dim, cfg.critic_hidden, cfg.activation, cfg.normalize_obs)
         self.actor = make_actor(self.actor_net)
         self.critic = make_critic(self.critic_net)
         self.loss = ClipPPOLoss(
@@ -99,8 +117,8 @@ class PPO:
         ``none``: unit statistics until the first update absorbs the first rollout."""
         if not self.cfg.normalize_obs or self.cfg.obs_norm_warm_start == "none":
             return
-        self.actor_net.norm.update(concat_obs(td, self.policy_keys))
-        self.critic_net.norm.update(concat_obs(td, self.critic_keys))
+        self.actor_net.norm.update(td[POLICY_OBS_KEY])
+        self.critic_net.norm.update(td[CRITIC_OBS_KEY])
         if self.cfg.obs_norm_warm_start == "rollout":
             self.td = td
             rollout, _ = self.collect()
@@ -114,7 +132,7 @@ class PPO:
         env, T = self.env, self.cfg.steps_per_env
         if self.td is None:
             self.td = env.reset()
-        n, a = env.num_envs, env.num_actions
+        n, a = env.num_envs, self.num_actions
         pdim, cdim = sum(self.obs_dims["policy"]), sum(self.obs_dims["critic"])
         buf = {
             POLICY_OBS_KEY: torch.empty(n, T, pdim), CRITIC_OBS_KEY: torch.empty(n, T, cdim),
@@ -129,7 +147,7 @@ class PPO:
         t0 = time.perf_counter()
         td = self.td
         for t in range(T):
-            pobs, cobs = concat_obs(td, self.policy_keys), concat_obs(td, self.critic_keys)
+            pobs, cobs = td[POLICY_OBS_KEY], td[CRITIC_OBS_KEY]
             loc, scale = self.actor_net(pobs)
             action = loc + scale * torch.randn(loc.shape, generator=self.gen)
             logp = torch.distributions.Normal(loc, scale).log_prob(action).sum(-1)
@@ -147,10 +165,10 @@ class PPO:
             faults["nan_action"] += int(nxt["nan_action"].sum())
             rows = trunc.squeeze(-1).nonzero().flatten()
             if rows.numel():  # bootstrap time-outs from the pre-reset observation
-                buf["next_value"][rows, t] = self.critic_net(concat_obs(nxt, self.critic_keys)[rows])
+                buf["next_value"][rows, t] = self.critic_net(nxt[CRITIC_OBS_KEY][rows])
         self.td = td
         # V(s_{t+1}) inside the rollout is the next step's V(s); after the last step, V(s_T)
-        last_value = self.critic_net(concat_obs(td, self.critic_keys))
+        last_value = self.critic_net(td[CRITIC_OBS_KEY])
         inner = ~(buf["terminated"] | buf["truncated"])[:, :-1]
         buf["next_value"][:, :-1] = torch.where(inner, buf["state_value"][:, 1:], buf["next_value"][:, :-1])
         last_done = (buf["terminated"] | buf["truncated"])[:, -1]
@@ -241,4 +259,8 @@ class PPO:
         for g in self.optimizer.param_groups:
             g["lr"] = self.learning_rate
         self.gen.set_state(state["gen"])
-        self.td = state["td"]
+        td = state["td"]
+        if td is not None and POLICY_OBS_KEY not in td.keys():  # format 1: groups were concatenated later
+            for keys, out in ((self.policy_keys, POLICY_OBS_KEY), (self.critic_keys, CRITIC_OBS_KEY)):
+                td[out] = concat_obs(td, keys)
+        self.td = td

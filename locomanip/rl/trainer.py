@@ -17,7 +17,7 @@ import torch
 from omegaconf import OmegaConf
 
 from locomanip.config.schema import Config
-from locomanip.envs import make_env_from_config
+from locomanip.envs import make_training_env
 from locomanip.log.metrics import MetricsFile
 from locomanip.log.progress import Progress
 from locomanip.rl import checkpoint as ckpt_io
@@ -72,8 +72,8 @@ class Trainer:
             torch.set_num_threads(cfg.algo.torch_threads)
         resume = ckpt_io.load(cfg.resume) if cfg.resume else None  # fail before building
 
-        self.env = make_env_from_config(cfg)
-        self.ppo = PPO(self.env, cfg.algo, cfg.stage.policy_obs, cfg.stage.critic_obs, cfg.seed)
+        self.env = make_training_env(cfg)
+        self.ppo = PPO(self.env, cfg.algo, cfg.seed)
         self.window: dict[str, deque] = {}
         self.env_steps = 0
         self.start_iteration = 0
@@ -100,11 +100,11 @@ class Trainer:
             "iteration": iteration,
             "env_steps": self.env_steps,
             "obs_dims": self.obs_dims(),
-            "act_dim": self.env.num_actions,
+            "act_dim": self.ppo.num_actions,
             "config_yaml": _config_yaml(self.cfg),
             "run_dir": str(self.run_dir),
             "ppo": self.ppo.state_dict(),
-            "env": self.env.get_env_state(),
+            "env": {**self.env.get_env_state(), "transforms": self.env.transform.state_dict()},
             "window": {k: list(v) for k, v in self.window.items()},
             "rng": _rng_state(),
             "wandb_id": self.wandb_id,
@@ -117,7 +117,7 @@ class Trainer:
 
     def _restore(self, ckpt: dict) -> None:
         ckpt_io.check_compatible(
-            ckpt, stage=self.cfg.stage.name, obs_dims=self.ppo.obs_dims, act_dim=self.env.num_actions
+            ckpt, stage=self.cfg.stage.name, obs_dims=self.ppo.obs_dims, act_dim=self.ppo.num_actions
         )
         if ckpt["env"]["sim_state"].shape[0] != self.env.num_envs:
             raise ckpt_io.CheckpointError(
@@ -126,6 +126,7 @@ class Trainer:
             )
         self.ppo.load_state_dict(ckpt["ppo"])
         self.env.set_env_state(ckpt["env"])
+        self.env.transform.load_state_dict(ckpt["env"].get("transforms", {}))
         self.window = {k: deque(v, maxlen=EPISODE_WINDOW) for k, v in ckpt["window"].items()}
         _set_rng_state(ckpt["rng"])
         self.env_steps = ckpt["env_steps"]
@@ -222,15 +223,15 @@ class Trainer:
         """A deterministic rollout of the current policy in a separate small env (the training
         env's state is untouched, so tracing never changes the training run); env 0 traced."""
         from locomanip.log.rerun_log import RerunTrace
-        from locomanip.rl.ppo import concat_obs
+        from locomanip.transforms import POLICY_OBS_KEY
 
         cfg = copy.deepcopy(self.cfg)
         cfg.env = dataclasses.replace(cfg.env, num_envs=2, nan_actions="reset")
-        env = make_env_from_config(cfg, seed=cfg.seed + 10_000)
+        env = make_training_env(cfg, seed=cfg.seed + 10_000)
         trace = RerunTrace(path, recording=f"{cfg.stage.name}-{path.stem}")
         td = env.reset()
         for step in range(cfg.logger.rerun.eval_steps):
-            loc, _ = self.ppo.actor_net(concat_obs(td, self.ppo.policy_keys))
+            loc, _ = self.ppo.actor_net(td[POLICY_OBS_KEY])
             td["action"] = loc
             _, td = env.step_and_maybe_reset(td)
             scalars, points = env.task.trace(0)

@@ -26,6 +26,12 @@ STAGES: dict[str, Callable[[StageConfig], Task]] = {
 }
 
 
+def stage_transforms(cfg, base_env) -> list:
+    """The TorchRL transforms a stage puts between its learner and ``G1Env`` (frozen
+    policies, commands), innermost first; none for the stages registered so far."""
+    return []
+
+
 def make_task(stage_cfg: StageConfig) -> Task:
     try:
         builder = STAGES[stage_cfg.name]

@@ -75,12 +75,12 @@ def test_normaliser_does_not_blow_up_inputs_constant_at_reset():
 
 def test_first_rollout_of_the_upper_stage_is_not_clipped():
     from locomanip.config import compose, to_typed
-    from locomanip.envs import make_env_from_config
+    from locomanip.envs import make_training_env
     from locomanip.rl.ppo import PPO
 
     cfg = to_typed(compose(["stage=upper", "env.num_envs=64", "algo.steps_per_env=8"]))
-    env = make_env_from_config(cfg)
-    ppo = PPO(env, cfg.algo, cfg.stage.policy_obs, cfg.stage.critic_obs, seed=0)
+    env = make_training_env(cfg)
+    ppo = PPO(env, cfg.algo, seed=0)
     ppo.td = env.reset()
     ppo.warm_start_normalizers(ppo.td)
     rollout, _ = ppo.collect()

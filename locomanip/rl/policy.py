@@ -1,0 +1,62 @@
+"""Load a trained actor from a checkpoint for inference: evaluation, a frozen policy inside
+another stage's env (``transforms.FrozenPolicyAction``), export."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from omegaconf import OmegaConf
+
+from locomanip.config.schema import PPOConfig
+from locomanip.rl import checkpoint as ckpt_io
+from locomanip.rl.models import ActorNet
+
+
+@dataclass
+class LoadedActor:
+    net: ActorNet  # obs -> (loc, scale); normaliser statistics inside
+    obs_keys: list[str]  # the observation keys it reads, concatenated in this order
+    obs_dims: list[int]
+    act_dim: int
+    stage: str
+    checkpoint: str
+
+
+def algo_config(ckpt: dict) -> PPOConfig:
+    saved = OmegaConf.create(ckpt["config_yaml"])
+    return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(PPOConfig), saved.algo))
+
+
+def load_actor(ref: str | dict, *, frozen: bool = True) -> LoadedActor:
+    """``ref``: a run folder, a .pt file, ``pretrained:<name>``, or an already loaded
+    checkpoint dict. A frozen actor is in eval mode with ``requires_grad=False``."""
+    ckpt = ckpt_io.load(ref) if isinstance(ref, str) else ref
+    algo = algo_config(ckpt)
+    dims = ckpt["obs_dims"]
+    net = ActorNet(sum(dims["policy"]), ckpt["act_dim"], algo.actor_hidden, algo.activation,
+                   algo.init_std, algo.normalize_obs)  # fmt: skip
+    net.load_state_dict(ckpt["ppo"]["actor"])
+    net.eval()
+    if frozen:
+        net.requires_grad_(False)
+    return LoadedActor(net, list(dims["policy_keys"]), list(dims["policy"]), int(ckpt["act_dim"]),
+                       ckpt["stage"], ckpt["path"])  # fmt: skip
+
+
+def check_obs_dims(actor: LoadedActor, spec, key_map: dict[str, str] | None = None) -> None:
+    """Raise unless ``spec`` (an observation spec) holds every key the actor reads, at the
+    sizes it was trained with; ``key_map`` renames the actor's keys to the env's."""
+    key_map = key_map or {}
+    have = []
+    for k in actor.obs_keys:
+        env_key = key_map.get(k, k)
+        if env_key not in spec.keys():
+            raise ckpt_io.CheckpointError(
+                f"policy {actor.checkpoint!r} reads {env_key!r}, which the env does not provide; "
+                f"available: {sorted(spec.keys())}"
+            )
+        have.append(int(spec[env_key].shape[-1]))
+    if have != actor.obs_dims:
+        raise ckpt_io.CheckpointError(
+            f"policy observation sizes: checkpoint {actor.obs_dims}, env {have} (keys {actor.obs_keys})"
+        )

@@ -1,0 +1,104 @@
+"""The force command f* of the lower-body stage: sampling, observation, reaction wrench and
+curriculum state, as one TorchRL transform. The lower stage supplies the rule."""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.data import Unbounded
+from torchrl.envs import Transform
+
+
+class ForceRule(Protocol):
+    """What a stage decides about the force; ``ForceCommand`` owns the plumbing."""
+
+    def sample(self, n: int, f_max: torch.Tensor, gen: torch.Generator) -> torch.Tensor:
+        """f* [n] in N for ``n`` envs starting a command cycle (``f_max`` [n])."""
+
+    def wrench(self, tensordict: TensorDictBase, force: torch.Tensor) -> torch.Tensor:
+        """The wrench [N, n_bodies, 6] (world frame) that the env applies, from the current
+        observation and f* [N]."""
+
+    def on_step(self, next_tensordict: TensorDictBase, command: ForceCommand) -> None:
+        """Accumulate whatever the curriculum's conditions need over a cycle."""
+
+    def on_cycle_end(self, env_ids: torch.Tensor, command: ForceCommand) -> torch.Tensor:
+        """The new f_max [len(env_ids)] of envs whose cycle just ended."""
+
+
+class ForceCommand(Transform):
+    """Samples f* per env per command cycle of ``cycle_steps`` policy steps (and at reset),
+    exposes it as the observation ``force_command`` [N, 1] (N), writes the rule's reaction
+    wrench into the action tensordict as ``"wrench"`` (which ``G1Env`` applies to its
+    ``wrench_bodies``), and keeps the curriculum state ``f_max`` [N] per env.
+
+    Its state (f*, f_max, the cycle counters and its generator) lives in the transform's
+    ``state_dict``, which the trainer checkpoints with the env. The ``"wrench"`` entry is
+    removed from the action spec seen from outside: the learner never outputs it.
+    """
+
+    def __init__(self, rule: ForceRule, num_envs: int, cycle_steps: int, f_max_init_n: float = 0.0,
+                 seed: int = 0, obs_key: str = "force_command") -> None:  # fmt: skip
+        super().__init__(in_keys=[], out_keys=[obs_key], in_keys_inv=[], out_keys_inv=[])
+        if cycle_steps < 1:
+            raise ValueError(f"force command cycle_steps={cycle_steps} must be >= 1")
+        self.rule, self.cycle_steps, self.obs_key = rule, cycle_steps, obs_key
+        self.register_buffer("force", torch.zeros(num_envs))
+        self.register_buffer("f_max", torch.full((num_envs,), float(f_max_init_n)))
+        self.register_buffer("cycle_step", torch.zeros(num_envs, dtype=torch.long))
+        self.register_buffer("cycles_done", torch.zeros((), dtype=torch.long))
+        self.gen = torch.Generator().manual_seed(seed)
+
+    # the generator is part of the state: a resumed run draws the same forces
+    def get_extra_state(self):
+        return {"gen": self.gen.get_state()}
+
+    def set_extra_state(self, state) -> None:
+        self.gen.set_state(state["gen"])
+
+    def _new_cycle(self, ids: torch.Tensor) -> None:
+        if ids.numel():
+            self.force[ids] = self.rule.sample(ids.numel(), self.f_max[ids], self.gen).to(self.force.dtype)
+            self.cycle_step[ids] = 0
+
+    # --- specs --------------------------------------------------------------------------
+    def transform_observation_spec(self, observation_spec):
+        observation_spec[self.obs_key] = Unbounded(shape=(*observation_spec.shape, 1), dtype=torch.float32)
+        return observation_spec
+
+    def transform_action_spec(self, action_spec):
+        if "wrench" in action_spec.keys():
+            action_spec = action_spec.clone()
+            del action_spec["wrench"]
+        return action_spec
+
+    # --- data flow ----------------------------------------------------------------------
+    def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
+        next_tensordict.set(self.obs_key, self.force[:, None].clone())
+        return next_tensordict
+
+    def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        mask = tensordict.get("_reset", None) if tensordict is not None else None
+        ids = torch.arange(self.force.numel()) if mask is None else mask.reshape(-1).nonzero().flatten()
+        self._new_cycle(ids)
+        return self._call(tensordict_reset)
+
+    def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
+        self.rule.on_step(next_tensordict, self)
+        self.cycle_step += 1
+        ended = (self.cycle_step >= self.cycle_steps).nonzero().flatten()
+        if ended.numel():
+            self.f_max[ended] = self.rule.on_cycle_end(ended, self).to(self.f_max.dtype)
+            self.cycles_done += ended.numel()
+            self._new_cycle(ended)
+        return self._call(next_tensordict)
+
+    def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase:
+        tensordict.set("wrench", self.rule.wrench(tensordict, self.force).to(torch.float32))
+        return tensordict
+
+    def metrics(self) -> dict[str, float]:
+        return {"force/f_max_mean_n": float(self.f_max.mean()), "force/f_max_min_n": float(self.f_max.min()),
+                "force/command_mean_n": float(self.force.mean()), "force/cycles_done": int(self.cycles_done)}  # fmt: skip

@@ -1,0 +1,64 @@
+"""A frozen actor that drives some of the env's joints while the learner drives the rest."""
+
+from __future__ import annotations
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.data import Bounded
+from torchrl.envs import Transform
+
+
+class FrozenPolicyAction(Transform):
+    """Runs a frozen actor on its own observation keys and writes its action into its joints'
+    slots of the env's action; the learner's action fills the other slots, in order.
+
+    ``actor``: obs [N, d] -> (loc, scale), e.g. ``rl.policy.load_actor(...).net``; its mean is
+    used (no exploration noise). ``obs_keys``: the env keys it reads, concatenated in order
+    (rename a checkpoint's own keys with ``load_actor``'s ``obs_keys``). ``action_ids``: the
+    positions in the env's action [N, A] that its outputs fill. The action spec seen from
+    outside shrinks from A to A - len(action_ids). The actor's parameters are frozen and it runs
+    under ``torch.no_grad``: no gradient ever reaches it.
+    """
+
+    def __init__(self, actor: torch.nn.Module, obs_keys: list[str], action_ids: list[int]) -> None:
+        super().__init__(in_keys=[], out_keys=[], in_keys_inv=["action"], out_keys_inv=["action"])
+        self.actor = actor.eval().requires_grad_(False)
+        self.obs_keys = list(obs_keys)
+        self.register_buffer("action_ids", torch.as_tensor(action_ids, dtype=torch.long))
+        self._learner_ids: torch.Tensor | None = None
+
+    def _ids(self, total: int) -> torch.Tensor:
+        if self._learner_ids is None or self._learner_ids.numel() + self.action_ids.numel() != total:
+            mask = torch.ones(total, dtype=torch.bool)
+            mask[self.action_ids] = False
+            self._learner_ids = mask.nonzero().flatten()
+        return self._learner_ids
+
+    def transform_action_spec(self, action_spec):
+        spec = action_spec["action"] if "action" in action_spec.keys() else action_spec
+        total = spec.shape[-1]
+        if self.action_ids.numel() and (self.action_ids.max() >= total or self.action_ids.min() < 0):
+            raise ValueError(f"FrozenPolicyAction: action_ids {self.action_ids.tolist()} outside the env's {total} actions")
+        keep = self._ids(total)
+        low, high = spec.space.low[..., keep], spec.space.high[..., keep]
+        new = Bounded(low=low, high=high, shape=(*spec.shape[:-1], keep.numel()), dtype=spec.dtype)
+        if "action" in action_spec.keys():
+            action_spec = action_spec.clone()
+            action_spec["action"] = new
+            return action_spec
+        return new
+
+    @torch.no_grad()
+    def frozen_action(self, tensordict: TensorDictBase) -> torch.Tensor:
+        obs = torch.cat([tensordict.get(k) for k in self.obs_keys], dim=-1)
+        loc, _ = self.actor(obs)
+        return loc
+
+    def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase:
+        learner = tensordict.get("action")
+        total = learner.shape[-1] + self.action_ids.numel()
+        full = learner.new_zeros(*learner.shape[:-1], total)
+        full[..., self._ids(total)] = learner
+        full[..., self.action_ids] = self.frozen_action(tensordict).to(full.dtype)
+        tensordict.set("action", full)
+        return tensordict
