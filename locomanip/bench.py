@@ -83,7 +83,7 @@ def bench_one(stage: str, num_envs: int, seconds: float, threads: int) -> dict:
 
     def raw_moving_step():
         a = torch.rand(num_envs, env.num_actions, generator=gen, dtype=torch.float64) * 2 - 1
-        ctrl_moving[:, idx] = default[idx] + env.task.action_scale * a
+        ctrl_moving[:, idx] = default[idx] + env.action_scale * a
         raw_moving._batch.step(nstep=raw_moving.decimation)
 
     def env_step():

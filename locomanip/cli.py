@@ -11,7 +11,6 @@ import os
 import sys
 from collections.abc import Callable
 
-
 _USER_FULL_ERROR = os.environ.get("HYDRA_FULL_ERROR") == "1"
 
 

@@ -25,38 +25,27 @@ from omegaconf import OmegaConf
 from tensordict import TensorDict
 
 from locomanip.config import compose, to_typed
-from locomanip.config.schema import STAGE_SCHEMAS, Config, PPOConfig
+from locomanip.config.schema import Config, PPOConfig, stage_schemas
 from locomanip.envs import make_env_from_config
 from locomanip.rl import checkpoint as ckpt_io
-from locomanip.rl.models import ActorNet
+from locomanip.rl.policy import check_obs_dims, load_actor
 from locomanip.rl.ppo import concat_obs
 from locomanip.robot import g1
 
-EVAL_STAGES = ("upper",)
 
 
 def config_from_checkpoint(ckpt: dict, base: Config) -> Config:
     """The training run's stage and algo config (so observations and networks match), with
     this command's env, eval and logger settings."""
+    from locomanip.stages import upgrade_config
+
     saved = OmegaConf.create(ckpt["config_yaml"])
-    schema = STAGE_SCHEMAS[saved.stage.name]
+    name = saved.stage.name
+    stage = upgrade_config(name, OmegaConf.to_container(saved.stage))  # older layouts too
     cfg = copy.deepcopy(base)
-    cfg.stage = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(schema), saved.stage))
+    cfg.stage = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(stage_schemas()[name]), stage))
     cfg.algo = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(PPOConfig), saved.algo))
     return cfg
-
-
-def load_policy(ckpt: dict, cfg: Config, env) -> tuple[ActorNet, list[str]]:
-    dims = ckpt["obs_dims"]
-    keys = dims["policy_keys"]
-    net = ActorNet(sum(dims["policy"]), ckpt["act_dim"], cfg.algo.actor_hidden, cfg.algo.activation,
-                   cfg.algo.init_std, cfg.algo.normalize_obs)  # fmt: skip
-    net.load_state_dict(ckpt["ppo"]["actor"])
-    net.eval()
-    run_dims = [int(env.observation_spec[k].shape[-1]) for k in keys]
-    if run_dims != dims["policy"]:
-        raise ckpt_io.CheckpointError(f"policy observation sizes: checkpoint {dims['policy']}, env {run_dims}")
-    return net, keys
 
 
 def _upper_eval_env(cfg: Config):
@@ -72,8 +61,9 @@ def _upper_eval_env(cfg: Config):
     cfg.stage.episode_length_s = (settle_steps + measure_steps + 1) * step_dt  # no time-out inside
     cfg.stage.goal_period_s = cfg.stage.episode_length_s * 10  # goals are pinned anyway
     env = make_env_from_config(cfg, seed=ev.seed)
-    goals = env.task.sampler.sample(ev.num_goals, torch.Generator().manual_seed(ev.seed))
-    env.task.set_fixed_goals(goals)
+    command = env.task.command("hand_goal")
+    goals = command.sampler.sample(ev.num_goals, torch.Generator().manual_seed(ev.seed))
+    command.set_fixed_goals(goals)
     return cfg, env, goals, settle_steps, measure_steps, step_dt
 
 
@@ -85,13 +75,13 @@ def oracle_upper(cfg: Config) -> dict:
     cfg, env, goals, settle_steps, measure_steps, _ = _upper_eval_env(cfg)
     env.reset()
     default = torch.as_tensor(env.info.default_joint_pos, dtype=torch.float32)
-    action = (goals.joint_pos - default) / env.task.action_scale
+    action = (goals.joint_pos - default) / env.action_scale
     td = TensorDict({"action": action}, batch_size=[env.num_envs])
     pos_sum, ori_sum = torch.zeros(goals.joint_pos.shape[0], 2), torch.zeros(goals.joint_pos.shape[0], 2)
     for step in range(settle_steps + measure_steps):
         env.step(td)
         if step >= settle_steps:
-            pos_err, ori_err = env.task.tracking_errors()
+            pos_err, ori_err = env.task.command("hand_goal").tracking_errors()
             pos_sum += pos_err
             ori_sum += ori_err
     env.close()
@@ -105,7 +95,9 @@ def evaluate_upper(cfg: Config, ckpt: dict, run_dir: Path) -> dict:
 
     ev = cfg.eval
     cfg, env, goals, settle_steps, measure_steps, step_dt = _upper_eval_env(cfg)
-    policy, keys = load_policy(ckpt, cfg, env)
+    actor = load_actor(ckpt)
+    check_obs_dims(actor, env.observation_spec)
+    policy, keys = actor.net, actor.obs_keys
     td = env.reset()
     trace = RerunTrace(run_dir / "eval.rrd", recording=f"eval-{cfg.stage.name}")
     pos_sum, ori_sum = torch.zeros(ev.num_goals, 2), torch.zeros(ev.num_goals, 2)
@@ -114,7 +106,7 @@ def evaluate_upper(cfg: Config, ckpt: dict, run_dir: Path) -> dict:
         td["action"] = loc
         td = env.step(td)["next"]
         if step >= settle_steps:
-            pos_err, ori_err = env.task.tracking_errors()
+            pos_err, ori_err = env.task.command("hand_goal").tracking_errors()
             pos_sum += pos_err
             ori_sum += ori_err
         scalars, points = env.task.trace(0)
@@ -144,8 +136,12 @@ def evaluate_upper(cfg: Config, ckpt: dict, run_dir: Path) -> dict:
 def main(argv: list[str] | None = None) -> dict:
     overrides = sys.argv[1:] if argv is None else argv
     base = to_typed(compose(overrides))
-    if base.stage.name not in EVAL_STAGES:
-        raise SystemExit(f"eval: stage={base.stage.name!r} has no evaluation; allowed: {list(EVAL_STAGES)}")
+    from locomanip.stages import STAGES, evaluator
+
+    evaluate = evaluator(base.stage.name)
+    if evaluate is None:
+        allowed = [s for s in STAGES if evaluator(s) is not None]
+        raise ValueError(f"eval: stage={base.stage.name!r} has no evaluation; allowed: {allowed}")
     if not base.checkpoint:
         raise SystemExit("eval: checkpoint=<run dir | .pt | pretrained:upper> is required")
     ckpt = ckpt_io.load(base.checkpoint)
@@ -158,7 +154,7 @@ def main(argv: list[str] | None = None) -> dict:
     run_dir = Path(base.run_dir) if base.run_dir else Path("runs") / "eval" / f"{stamp}_{cfg.stage.name}"
     run_dir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    result = evaluate_upper(cfg, ckpt, run_dir)
+    result = evaluate(cfg, ckpt, run_dir)
     result.update(oracle_upper(cfg))
     result.update({"checkpoint": ckpt["path"], "ablation": ckpt.get("ablation"), "iteration": ckpt["iteration"],
                    "trained_env_steps": ckpt["env_steps"], "schedule_phase": ckpt_io.schedule_phase(ckpt),
@@ -166,7 +162,9 @@ def main(argv: list[str] | None = None) -> dict:
     (run_dir / "eval.json").write_text(json.dumps(result, indent=2))
     print(
         f"position error {result['position_error_m']:.4f} m  orientation error "
-        f"{result['orientation_error_rad']:.4f} rad  ({result['num_goals']} goals)"
+        f"{result['orientation_error_rad']:.4f} rad  ({result['num_goals']} goals; oracle floor "
+        f"{result['oracle_position_error_m']:.4f} m / {result['oracle_orientation_error_rad']:.4f} rad; "
+        f"{result['trained_env_steps']:,} env steps, phase {result['schedule_phase']})"
     )
     print(f"run dir: {run_dir}")
     return result

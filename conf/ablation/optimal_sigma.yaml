@@ -5,7 +5,9 @@
 # pose, giving the best position and orientation errors (paper: 0.03 m / 0.11 rad).
 ablation: optimal_sigma
 stage:
-  schedule:
-    - {alpha_joint: 1.0, alpha_pose: 0.0, sigma: 2.0}
-    - {alpha_joint: 1.0, alpha_pose: -0.2, sigma: 1.0}
-    - {alpha_joint: 1.0, alpha_pose: -2.0, sigma: 0.8}
+  curriculum:
+    phase:
+      schedule:
+        - {alpha_joint: 1.0, alpha_pose: 0.0, sigma: 2.0}
+        - {alpha_joint: 1.0, alpha_pose: -0.2, sigma: 1.0}
+        - {alpha_joint: 1.0, alpha_pose: -2.0, sigma: 0.8}

@@ -4,7 +4,9 @@
 # (paper: 0.17 m / 1.32 rad). Table IV gives no Stage III sigma ("-"): it stays 0.5.
 ablation: poor_sigma
 stage:
-  schedule:
-    - {alpha_joint: 1.0, alpha_pose: 0.0, sigma: 2.0}
-    - {alpha_joint: 1.0, alpha_pose: -0.2, sigma: 0.5}
-    - {alpha_joint: 1.0, alpha_pose: -2.0, sigma: 0.5}
+  curriculum:
+    phase:
+      schedule:
+        - {alpha_joint: 1.0, alpha_pose: 0.0, sigma: 2.0}
+        - {alpha_joint: 1.0, alpha_pose: -0.2, sigma: 0.5}
+        - {alpha_joint: 1.0, alpha_pose: -2.0, sigma: 0.5}

@@ -9,7 +9,9 @@
 # other rows mean "unchanged".
 ablation: wo_joint
 stage:
-  schedule:
-    - {alpha_joint: 0.0, alpha_pose: -0.2, sigma: 2.0}
-    - {alpha_joint: 0.0, alpha_pose: -2.0, sigma: 2.0}
-    - {alpha_joint: 0.0, alpha_pose: -2.0, sigma: 2.0}
+  curriculum:
+    phase:
+      schedule:
+        - {alpha_joint: 0.0, alpha_pose: -0.2, sigma: 2.0}
+        - {alpha_joint: 0.0, alpha_pose: -2.0, sigma: 2.0}
+        - {alpha_joint: 0.0, alpha_pose: -2.0, sigma: 2.0}

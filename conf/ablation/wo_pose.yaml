@@ -4,7 +4,9 @@
 # errors compound along the chain and degrade orientation (paper: 0.04 m / 0.21 rad).
 ablation: wo_pose
 stage:
-  schedule:
-    - {alpha_joint: 1.0, alpha_pose: 0.0, sigma: 2.0}
-    - {alpha_joint: 1.0, alpha_pose: 0.0, sigma: 1.0}
-    - {alpha_joint: 1.0, alpha_pose: 0.0, sigma: 0.8}
+  curriculum:
+    phase:
+      schedule:
+        - {alpha_joint: 1.0, alpha_pose: 0.0, sigma: 2.0}
+        - {alpha_joint: 1.0, alpha_pose: 0.0, sigma: 1.0}
+        - {alpha_joint: 1.0, alpha_pose: 0.0, sigma: 0.8}

@@ -18,8 +18,9 @@ algo:
   # tracked worse at equal env steps (docs/results.md)
 stage:
   # the Table II arrows: the start weights throughout (docs/results.md measures the others)
-  action_rate: {mode: "off"}
-  joint_vel: {mode: "off"}
+  curriculum:
+    action_rate: {mode: "off"}
+    joint_vel: {mode: "off"}
 iterations: 6000
 save_every: 20
 milestone_every: 100

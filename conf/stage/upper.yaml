@@ -9,25 +9,36 @@ orientation_encoding: rot6d  # continuous for the network; `euler` is the paper'
 iterations: 3000             # Table I
 policy_obs: [joint_pos_rel, joint_vel, last_action, hand_goal_torso]
 critic_obs: [joint_pos_rel, joint_vel, last_action, hand_goal_torso]   # symmetric (Sec. IV-A)
-# The proposed heuristic reward with the optimal sigma schedule (Table IV, first row).
-schedule:
-  - {alpha_joint: 1.0, alpha_pose: 0.0, sigma: 2.0}
-  - {alpha_joint: 1.0, alpha_pose: -0.2, sigma: 1.0}
-  - {alpha_joint: 1.0, alpha_pose: -2.0, sigma: 0.8}
-plateau_window: 100
-plateau_threshold: 1.5
-collision_weight: -1.0
-# Table II's growing weights, linear over Table I's 3000 iterations: a shorter run follows the
-# same per-iteration curve rather than a compressed one (penalties that grow before the arm
-# tracks anything stall learning).
-action_rate: {start: -1.0e-4, end: -0.1, iterations: 3000}   # Table II: -1e-4 -> -0.1
-joint_vel: {start: -1.0e-4, end: -2.0e-3, iterations: 3000}  # Table II: -1e-4 -> -2e-3
+# Terms by name (locomanip/mdp/rewards.py); weights in IsaacLab's per-second convention.
+# The heuristic reward's weights and sigma are set by curriculum.phase; the values here are
+# its Stage I. Sweep any of them: stage.rewards.collision.weight=-2,-1
+rewards:
+  heuristic_joint: {weight: 1.0, params: {sigma: 2.0}}
+  heuristic_pose: {weight: 0.0}
+  collision: {weight: -1.0, params: {threshold_n: 1.0}}
+  action_rate: {weight: -1.0e-4}   # Table II: -1e-4 -> -0.1
+  joint_vel: {weight: -1.0e-4}     # Table II: -1e-4 -> -2e-3
+curriculum:
+  # The proposed heuristic reward with the optimal sigma schedule (Table IV, first row).
+  phase:
+    enabled: true
+    schedule:
+      - {alpha_joint: 1.0, alpha_pose: 0.0, sigma: 2.0}
+      - {alpha_joint: 1.0, alpha_pose: -0.2, sigma: 1.0}
+      - {alpha_joint: 1.0, alpha_pose: -2.0, sigma: 0.8}
+    window: 100
+    threshold: 1.5
+  # Table II's growing weights, linear over Table I's 3000 iterations: a shorter run follows
+  # the same per-iteration curve rather than a compressed one. mode: linear | step | off
+  action_rate: {enabled: true, term: action_rate, end: -0.1, iterations: 3000, mode: linear}
+  joint_vel: {enabled: true, term: joint_vel, end: -2.0e-3, iterations: 3000, mode: linear}
 workspace:
   x: [0.05, 0.55]
   y: [0.0, 0.55]
   z: [-0.35, 0.45]
   aperture_rad: 3.141592653589793   # delta = pi (Sec. IV-A)
   max_elbow_angle_rad: 1.5707963267948966
+  collision_free: true   # our addition to Alg. 1: no goal whose q* self-collides
   max_tries: 200   # acceptance is ~17%: 200 rounds leave a 1e-16 chance per goal
 randomization:
   enabled: true

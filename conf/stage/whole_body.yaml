@@ -7,3 +7,7 @@ episode_length_s: 20.0
 iterations: 500
 policy_obs: [joint_pos_rel, joint_vel, base_ang_vel_b, projected_gravity_b, last_action]
 critic_obs: [joint_pos_rel, joint_vel, base_ang_vel_b, projected_gravity_b, last_action]
+rewards:
+  alive: {weight: 1.0}
+  upright: {weight: -1.0}
+  action_rate: {weight: -0.01}

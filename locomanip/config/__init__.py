@@ -6,7 +6,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from locomanip.config.schema import STAGE_SCHEMAS, Config, register_configs
+from locomanip.config.schema import Config, register_configs, stage_schemas
 
 CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
 
@@ -35,8 +35,8 @@ def to_typed(cfg: DictConfig) -> Config:
     obj = OmegaConf.to_object(cfg)
     assert isinstance(obj, Config)
     name = obj.stage.name if not isinstance(obj.stage, dict) else obj.stage["name"]
-    if name not in STAGE_SCHEMAS:
-        raise ValueError(f"stage={name!r} unknown; allowed: {sorted(STAGE_SCHEMAS)}")
+    if name not in stage_schemas():
+        raise ValueError(f"stage={name!r} unknown; allowed: {sorted(stage_schemas())}")
     return obj
 
 

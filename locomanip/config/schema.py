@@ -81,28 +81,58 @@ RAMP_MODES = ("linear", "step", "off")
 
 
 @dataclass
-class WeightRamp:
-    """A reward weight that grows from ``start`` to ``end`` (Table II's arrows).
+class RewardTermConfig:
+    """``stage.rewards.<name>``: a term of ``locomanip.mdp.rewards.REWARDS`` by name, its
+    weight, and keyword params for its function."""
+
+    weight: float = MISSING
+    params: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class PhaseCurriculumConfig:
+    """``stage.curriculum.phase``: the heuristic reward's (alpha_joint, alpha_pose, sigma)
+    phases (Table IV), advanced on reward plateaus (``locomanip.mdp.schedule``)."""
+
+    enabled: bool = True
+    schedule: list[ScheduleStage] = MISSING
+    window: int = 100  # episodes per plateau window
+    threshold: float = 1.5  # advance when the windowed mean return moved less than this
+
+
+@dataclass
+class RampCurriculumConfig:
+    """``stage.curriculum.<name>``: Table II's arrows, one reward weight growing from its
+    configured weight (``stage.rewards.<term>.weight``) to ``end``.
 
     ``mode``: ``linear`` over ``iterations`` PPO iterations (our first reading of the arrows);
-    ``step``: ``start`` until iteration ``iterations``, then ``end`` at once (IsaacLab's reach
-    task switches such weights once at a step count); ``off``: ``start`` throughout."""
+    ``step``: the configured weight until iteration ``iterations``, then ``end`` at once
+    (IsaacLab's reach task switches such weights once at a step count); ``off``: the
+    configured weight throughout."""
 
-    start: float = 0.0
-    end: float = 0.0
-    iterations: int = 1000
+    enabled: bool = True
+    term: str = MISSING
+    end: float = MISSING
+    iterations: int = 3000
     mode: str = "linear"
 
     def __post_init__(self) -> None:
-        _check_choice("stage.<ramp>.mode", self.mode, RAMP_MODES)
+        _check_choice(f"stage.curriculum.<{self.term}>.mode", self.mode, RAMP_MODES)
 
-    def at(self, iteration: int) -> float:
+    def at(self, iteration: int, start: float) -> float:
         if self.mode == "off":
-            return self.start
+            return start
         if self.mode == "step":
-            return self.end if iteration >= self.iterations else self.start
+            return self.end if iteration >= self.iterations else start
         frac = min(1.0, iteration / max(1, self.iterations))
-        return self.start + (self.end - self.start) * frac
+        return start + (self.end - start) * frac
+
+
+@dataclass
+class UpperCurriculumConfig:
+    phase: PhaseCurriculumConfig = field(default_factory=PhaseCurriculumConfig)
+    action_rate: RampCurriculumConfig = field(default_factory=lambda: RampCurriculumConfig(term="action_rate"))
+    joint_vel: RampCurriculumConfig = field(default_factory=lambda: RampCurriculumConfig(term="joint_vel"))
 
 
 @dataclass
@@ -113,29 +143,8 @@ class StageConfig:
     policy_obs: list[str] = field(default_factory=list)
     critic_obs: list[str] = field(default_factory=list)
     iterations: int = 1000
-
-
-@dataclass
-class WholeBodyStageConfig(StageConfig):
-    name: str = "whole_body"
-    action_scale: float = 0.1
-
-
-@dataclass
-class UpperStageConfig(StageConfig):
-    name: str = "upper"
-    action_scale: float = 0.5
-    episode_length_s: float = 10.0
-    goal_period_s: float = 5.0  # a new goal every goal_period_s within an episode
-    orientation_encoding: str = "rot6d"  # "rot6d" or "euler" (the paper's)
-    schedule: list[ScheduleStage] = field(default_factory=list)
-    plateau_window: int = 100
-    plateau_threshold: float = 1.5
-    collision_weight: float = -1.0
-    action_rate: WeightRamp = field(default_factory=lambda: WeightRamp(-1e-4, -0.1, 3000))
-    joint_vel: WeightRamp = field(default_factory=lambda: WeightRamp(-1e-4, -2e-3, 3000))
-    workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
-    randomization: RandomizationConfig = field(default_factory=RandomizationConfig)
+    # terms by name (locomanip.mdp.rewards.REWARDS); the stage's yaml is their one source
+    rewards: dict[str, RewardTermConfig] = field(default_factory=dict)
 
 
 @dataclass
@@ -219,10 +228,11 @@ class Config:
     smoke: bool = False
 
 
-STAGE_SCHEMAS: dict[str, type[StageConfig]] = {
-    "whole_body": WholeBodyStageConfig,
-    "upper": UpperStageConfig,
-}
+def stage_schemas() -> dict[str, type[StageConfig]]:
+    """Each registered stage's config schema (defined in its own file, locomanip/stages/)."""
+    from locomanip.stages import STAGES, stage_module
+
+    return {name: stage_module(name).Config for name in STAGES}
 
 
 def register_configs() -> None:
@@ -230,7 +240,7 @@ def register_configs() -> None:
     # schemas live in their own group so that `Available options in 'stage'` lists only
     # the real choices; each YAML pulls its schema in with `- /schema/<group>/<name>@_here_`
     cs.store(name="config_schema", node=Config)
-    for name, schema in STAGE_SCHEMAS.items():
+    for name, schema in stage_schemas().items():
         cs.store(group="schema/stage", name=name, node=schema)
     cs.store(group="schema/env", name="default", node=EnvConfig)
     cs.store(group="schema/algo", name="ppo", node=PPOConfig)

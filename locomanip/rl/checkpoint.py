@@ -162,7 +162,9 @@ def schedule_phase(ckpt: dict) -> int | None:
     written before the top-level field existed."""
     phase = ckpt.get("schedule_phase", ckpt.get("schedule_stage"))
     if phase is None and "env" in ckpt:
-        phase = ckpt["env"]["task"].get("schedule", {}).get("index")
+        task = ckpt["env"]["task"]
+        sched = task.get("schedule") or task.get("curricula", {}).get("phase", {}).get("schedule", {})
+        phase = sched.get("index")
     return phase
 
 

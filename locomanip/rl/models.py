@@ -11,7 +11,7 @@ from torchrl.modules import IndependentNormal, ProbabilisticActor, ValueOperator
 
 ACTIVATIONS = {"elu": nn.ELU, "relu": nn.ReLU, "tanh": nn.Tanh, "silu": nn.SiLU}
 
-from locomanip.transforms.obs_groups import CRITIC_OBS_KEY, POLICY_OBS_KEY  # noqa: E402
+from locomanip.transforms.obs_groups import CRITIC_OBS_KEY, POLICY_OBS_KEY
 
 
 class RunningNorm(nn.Module):

@@ -112,8 +112,8 @@ class Trainer:
         }
 
     def _schedule_phase(self) -> int | None:
-        schedule = getattr(self.env.task, "schedule", None)
-        return None if schedule is None else schedule.index
+        curricula = getattr(self.env.task, "curriculum_manager", None)
+        return curricula["phase"].index if curricula is not None and "phase" in curricula else None
 
     def _restore(self, ckpt: dict) -> None:
         ckpt_io.check_compatible(
@@ -124,7 +124,10 @@ class Trainer:
                 f"checkpoint {ckpt['path']!r} has {ckpt['env']['sim_state'].shape[0]} envs, "
                 f"this run env.num_envs={self.env.num_envs}"
             )
+        from locomanip.stages import upgrade_state
+
         self.ppo.load_state_dict(ckpt["ppo"])
+        ckpt["env"]["task"] = upgrade_state(self.cfg.stage.name, ckpt["env"]["task"])  # older layouts
         self.env.set_env_state(ckpt["env"])
         self.env.transform.load_state_dict(ckpt["env"].get("transforms", {}))
         self.window = {k: deque(v, maxlen=EPISODE_WINDOW) for k, v in ckpt["window"].items()}

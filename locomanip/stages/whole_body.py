@@ -3,53 +3,35 @@ benchmarks and tests use before (and beside) the paper's stages."""
 
 from __future__ import annotations
 
-import torch
+from dataclasses import dataclass
 
-from locomanip.envs.task import RewardTerm, Task
-from locomanip.mdp import rewards
-from locomanip.robot import g1
-
-MIN_PELVIS_HEIGHT_M = 0.4  # below this the robot has fallen
-MAX_TILT_COS = 0.5  # gravity z-component in the IMU frame above -0.5: tilted > 60 deg
+from locomanip.config.schema import StageConfig
 
 
-class WholeBodyTask(Task):
-    name = "whole_body"
-    variant = "floating"
+@dataclass
+class Config(StageConfig):
+    """``stage=whole_body``; values in conf/stage/whole_body.yaml."""
 
-    def __init__(self, action_scale: float = g1.ACTION_SCALE_LOWER, episode_length_s: float = 20.0):
-        super().__init__(g1.JOINT_NAMES, action_scale)
-        self.episode_length_s = episode_length_s
-        self.reward_terms = {
-            "alive": RewardTerm(rewards.alive, 1.0, {}),
-            "upright": RewardTerm(rewards.upright, -1.0, {}),
-            "action_rate": RewardTerm(rewards.action_rate, -0.01, {}),
-        }
+    name: str = "whole_body"
+    action_scale: float = 0.1
 
-    def bind(self, env) -> None:
-        super().bind(env)
-        self.default_pos = torch.as_tensor(env.info.default_joint_pos, dtype=torch.float32)
 
-    def joint_vel(self) -> torch.Tensor:
-        return self.env.state.joint_vel
+WholeBodyStageConfig = Config
 
-    def observation_dims(self) -> dict[str, int]:
-        n = len(self.action_joints)
-        return {
-            "joint_pos_rel": n, "joint_vel": n, "base_ang_vel_b": 3,
-            "projected_gravity_b": 3, "last_action": n,
-        }  # fmt: skip
+OBSERVATION_TERMS = ("joint_pos_rel", "joint_vel", "base_ang_vel_b", "projected_gravity_b", "last_action")
 
-    def observations(self) -> dict[str, torch.Tensor]:
-        s = self.env.state
-        return {
-            "joint_pos_rel": s.joint_pos - self.default_pos,
-            "joint_vel": s.joint_vel,
-            "base_ang_vel_b": s.base_ang_vel_b,
-            "projected_gravity_b": s.projected_gravity_b,
-            "last_action": self.env.action.clone(),
-        }
 
-    def terminated(self) -> torch.Tensor:
-        s = self.env.state
-        return (s.root_pos_w[:, 2] < MIN_PELVIS_HEIGHT_M) | (s.projected_gravity_b[:, 2] > -MAX_TILT_COS)
+def build(cfg: Config):
+    from locomanip.managers import ManagerTask, ObservationManager, TerminationManager
+    from locomanip.mdp.observations import OBSERVATIONS
+    from locomanip.mdp.terminations import fell
+    from locomanip.robot import g1
+    from locomanip.stages.common import reward_manager
+
+    return ManagerTask(
+        name="whole_body", variant="floating", action_joints=g1.JOINT_NAMES, action_scale=cfg.action_scale,
+        episode_length_s=cfg.episode_length_s,
+        observations=ObservationManager({k: (OBSERVATIONS[k], {}) for k in OBSERVATION_TERMS}),
+        rewards=reward_manager(cfg.rewards),
+        terminations=TerminationManager({"fell": (fell, {"min_pelvis_height_m": 0.4, "max_tilt_cos": 0.5})}),
+    )  # fmt: skip

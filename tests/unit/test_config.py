@@ -2,7 +2,8 @@ import pytest
 
 from locomanip import make_env
 from locomanip.config import compose, to_typed
-from locomanip.config.schema import Config, WholeBodyStageConfig
+from locomanip.config.schema import Config
+from locomanip.stages.whole_body import WholeBodyStageConfig
 
 
 def test_default_config_composes_to_typed_objects():

@@ -11,7 +11,8 @@ from torchrl.envs.utils import check_env_specs
 from locomanip import make_env
 from locomanip.envs.g1_env import G1Env
 from locomanip.rl.models import ActorNet
-from locomanip.stages.whole_body import WholeBodyTask
+from locomanip.config import compose, to_typed
+from locomanip.stages import whole_body
 from locomanip.transforms import DeltaGoal, ForceCommand, FrozenPolicyAction, observation_groups
 from locomanip.transforms.delta_goal import DELTA_DIM
 
@@ -129,12 +130,14 @@ class StubRule:
         return (command.f_max[ids] + 2.0).clamp(max=50.0)
 
 
-class PushedWholeBody(WholeBodyTask):
-    wrench_bodies = ("torso_link",)
+def _pushed_whole_body():
+    task = whole_body.build(to_typed(compose(["stage=whole_body"])).stage)
+    task.wrench_bodies = ("torso_link",)  # the env takes a wrench on the torso
+    return task
 
 
 def _force_env(seed=0):
-    base = G1Env(PushedWholeBody(), N, seed=seed, nan_actions="raise")
+    base = G1Env(_pushed_whole_body(), N, seed=seed, nan_actions="raise")
     return TransformedEnv(base, ForceCommand(StubRule(), N, cycle_steps=3, f_max_init_n=10.0, seed=seed))
 
 

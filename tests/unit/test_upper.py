@@ -14,7 +14,7 @@ from locomanip.mdp.math import quat_error_angle
 from locomanip.mdp.schedule import PlateauSchedule
 from locomanip.robot import g1
 from locomanip.robot.model import build_model
-from locomanip.stages.upper import heuristic_joint, heuristic_pose
+from locomanip.mdp.rewards import heuristic_joint, heuristic_pose
 
 
 @pytest.fixture(scope="module")
@@ -94,20 +94,20 @@ def _env_at_goal():
     env = make_env("upper", 4, stage__randomization__enabled=False)
     env.reset()
     qpos = env.sim.field("qpos")
-    qpos[:, torch.as_tensor(env.info.qpos_adr)] = env.task.goal_joint_pos.double()
+    qpos[:, torch.as_tensor(env.info.qpos_adr)] = env.task.command("hand_goal").joint_pos.double()
     env.sim.forward()
     return env
 
 
 def test_joint_reward_is_one_and_pose_term_zero_at_the_goal():
     env = _env_at_goal()
-    torch.testing.assert_close(heuristic_joint(env.task), torch.ones(4))
-    assert heuristic_pose(env.task).abs().max() < 1e-4
+    torch.testing.assert_close(heuristic_joint(env, sigma=2.0), torch.ones(4))
+    assert heuristic_pose(env).abs().max() < 1e-4
     # and away from the goal the joint term drops below one and the pose term grows
     qpos = env.sim.field("qpos")
     qpos[:, torch.as_tensor(env.info.qpos_adr)] += 0.2
     env.sim.forward()
-    assert (heuristic_joint(env.task) < 1).all() and (heuristic_pose(env.task) > 0.01).all()
+    assert (heuristic_joint(env, sigma=2.0) < 1).all() and (heuristic_pose(env) > 0.01).all()
 
 
 def test_joint_reward_follows_the_paper_formula():
@@ -116,9 +116,11 @@ def test_joint_reward_follows_the_paper_formula():
     delta = torch.linspace(-0.3, 0.3, 14, dtype=torch.float64)
     qpos[:, torch.as_tensor(env.info.qpos_adr)] += delta
     env.sim.forward()
-    sigma = env.task.schedule.current.sigma
+    sigma = env.task.curriculum("phase").schedule.current.sigma
+    term = env.task.reward_manager["heuristic_joint"]
+    assert term.params["sigma"] == sigma  # the phase curriculum set it
     expected = math.exp(-delta.norm().item() / sigma**2)
-    torch.testing.assert_close(heuristic_joint(env.task), torch.full((4,), expected), rtol=1e-5, atol=1e-6)
+    torch.testing.assert_close(term.fn(env, **term.params), torch.full((4,), expected), rtol=1e-5, atol=1e-6)
 
 
 STAGES = [ScheduleStage(1, 0, 2), ScheduleStage(1, -0.2, 1), ScheduleStage(1, -2, 0.8)]
@@ -197,14 +199,14 @@ def test_ablation_configs_compose_and_change_only_the_schedule(ablation):
     base = _flat(compose(["stage=upper"]))
     abl = _flat(compose(["stage=upper", f"ablation={ablation}"]))
     changed = {k for k in base.keys() | abl.keys() if base.get(k) != abl.get(k)}
-    assert changed <= {"ablation", "stage.schedule"}, changed
+    assert changed <= {"ablation", "stage.curriculum.phase.schedule"}, changed
     assert abl["ablation"] == ablation
-    got = [(s["alpha_joint"], s["alpha_pose"], s["sigma"]) for s in abl["stage.schedule"]]
+    got = [(s["alpha_joint"], s["alpha_pose"], s["sigma"]) for s in abl["stage.curriculum.phase.schedule"]]
     assert got == [tuple(float(x) for x in row) for row in TABLE_IV[ablation]]
 
 
 def test_ablation_on_a_stage_without_schedule_is_rejected():
-    with pytest.raises(Exception, match="schedule"):
+    with pytest.raises(Exception, match="curriculum"):
         compose(["stage=whole_body", "ablation=poor_sigma"])
 
 
@@ -230,7 +232,7 @@ def test_domain_randomisation_of_table_iii():
     # pushes on the hands: some env gets a force within 5 s, never above 35 N
     seen = 0.0
     for _ in range(int(5.0 / env.step_dt_s)):
-        env.task.pre_physics()
+        env.task.pre_physics()  # the events manager: hand pushes
         f = env.sim.field("xfrc_applied")[:, hands, :3].norm(dim=-1)
         assert f.max() <= 35.0 + 1e-6
         seen = max(seen, float(f.max()))

@@ -5,7 +5,7 @@ import torch
 from tensordict import TensorDict
 
 from locomanip import make_env
-from locomanip.config.schema import WeightRamp, WorkspaceConfig
+from locomanip.config.schema import RampCurriculumConfig, WorkspaceConfig
 from locomanip.mdp import rewards
 from locomanip.mdp.goals import GoalSampler
 from locomanip.rl.models import RunningNorm
@@ -26,7 +26,7 @@ def test_hand_pushes_are_not_counted_as_collisions():
     for _ in range(250):  # 5 s: every hand is pushed at least once (interval 2-5 s)
         env.step(td)
         pushed += int((env.sim.field("xfrc_applied")[:, hands, :3].norm(dim=-1) > 1.0).any(-1).sum())
-        penalised += float(rewards.self_collision(env.task).sum())
+        penalised += float(rewards.self_collision(env).sum())
     assert pushed > 500  # pushes above the 1 N threshold were acting on many steps
     # was 17 % of env-steps; what is left are pushes that really press a hand into the body
     assert penalised / (64 * 250) < 0.002
@@ -39,11 +39,11 @@ def test_a_real_self_collision_is_still_penalised():
     env = make_env("upper", 8, seed=0, stage__randomization__enabled=False)
     env.reset()
     default = torch.as_tensor(env.info.default_joint_pos, dtype=torch.float32)
-    td = TensorDict({"action": (colliding - default) / env.task.action_scale}, batch_size=[8])
+    td = TensorDict({"action": (colliding - default) / env.action_scale}, batch_size=[8])
     hits = torch.zeros(8)
     for _ in range(50):
         env.step(td)
-        hits = torch.maximum(hits, rewards.self_collision(env.task))
+        hits = torch.maximum(hits, rewards.self_collision(env))
     assert hits.mean() >= 0.75  # the arms press into each other or the torso
 
 
@@ -89,7 +89,7 @@ def test_first_rollout_of_the_upper_stage_is_not_clipped():
 
 
 def test_weight_ramp_modes():
-    lin, step, off = (WeightRamp(-1e-4, -0.1, 3000, m) for m in ("linear", "step", "off"))
-    assert abs(lin.at(1500) - (-1e-4 + 0.5 * (-0.1 + 1e-4))) < 1e-12 and lin.at(9000) == -0.1
-    assert step.at(2999) == -1e-4 and step.at(3000) == -0.1
-    assert off.at(10**6) == -1e-4
+    lin, step, off = (RampCurriculumConfig(True, "action_rate", -0.1, 3000, m) for m in ("linear", "step", "off"))
+    assert abs(lin.at(1500, -1e-4) - (-1e-4 + 0.5 * (-0.1 + 1e-4))) < 1e-12 and lin.at(9000, -1e-4) == -0.1
+    assert step.at(2999, -1e-4) == -1e-4 and step.at(3000, -1e-4) == -0.1
+    assert off.at(10**6, -1e-4) == -1e-4

@@ -1,0 +1,112 @@
+"""Command terms: what the policy is asked to do, sampled and resampled per env."""
+
+from __future__ import annotations
+
+import torch
+
+from locomanip.config.schema import WorkspaceConfig
+from locomanip.managers.managers import TermBase
+from locomanip.mdp.goals import GoalSampler, HandGoals
+from locomanip.mdp.math import quat_error_angle, quat_to_euler_xyz
+
+
+class HandGoalCommand(TermBase):
+    """Both hands' goal poses in the torso frame, from Alg. 1 (``GoalSampler``), resampled
+    every ``period_s`` within an episode and at every reset; ``set_fixed_goals`` pins one
+    goal per env for evaluation. Keeps the tracking-error statistics for metrics."""
+
+    def __init__(self, workspace: WorkspaceConfig, period_s: float) -> None:
+        self.sampler = GoalSampler(workspace)
+        self.period_s = period_s
+        self.fixed_goals: HandGoals | None = None
+
+    def bind(self, env) -> None:
+        super().bind(env)
+        n = env.num_envs
+        self.joint_pos = torch.zeros(n, 14)  # q* [rad], UPPER_JOINTS order
+        self.pos = torch.zeros(n, 2, 3)  # [m], torso frame
+        self.quat = torch.zeros(n, 2, 4)  # (w, x, y, z), torso frame
+        self.quat[..., 0] = 1.0
+        self.timer_s = torch.zeros(n)
+        self.period_steps = max(1, int(round(self.period_s / env.step_dt_s)))
+        self._err_sum = torch.zeros(2, 2)  # [pos/ori, hand]
+        self._err_count = 0
+
+    def set_fixed_goals(self, goals: HandGoals) -> None:
+        """Pin goal i to env i (evaluation on a held-out set); no resampling."""
+        if goals.joint_pos.shape[0] != self.env.num_envs:
+            raise ValueError(f"{goals.joint_pos.shape[0]} goals for {self.env.num_envs} envs")
+        self.fixed_goals = goals
+
+    def _resample(self, ids: torch.Tensor) -> None:
+        if ids.numel() == 0:
+            return
+        if self.fixed_goals is not None:
+            f = self.fixed_goals
+            g = HandGoals(f.joint_pos[ids], f.pos_torso[ids], f.quat_torso[ids])
+        else:
+            g = self.sampler.sample(ids.numel(), self.env.rng)
+        self.joint_pos[ids], self.pos[ids], self.quat[ids] = g.joint_pos, g.pos_torso, g.quat_torso
+        self.timer_s[ids] = 0.0
+
+    def reset(self, env_ids):
+        self._resample(env_ids)
+
+    def post_physics(self):
+        env = self.env
+        self.timer_s += env.step_dt_s
+        if self.fixed_goals is None:
+            due = (env.episode_step % self.period_steps == 0) & (env.episode_step > 0)
+            self._resample(due.nonzero().flatten())
+        pos_err, ori_err = self.tracking_errors()
+        self._err_sum[0] += pos_err.mean(0)
+        self._err_sum[1] += ori_err.mean(0)
+        self._err_count += 1
+
+    def tracking_errors(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """Per-hand position error [m] and orientation error [rad], torso frame: [N, 2] each."""
+        s = self.env.state
+        pos_err = (s.hand_pos_torso() - self.pos).norm(dim=-1)
+        ori_err = quat_error_angle(s.hand_quat_torso(), self.quat)
+        return pos_err, ori_err
+
+    def metrics(self) -> dict:
+        if not self._err_count:
+            return {}
+        e = self._err_sum / self._err_count
+        out = {
+            "position_error_m": float(e[0].mean()), "orientation_error_rad": float(e[1].mean()),
+            "left_position_error_m": float(e[0, 0]), "left_orientation_error_rad": float(e[1, 0]),
+            "right_position_error_m": float(e[0, 1]), "right_orientation_error_rad": float(e[1, 1]),
+        }  # fmt: skip
+        self._err_sum.zero_()
+        self._err_count = 0
+        return out
+
+    def trace(self, env_id):
+        s = self.env.state
+        pos, quat = s.hand_pos_torso()[env_id], s.hand_quat_torso()[env_id]
+        pos_err, ori_err = self.tracking_errors()
+        scalars: dict[str, float] = {"torso/height_m": float(s.torso_pos_w[env_id, 2])}
+        for h, side in enumerate(("left", "right")):
+            for a, axis in enumerate("xyz"):
+                scalars[f"hand/{side}/pos_torso_{axis}/goal"] = float(self.pos[env_id, h, a])
+                scalars[f"hand/{side}/pos_torso_{axis}/actual"] = float(pos[h, a])
+            rpy_goal, rpy = quat_to_euler_xyz(self.quat[env_id, h]), quat_to_euler_xyz(quat[h])
+            for a, axis in enumerate(("roll", "pitch", "yaw")):
+                scalars[f"hand/{side}/{axis}_torso/goal"] = float(rpy_goal[a])
+                scalars[f"hand/{side}/{axis}_torso/actual"] = float(rpy[a])
+            scalars[f"error/{side}/position_m"] = float(pos_err[env_id, h])
+            scalars[f"error/{side}/orientation_rad"] = float(ori_err[env_id, h])
+        points = {"hands/goal_torso": self.pos[env_id].numpy(), "hands/actual_torso": pos.numpy()}
+        return scalars, points
+
+    def state_dict(self) -> dict:
+        return {"joint_pos": self.joint_pos.clone(), "pos": self.pos.clone(), "quat": self.quat.clone(),
+                "timer_s": self.timer_s.clone(), "err": (self._err_sum.clone(), self._err_count)}  # fmt: skip
+
+    def load_state_dict(self, state: dict) -> None:
+        for k in ("joint_pos", "pos", "quat", "timer_s"):
+            getattr(self, k).copy_(state[k])
+        self._err_sum.copy_(state["err"][0])
+        self._err_count = state["err"][1]

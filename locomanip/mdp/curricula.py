@@ -1,0 +1,84 @@
+"""Curriculum terms: what changes over training. Each changes reward weights and params in
+place, and keeps its state for checkpoints."""
+
+from __future__ import annotations
+
+import torch
+
+from locomanip.config.schema import PhaseCurriculumConfig, RampCurriculumConfig
+from locomanip.managers.managers import TermBase
+from locomanip.mdp.schedule import PlateauSchedule
+
+
+class PhaseCurriculum(TermBase):
+    """The (alpha_joint, alpha_pose, sigma) phases of the heuristic reward (Table IV),
+    advanced on reward plateaus (``PlateauSchedule``). On every advance it sets the weights of
+    ``joint_term`` and ``pose_term`` and the ``sigma`` param of ``joint_term``. Only episodes
+    that started in the current phase count towards its plateau."""
+
+    def __init__(self, cfg: PhaseCurriculumConfig, joint_term: str = "heuristic_joint",
+                 pose_term: str = "heuristic_pose") -> None:  # fmt: skip
+        self.schedule = PlateauSchedule(cfg.schedule, cfg.window, cfg.threshold)
+        self.joint_term, self.pose_term = joint_term, pose_term
+
+    def bind(self, env) -> None:
+        super().bind(env)
+        self.episode_phase = torch.zeros(env.num_envs, dtype=torch.long)
+        self.apply()
+
+    @property
+    def index(self) -> int:
+        return self.schedule.index
+
+    def apply(self) -> None:
+        s, rewards = self.schedule.current, self.env.task.reward_manager
+        rewards[self.joint_term].weight = s.alpha_joint
+        rewards[self.joint_term].params["sigma"] = s.sigma
+        rewards[self.pose_term].weight = s.alpha_pose
+
+    def reset(self, env_ids):
+        self.episode_phase[env_ids] = self.schedule.index
+
+    def on_episodes_end(self, env_ids, returns):
+        if self.schedule.add(returns.tolist(), self.episode_phase[env_ids].tolist()):
+            self.apply()
+
+    def metrics(self) -> dict:
+        s = self.schedule
+        mean_new, mean_old = s.means()
+        return {
+            "schedule_phase": s.index, "sigma": s.current.sigma,
+            "alpha_pose": s.current.alpha_pose, "alpha_joint": s.current.alpha_joint,
+            # the plateau rule's inputs: mean return of the newest W episodes of this phase,
+            # of the W before, and |difference| (advance when < threshold)
+            "plateau_mean_new": mean_new, "plateau_mean_old": mean_old, "plateau_criterion": s.criterion(),
+        }  # fmt: skip
+
+    def trace(self, env_id):
+        return {"schedule/sigma": self.schedule.current.sigma}, {}
+
+    def state_dict(self) -> dict:
+        return {"schedule": self.schedule.state_dict(), "episode_phase": self.episode_phase.clone()}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.schedule.load_state_dict(state["schedule"])
+        self.episode_phase.copy_(state["episode_phase"])
+        self.apply()
+
+
+class RewardWeightRamp(TermBase):
+    """One reward weight on a ramp (Table II's arrows) from its configured weight to ``end``:
+    linear, a step, or off (``RampCurriculumConfig``)."""
+
+    def __init__(self, cfg: RampCurriculumConfig) -> None:
+        self.cfg = cfg
+
+    def bind(self, env) -> None:
+        super().bind(env)
+        self.start = env.task.reward_manager[self.cfg.term].weight
+
+    def on_iteration(self, iteration):
+        self.env.task.reward_manager[self.cfg.term].weight = self.cfg.at(iteration, self.start)
+
+    def metrics(self) -> dict:
+        return {f"weight/{self.cfg.term}": self.env.task.reward_manager[self.cfg.term].weight}

@@ -1,0 +1,68 @@
+"""Observation terms: ``fn(env, **params) -> Tensor[N, d]``, picked by name
+(``OBSERVATIONS``). Names carry frames and units; dimensions are derived by the manager."""
+
+from __future__ import annotations
+
+import torch
+
+from locomanip.mdp.math import quat_error_angle, quat_to_euler_xyz, quat_to_rot6d
+
+ORIENTATION_ENCODINGS = {"rot6d": 6, "euler": 3}
+
+
+def encode_quat(quat: torch.Tensor, encoding: str) -> torch.Tensor:
+    """[N, H, 4] -> [N, H * k]: rot6d (continuous, for networks) or euler xyz (the paper's)."""
+    enc = quat_to_rot6d(quat) if encoding == "rot6d" else quat_to_euler_xyz(quat)
+    return enc.flatten(1)
+
+
+def joint_pos_rel(env) -> torch.Tensor:  # q - q_default [rad]
+    return env.state.joint_pos - env.task.default_pos
+
+
+def joint_vel(env) -> torch.Tensor:  # [rad/s]
+    return env.state.joint_vel
+
+
+def last_action(env) -> torch.Tensor:  # a_{t-1} (the action applied this step)
+    return env.action.clone()
+
+
+def base_ang_vel_b(env) -> torch.Tensor:  # IMU gyro, pelvis frame [rad/s]
+    return env.state.base_ang_vel_b
+
+
+def projected_gravity_b(env) -> torch.Tensor:  # gravity direction, IMU frame
+    return env.state.projected_gravity_b
+
+
+def hand_goal_torso(env, encoding: str = "rot6d", command: str = "hand_goal") -> torch.Tensor:
+    """Both palms' goal positions [m] then orientations, torso frame."""
+    g = env.task.command(command)
+    return torch.cat((g.pos.flatten(1), encode_quat(g.quat, encoding)), dim=-1)
+
+
+def goal_joint_error(env, command: str = "hand_goal") -> torch.Tensor:
+    """q* - q [rad] (privileged: what the joint-space term rewards)."""
+    return env.task.command(command).joint_pos - env.state.joint_pos
+
+
+def hand_pose_error(env, command: str = "hand_goal") -> torch.Tensor:
+    """Goal - hand position [m, torso frame] x2, then orientation error [rad] x2 (privileged)."""
+    g, s = env.task.command(command), env.state
+    ori_err = quat_error_angle(s.hand_quat_torso(), g.quat)
+    return torch.cat(((g.pos - s.hand_pos_torso()).flatten(1), ori_err), dim=-1)
+
+
+def hand_pose_torso(env, encoding: str = "rot6d") -> torch.Tensor:
+    """The hands' own pose, torso frame: positions [m] then orientations."""
+    s = env.state
+    return torch.cat((s.hand_pos_torso().flatten(1), encode_quat(s.hand_quat_torso(), encoding)), dim=-1)
+
+
+OBSERVATIONS = {
+    "joint_pos_rel": joint_pos_rel, "joint_vel": joint_vel, "last_action": last_action,
+    "base_ang_vel_b": base_ang_vel_b, "projected_gravity_b": projected_gravity_b,
+    "hand_goal_torso": hand_goal_torso, "goal_joint_error": goal_joint_error,
+    "hand_pose_error": hand_pose_error, "hand_pose_torso": hand_pose_torso,
+}  # fmt: skip

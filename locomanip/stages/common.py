@@ -1,0 +1,16 @@
+"""Helpers every stage builder uses: reward terms by name from ``stage.rewards``."""
+
+from __future__ import annotations
+
+from locomanip.managers import RewardManager, RewardTerm
+from locomanip.mdp.rewards import REWARDS
+
+
+def reward_manager(rewards_cfg) -> RewardManager:
+    """``stage.rewards`` -> RewardManager; an unknown name fails naming the choices."""
+    terms = {}
+    for name, term in rewards_cfg.items():
+        if name not in REWARDS:
+            raise ValueError(f"stage.rewards.{name}: no reward term {name!r}; allowed: {sorted(REWARDS)}")
+        terms[name] = RewardTerm(REWARDS[name], float(term.weight), dict(term.params))
+    return RewardManager(terms)

@@ -1,0 +1,36 @@
+"""A run started before the checkpoint and term-manager changes resumes exactly.
+
+``tests/data/upper_format1_iter2.pt`` is iteration 2 of ``stage=upper smoke=true`` written by
+commit c794bf3 (format 1: pickled numpy arrays and TensorDicts; the hand-wired UpperTask's
+state layout and config keys); ``upper_format1_full_metrics.jsonl`` is that commit's
+uninterrupted 4-iteration run of the same config."""
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from locomanip.rl import checkpoint as ckpt_io
+from locomanip.rl.trainer import train
+from tests.helpers import TIMING_KEYS, metrics_without_timing, smoke_cfg
+
+DATA = Path(__file__).resolve().parents[1] / "data"
+
+
+def test_format1_upper_checkpoint_upgrades_and_resumes_identically(tmp_path):
+    run = tmp_path / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    last = run / "checkpoints" / "last.pt"
+    shutil.copy(DATA / "upper_format1_iter2.pt", last)
+    with pytest.raises(ckpt_io.CheckpointError, match="upgrade"):
+        ckpt_io.load(str(run))
+    ckpt_io.upgrade(last)  # our own file: trusted
+    resumed = train(smoke_cfg(run, "iterations=4", f"resume={run}", stage="upper"))
+    old = [json.loads(line) for line in (DATA / "upper_format1_full_metrics.jsonl").read_text().splitlines()]
+    old = [{k: v for k, v in r.items() if k not in TIMING_KEYS} for r in old]
+    new = metrics_without_timing(resumed)
+    # the resumed run writes iterations 2 and 3, equal to the old code's in every value
+    assert [r["iteration"] for r in new] == [2, 3]
+    for o, n in zip(old[2:], new):
+        assert n == o
