@@ -12,7 +12,7 @@ from locomanip import make_env
 from locomanip.envs.g1_env import G1Env
 from locomanip.rl.models import ActorNet
 from locomanip.config import compose, to_typed
-from locomanip.stages import whole_body
+from locomanip.stages import STAGES, whole_body
 from locomanip.transforms import DeltaGoal, ForceCommand, FrozenPolicyAction, observation_groups
 from locomanip.transforms.delta_goal import DELTA_DIM
 
@@ -173,3 +173,14 @@ def test_force_command_state_round_trips():
     b.transform.load_state_dict(state)
     assert torch.equal(b.transform.f_max, a.transform.f_max)
     assert torch.equal(b.transform.gen.get_state(), a.transform.gen.get_state())
+
+
+@pytest.mark.parametrize("stage", sorted(STAGES))
+def test_every_registered_stage_passes_check_env_specs(stage):
+    from locomanip.envs import make_training_env
+
+    cfg = to_typed(compose([f"stage={stage}", f"env.num_envs={N}"]))
+    env = make_training_env(cfg)
+    check_env_specs(env)
+    td = env.reset()
+    assert td["policy_obs"].shape[0] == N and td["critic_obs"].shape[0] == N
