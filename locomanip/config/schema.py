@@ -159,7 +159,13 @@ class PPOConfig:
     entropy_coef: float = 0.005
     max_grad_norm: float = 1.0
     learning_rate: float = 1e-3
-    lr_schedule: str = "adaptive"  # "adaptive" (KL rule) or "fixed"
+    lr_schedule: str = "adaptive"  # "adaptive" (KL rule), "fixed", or "decay" (see lr_at)
+    # "decay": learning_rate until iteration lr_decay_start, then linear to lr_final over
+    # lr_decay_iterations; a function of the iteration only, so a run resumed with a later
+    # lr_decay_start equals a fresh run with that setting
+    lr_decay_start: int = 0
+    lr_decay_iterations: int = 1000
+    lr_final: float = 1e-4
     desired_kl: float = 0.01
     lr_min: float = 1e-5
     lr_max: float = 1e-2
@@ -173,7 +179,14 @@ class PPOConfig:
 
 
     def __post_init__(self) -> None:
-        _check_choice("algo.lr_schedule", self.lr_schedule, ("adaptive", "fixed"))
+        _check_choice("algo.lr_schedule", self.lr_schedule, ("adaptive", "fixed", "decay"))
+
+    def lr_at(self, iteration: int) -> float:
+        """The scheduled rate of the "fixed" and "decay" schedules at an iteration."""
+        if self.lr_schedule != "decay" or iteration < self.lr_decay_start:
+            return self.learning_rate
+        frac = (iteration - self.lr_decay_start) / max(1, self.lr_decay_iterations)
+        return self.lr_final if frac >= 1.0 else self.learning_rate + (self.lr_final - self.learning_rate) * frac
         _check_choice("algo.obs_norm_warm_start", self.obs_norm_warm_start, ("rollout", "reset", "none"))
 
 

@@ -178,9 +178,13 @@ class PPO:
         return rollout, {"collect_s": collect_s, **faults}
 
     # --- update -------------------------------------------------------------------------
-    def update(self, rollout: TensorDict) -> dict:
+    def update(self, rollout: TensorDict, iteration: int | None = None) -> dict:
         cfg = self.cfg
         t0 = time.perf_counter()
+        if cfg.lr_schedule == "decay" and iteration is not None:
+            self.learning_rate = cfg.lr_at(iteration)
+            for g in self.optimizer.param_groups:
+                g["lr"] = self.learning_rate
         with torch.no_grad():
             adv, target = compute_gae(
                 rollout["state_value"], rollout["next_value"], rollout["reward"],

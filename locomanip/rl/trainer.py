@@ -187,7 +187,7 @@ class Trainer:
             for it in range(self.start_iteration, self.total):
                 self.env.task.on_iteration(it)
                 rollout, col = self.ppo.collect()
-                upd = self.ppo.update(rollout)
+                upd = self.ppo.update(rollout, it)
                 self.env_steps += steps_per_iter
                 wall = col["collect_s"] + upd["update_s"]
                 row = {

@@ -54,3 +54,28 @@ def test_gaussian_kl_zero_for_equal_and_matches_torch():
         torch.distributions.Normal(loc, scale), torch.distributions.Normal(loc2, scale2)
     ).sum(-1).mean()
     torch.testing.assert_close(gaussian_kl(loc, scale, loc2, scale2), ref)
+
+
+def test_lr_decay_schedule_follows_its_formula():
+    from locomanip.config.schema import PPOConfig
+
+    cfg = PPOConfig(learning_rate=1e-3, lr_schedule="decay", lr_decay_start=100, lr_decay_iterations=50,
+                    lr_final=1e-4)  # fmt: skip
+    assert cfg.lr_at(0) == cfg.lr_at(99) == 1e-3
+    assert abs(cfg.lr_at(125) - 5.5e-4) < 1e-12 and cfg.lr_at(150) == cfg.lr_at(10**6) == 1e-4
+    assert PPOConfig(lr_schedule="fixed").lr_at(10**6) == PPOConfig().learning_rate
+
+
+def test_decay_starting_after_the_run_equals_the_fixed_rate(tmp_path):
+    """So a fixed-rate run resumed with lr_schedule=decay lr_decay_start=<its iteration> is the
+    same run as a fresh one with that setting."""
+    from locomanip.rl.trainer import train
+    from tests.helpers import metrics_without_timing, smoke_cfg
+
+    fixed = train(smoke_cfg(tmp_path / "f", "iterations=3", "algo.lr_schedule=fixed"))
+    decay = train(smoke_cfg(tmp_path / "d", "iterations=3", "algo.lr_schedule=decay", "algo.lr_decay_start=3"))
+    assert metrics_without_timing(fixed) == metrics_without_timing(decay)
+    early = train(smoke_cfg(tmp_path / "e", "iterations=3", "algo.lr_schedule=decay", "algo.lr_decay_start=1",
+                            "algo.lr_decay_iterations=1", "algo.lr_final=1e-5"))  # fmt: skip
+    lrs = [r["learning_rate"] for r in metrics_without_timing(early)]
+    assert lrs == [1e-3, 1e-3, 1e-5]  # the decay starts at iteration 1 and ends one later
