@@ -166,6 +166,7 @@ class PPOConfig:
     lr_decay_start: int = 0
     lr_decay_iterations: int = 1000
     lr_final: float = 1e-4
+    entropy_final: float | None = None  # "decay" only: anneal entropy_coef to this over the same window
     desired_kl: float = 0.01
     lr_min: float = 1e-5
     lr_max: float = 1e-2
@@ -180,6 +181,17 @@ class PPOConfig:
 
     def __post_init__(self) -> None:
         _check_choice("algo.lr_schedule", self.lr_schedule, ("adaptive", "fixed", "decay"))
+
+    def _decay_frac(self, iteration: int) -> float:
+        if self.lr_schedule != "decay" or iteration < self.lr_decay_start:
+            return 0.0
+        return min(1.0, (iteration - self.lr_decay_start) / max(1, self.lr_decay_iterations))
+
+    def entropy_at(self, iteration: int) -> float:
+        if self.entropy_final is None:
+            return self.entropy_coef
+        frac = self._decay_frac(iteration)
+        return self.entropy_final if frac >= 1.0 else self.entropy_coef + (self.entropy_final - self.entropy_coef) * frac
 
     def lr_at(self, iteration: int) -> float:
         """The scheduled rate of the "fixed" and "decay" schedules at an iteration."""

@@ -185,6 +185,8 @@ class PPO:
             self.learning_rate = cfg.lr_at(iteration)
             for g in self.optimizer.param_groups:
                 g["lr"] = self.learning_rate
+            if cfg.entropy_final is not None and cfg.entropy_coef > 0:
+                self.loss.entropy_coeff.fill_(cfg.entropy_at(iteration))
         with torch.no_grad():
             adv, target = compute_gae(
                 rollout["state_value"], rollout["next_value"], rollout["reward"],
@@ -237,6 +239,8 @@ class PPO:
         var = ret.var()
         metrics["explained_variance"] = float(1.0 - (ret - val).var() / var) if var > 0 else 0.0
         metrics["learning_rate"] = self.learning_rate
+        if cfg.entropy_final is not None and iteration is not None:  # only where it anneals
+            metrics["entropy_coef"] = cfg.entropy_at(iteration)
         metrics["action_std"] = float(self.actor_net.log_std.detach().exp().mean())
         metrics["step_reward_mean"] = float(rollout["reward"].mean())
         metrics["update_s"] = time.perf_counter() - t0
