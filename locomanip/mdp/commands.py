@@ -110,3 +110,52 @@ class HandGoalCommand(TermBase):
             getattr(self, k).copy_(state[k])
         self._err_sum.copy_(state["err"][0])
         self._err_count = state["err"][1]
+
+
+class VelocityCommand(TermBase):
+    """G^l's velocity part: v*_x [m/s] (heading frame) and w*_z [rad/s], resampled at reset
+    and every ``period_s`` (the command cycle; Sec. IV-A: v*_x ~ U(-0.6, 1.0),
+    w*_z ~ U(-pi/2, pi/2)). A share ``rest_prob`` of cycles commands zero velocity, so standing
+    (and pushing from rest) is trained too."""
+
+    def __init__(self, lin_vel_x: tuple[float, float] = (-0.6, 1.0),
+                 ang_vel_z: tuple[float, float] = (-1.5707963267948966, 1.5707963267948966),
+                 period_s: float = 10.0, rest_prob: float = 0.0) -> None:  # fmt: skip
+        self.lin_range, self.ang_range, self.period_s, self.rest_prob = lin_vel_x, ang_vel_z, period_s, rest_prob
+        self.fixed: tuple[float, float] | None = None  # eval: one command for every env
+
+    def bind(self, env) -> None:
+        super().bind(env)
+        self.lin_vel_x = torch.zeros(env.num_envs)
+        self.ang_vel_z = torch.zeros(env.num_envs)
+        self.period_steps = max(1, int(round(self.period_s / env.step_dt_s)))
+
+    def _resample(self, ids: torch.Tensor) -> None:
+        if ids.numel() == 0:
+            return
+        if self.fixed is not None:
+            self.lin_vel_x[ids], self.ang_vel_z[ids] = self.fixed
+            return
+        g, n = self.env.rng, ids.numel()
+        lo, hi = self.lin_range
+        self.lin_vel_x[ids] = lo + (hi - lo) * torch.rand(n, generator=g)
+        lo, hi = self.ang_range
+        self.ang_vel_z[ids] = lo + (hi - lo) * torch.rand(n, generator=g)
+        if self.rest_prob > 0:
+            rest = torch.rand(n, generator=g) < self.rest_prob
+            self.lin_vel_x[ids[rest]] = 0.0
+            self.ang_vel_z[ids[rest]] = 0.0
+
+    def reset(self, env_ids):
+        self._resample(env_ids)
+
+    def post_physics(self):
+        due = (self.env.episode_step % self.period_steps == 0) & (self.env.episode_step > 0)
+        self._resample(due.nonzero().flatten())
+
+    def state_dict(self) -> dict:
+        return {"lin_vel_x": self.lin_vel_x.clone(), "ang_vel_z": self.ang_vel_z.clone()}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.lin_vel_x.copy_(state["lin_vel_x"])
+        self.ang_vel_z.copy_(state["ang_vel_z"])

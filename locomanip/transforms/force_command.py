@@ -53,19 +53,26 @@ class ForceCommand(Transform):
 
     # the generator is part of the state: a resumed run draws the same forces
     def get_extra_state(self):
-        return {"gen": self.gen.get_state()}
+        rule = self.rule.state_dict() if hasattr(self.rule, "state_dict") else {}
+        return {"gen": self.gen.get_state(), "rule": rule}
 
     def set_extra_state(self, state) -> None:
         self.gen.set_state(state["gen"])
+        if state.get("rule") and hasattr(self.rule, "load_state_dict"):
+            self.rule.load_state_dict(state["rule"])
 
     def _new_cycle(self, ids: torch.Tensor) -> None:
         if ids.numel():
+            if hasattr(self.rule, "start_cycle"):  # e.g. the push/pull sign, the cycle's start pose
+                self.rule.start_cycle(ids, self.gen)
             self.force[ids] = self.rule.sample(ids.numel(), self.f_max[ids], self.gen).to(self.force.dtype)
             self.cycle_step[ids] = 0
 
     # --- specs --------------------------------------------------------------------------
     def transform_observation_spec(self, observation_spec):
         observation_spec[self.obs_key] = Unbounded(shape=(*observation_spec.shape, 1), dtype=torch.float32)
+        if hasattr(self.rule, "sign"):
+            observation_spec["force_sign"] = Unbounded(shape=(*observation_spec.shape, 1), dtype=torch.float32)
         return observation_spec
 
     def transform_action_spec(self, action_spec):
@@ -77,6 +84,8 @@ class ForceCommand(Transform):
     # --- data flow ----------------------------------------------------------------------
     def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
         next_tensordict.set(self.obs_key, self.force[:, None].clone())
+        if hasattr(self.rule, "sign"):  # +1 push, -1 pull (a rule's extension of G^l)
+            next_tensordict.set("force_sign", self.rule.sign[:, None].clone())
         return next_tensordict
 
     def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
@@ -100,5 +109,6 @@ class ForceCommand(Transform):
         return tensordict
 
     def metrics(self) -> dict[str, float]:
-        return {"force/f_max_mean_n": float(self.f_max.mean()), "force/f_max_min_n": float(self.f_max.min()),
+        extra = self.rule.metrics() if hasattr(self.rule, "metrics") else {}
+        return {**extra, "force/f_max_mean_n": float(self.f_max.mean()), "force/f_max_min_n": float(self.f_max.min()),
                 "force/command_mean_n": float(self.force.mean()), "force/cycles_done": int(self.cycles_done)}  # fmt: skip

@@ -1,0 +1,139 @@
+"""The lower-body force command's rule (paper Sec. III-C, Eq. force sampling and the curriculum
+condition C): what ``transforms.ForceCommand`` samples, where the reaction goes, and when
+f_max grows. Pure tensor functions first (tested against the equations), then the rule that
+binds them to a ``G1Env``.
+
+Decisions (issue 9):
+- f_max is **per env**: each env's curriculum advances on its own cycles, as terrain levels do
+  in rsl_rl/IsaacLab; a global f_max would move every env by the fraction that happens to
+  succeed and let the weakest envs hold back (or the strongest drag along) the rest.
+- The reaction on the torso is horizontal, ``-s * f* * e_heading`` (world frame), where
+  ``e_heading`` is the pelvis' yaw direction and ``s`` the sign of the exerted force: +1 push
+  (the robot pushes forward, the reaction pushes it back, it leans forward), -1 pull.
+  While walking, ``s = sign(v*_x)`` (force opposite the motion, Newton's third law as the
+  paper says); at ``v*_x = 0`` ``s`` is drawn +-1 with probability 1/2 per cycle and exposed
+  in G^l as ``force_sign`` (an extension: the paper's cart experiments start both a push and a
+  pull at rest).
+"""
+
+from __future__ import annotations
+
+import torch
+
+# Eq. (force sampling): u <= 0.1 -> 0; 0.1 < u <= 0.5 -> U(0, f_max); u > 0.5 -> f_max
+P_ZERO, P_UNIFORM = 0.1, 0.4
+
+
+def sample_force(f_max: torch.Tensor, gen: torch.Generator, p_zero: float = P_ZERO,
+                 p_uniform: float = P_UNIFORM) -> torch.Tensor:  # fmt: skip
+    """f* [n] for per-env bounds ``f_max`` [n]."""
+    u = torch.rand(f_max.shape, generator=gen)
+    uniform = torch.rand(f_max.shape, generator=gen) * f_max
+    return torch.where(u <= p_zero, torch.zeros_like(f_max),
+                       torch.where(u <= p_zero + p_uniform, uniform, f_max))  # fmt: skip
+
+
+def curriculum_condition(lin_err_mean, ang_err_mean, displacement_m, force, f_max, eps_lin=0.3,
+                         eps_ang=0.45, eps_dis=4.0) -> dict[str, torch.Tensor]:  # fmt: skip
+    """C = C_lin & C_ang & C_dis & C_force over one command cycle, per env (bool tensors)."""
+    c = {
+        "lin": lin_err_mean < eps_lin,
+        "ang": ang_err_mean < eps_ang,
+        "dis": displacement_m > eps_dis,
+        "force": force >= f_max,  # f* = f_max (sampled at its bound)
+    }
+    c["all"] = c["lin"] & c["ang"] & c["dis"] & c["force"]
+    return c
+
+
+def update_f_max(f_max: torch.Tensor, condition: torch.Tensor, step_n: float = 2.0,
+                 cap_n: float = 50.0) -> torch.Tensor:  # fmt: skip
+    """f_max_{t+1} = min(f_max_t + delta_f, f_max_cap) where C holds, else f_max_t."""
+    return torch.where(condition, (f_max + step_n).clamp(max=cap_n), f_max)
+
+
+def reaction_wrench(force: torch.Tensor, sign: torch.Tensor, heading_w: torch.Tensor) -> torch.Tensor:
+    """[N, 1, 6] world-frame wrench on the torso: -sign * f* along the heading, no torque."""
+    w = torch.zeros(force.shape[0], 1, 6)
+    w[:, 0, 0:2] = -(sign * force)[:, None] * heading_w
+    return w
+
+
+def heading_w(root_quat_w: torch.Tensor) -> torch.Tensor:
+    """Unit xy direction [N, 2] of the pelvis' x-axis projected on the ground."""
+    w, x, y, z = root_quat_w.unbind(-1)
+    hx, hy = 1 - 2 * (y * y + z * z), 2 * (x * y + w * z)
+    h = torch.stack((hx, hy), -1)
+    return h / h.norm(dim=-1, keepdim=True).clamp_min(1e-9)
+
+
+class LowerForceRule:
+    """The ``ForceRule`` of the lower stage. Reads the robot from the base env and the
+    velocity command from ``env.task.command(velocity_command)`` (``lin_vel_x``,
+    ``ang_vel_z``, [N] each). Keeps per-cycle sums for the condition and the shares of cycles
+    meeting each condition (``metrics``)."""
+
+    def __init__(self, env, velocity_command: str = "velocity", eps_lin: float = 0.3, eps_ang: float = 0.45,
+                 eps_dis_m: float = 4.0, step_n: float = 2.0, cap_n: float = 50.0) -> None:  # fmt: skip
+        self.env, self.velocity_command = env, velocity_command
+        self.eps = (eps_lin, eps_ang, eps_dis_m)
+        self.step_n, self.cap_n = step_n, cap_n
+        n = env.num_envs
+        self.sign = torch.ones(n)
+        self.lin_sum, self.ang_sum, self.steps = torch.zeros(n), torch.zeros(n), torch.zeros(n)
+        self.start_xy = torch.zeros(n, 2)
+        self.counts = {k: 0 for k in ("cycles", "lin", "ang", "dis", "force", "all")}
+
+    def _vel_cmd(self):
+        c = self.env.task.command(self.velocity_command)
+        return c.lin_vel_x, c.ang_vel_z
+
+    def sample(self, n, f_max, gen):
+        return sample_force(f_max, gen)
+
+    def start_cycle(self, ids: torch.Tensor, gen: torch.Generator) -> None:
+        vx, _ = self._vel_cmd()
+        rest = vx[ids] == 0
+        coin = torch.where(torch.rand(ids.numel(), generator=gen) < 0.5, 1.0, -1.0)
+        self.sign[ids] = torch.where(rest, coin, torch.sign(vx[ids]))
+        self.lin_sum[ids] = self.ang_sum[ids] = self.steps[ids] = 0.0
+        self.start_xy[ids] = self.env.state.root_pos_w[ids, :2]
+
+    def wrench(self, td, force):
+        return reaction_wrench(force, self.sign, heading_w(self.env.state.root_quat_w))
+
+    def on_step(self, next_td, command) -> None:
+        vx, wz = self._vel_cmd()
+        s = self.env.state
+        # v* = (v*_x, 0) in the heading frame; v the root velocity in the same frame
+        h = heading_w(s.root_quat_w)
+        v_w = s.root_lin_vel_w[:, :2]
+        v_fwd = (v_w * h).sum(-1)
+        v_lat = h[:, 0] * v_w[:, 1] - h[:, 1] * v_w[:, 0]
+        self.lin_sum += torch.sqrt((vx - v_fwd) ** 2 + v_lat**2)
+        self.ang_sum += (wz - s.base_ang_vel_b[:, 2]).abs()
+        self.steps += 1
+
+    def on_cycle_end(self, ids, command):
+        steps = self.steps[ids].clamp_min(1)
+        disp = (self.env.state.root_pos_w[ids, :2] - self.start_xy[ids]).norm(dim=-1)
+        c = curriculum_condition(self.lin_sum[ids] / steps, self.ang_sum[ids] / steps, disp,
+                                 command.force[ids], command.f_max[ids], *self.eps)  # fmt: skip
+        self.counts["cycles"] += ids.numel()
+        for k in ("lin", "ang", "dis", "force", "all"):
+            self.counts[k] += int(c[k].sum())
+        return update_f_max(command.f_max[ids], c["all"], self.step_n, self.cap_n)
+
+    def state_dict(self) -> dict:
+        return {k: getattr(self, k).clone() for k in ("sign", "lin_sum", "ang_sum", "steps", "start_xy")}
+
+    def load_state_dict(self, state: dict) -> None:
+        for k, v in state.items():
+            getattr(self, k).copy_(v)
+
+    def metrics(self) -> dict[str, float]:
+        n = max(1, self.counts["cycles"])
+        out = {f"curriculum/share_{k}": self.counts[k] / n for k in ("lin", "ang", "dis", "force", "all")}
+        out["curriculum/cycles"] = self.counts["cycles"]
+        self.counts = dict.fromkeys(self.counts, 0)
+        return out

@@ -1,0 +1,96 @@
+"""The lower stage's force rule against the paper's equations (issue 9's listed tests)."""
+
+import math
+
+import torch
+
+from locomanip.mdp.force import curriculum_condition, heading_w, reaction_wrench, sample_force, update_f_max
+
+
+def test_force_sampler_frequencies_match_0_1_0_4_0_5():
+    n = 200_000
+    f_max = torch.full((n,), 30.0)
+    f = sample_force(f_max, torch.Generator().manual_seed(0))
+    zero, at_max = (f == 0).float().mean(), (f == 30.0).float().mean()
+    between = ((f > 0) & (f < 30.0)).float().mean()
+    tol = 4 * math.sqrt(0.25 / n)  # four standard errors of a share
+    assert abs(zero - 0.1) < tol and abs(between - 0.4) < tol and abs(at_max - 0.5) < tol
+    inner = f[(f > 0) & (f < 30)]
+    assert abs(inner.mean() - 15.0) < 0.2  # U(0, f_max)
+    assert (sample_force(torch.zeros(100), torch.Generator().manual_seed(1)) == 0).all()
+
+
+def _cycle(lin=0.1, ang=0.2, dis=5.0, force=20.0, f_max=20.0):
+    t = lambda v: torch.tensor([v])  # noqa: E731
+    return curriculum_condition(t(lin), t(ang), t(dis), t(force), t(f_max))
+
+
+def test_each_condition_failing_alone_blocks_the_update():
+    assert bool(_cycle()["all"])
+    for bad in ({"lin": 0.3}, {"ang": 0.45}, {"dis": 4.0}, {"force": 12.0}):
+        c = _cycle(**bad)
+        assert not bool(c["all"]), bad
+        assert update_f_max(torch.tensor([20.0]), c["all"]).item() == 20.0
+
+
+def test_update_adds_two_newtons_and_caps_at_fifty():
+    ok = torch.tensor([True, True, True, False])
+    out = update_f_max(torch.tensor([0.0, 20.0, 49.0, 30.0]), ok)
+    assert out.tolist() == [2.0, 22.0, 50.0, 30.0]
+    assert update_f_max(torch.tensor([50.0]), torch.tensor([True])).item() == 50.0
+
+
+def test_reaction_is_opposite_the_exerted_force_along_the_heading():
+    yaw = torch.tensor([0.0, math.pi / 2])
+    quat = torch.stack([torch.cos(yaw / 2), torch.zeros(2), torch.zeros(2), torch.sin(yaw / 2)], -1)
+    h = heading_w(quat)
+    torch.testing.assert_close(h, torch.tensor([[1.0, 0.0], [0.0, 1.0]]), atol=1e-6, rtol=0)
+    w = reaction_wrench(torch.tensor([40.0, 35.0]), torch.tensor([1.0, -1.0]), h)
+    # push while facing +x: reaction -40 N along x; pull while facing +y: reaction +35 N along y
+    torch.testing.assert_close(w[:, 0, :3], torch.tensor([[-40.0, 0.0, 0.0], [0.0, 35.0, 0.0]]), atol=1e-5, rtol=0)
+    assert (w[:, 0, 3:] == 0).all() and (w[:, 0, 2] == 0).all()  # horizontal, no torque
+
+
+def _lower_force_env(seed=0, n=8):
+    from torchrl.envs import TransformedEnv
+
+    from locomanip.config import compose, to_typed
+    from locomanip.envs.g1_env import G1Env
+    from locomanip.managers import CommandManager
+    from locomanip.mdp.commands import VelocityCommand
+    from locomanip.mdp.force import LowerForceRule
+    from locomanip.stages import whole_body
+    from locomanip.transforms import ForceCommand
+
+    task = whole_body.build(to_typed(compose(["stage=whole_body"])).stage)
+    task.wrench_bodies = ("torso_link",)
+    task.command_manager = CommandManager({"velocity": VelocityCommand(period_s=0.2, rest_prob=0.5)})
+    base = G1Env(task, n, seed=seed, nan_actions="raise")
+    rule = LowerForceRule(base)
+    return TransformedEnv(base, ForceCommand(rule, n, cycle_steps=10, f_max_init_n=30.0, seed=seed)), rule
+
+
+def test_lower_rule_applies_the_reaction_on_the_torso_and_it_is_no_contact():
+    from torchrl.envs.utils import check_env_specs
+
+    env, rule = _lower_force_env()
+    check_env_specs(env)
+    env, rule = _lower_force_env()
+    td = env.reset()
+    base = env.base_env
+    vx = base.task.command("velocity").lin_vel_x
+    moving = vx != 0
+    assert torch.equal(rule.sign[moving], torch.sign(vx[moving]))  # force opposite the motion
+    assert set(rule.sign[~moving].tolist()) <= {-1.0, 1.0}
+    td["action"] = torch.zeros(8, 29)
+    out = env.step(td)
+    torso = base.model.body("torso_link").id
+    expected = reaction_wrench(env.transform.force, rule.sign, heading_w(base.state.root_quat_w))
+    torch.testing.assert_close(base.sim.field("xfrc_applied")[:, torso].float(), expected[:, 0], atol=1e-3, rtol=1e-4)
+    assert base.state.contact_force_norm([torso]).max() < 1e-6  # the reaction is not a contact
+    torch.testing.assert_close(out["next", "force_sign"][:, 0], rule.sign)
+    # the rule's per-cycle state is part of the transform's state (checkpointed with the env)
+    state = env.transform.state_dict()
+    other, other_rule = _lower_force_env(seed=3)
+    other.transform.load_state_dict(state)
+    assert torch.equal(other_rule.sign, rule.sign) and torch.equal(other_rule.lin_sum, rule.lin_sum)
