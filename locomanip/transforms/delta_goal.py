@@ -38,12 +38,12 @@ class DeltaGoal(Transform):
         return out
 
     def transform_action_spec(self, action_spec):
-        spec = action_spec["action"] if "action" in action_spec.keys() else action_spec
+        spec = action_spec["action"] if "action" in action_spec.keys() else action_spec  # noqa: SIM118
         rest = spec.shape[-1]
         low = torch.cat([torch.full((*spec.shape[:-1], DELTA_DIM), -self.limit), spec.space.low.float()], -1)
         high = torch.cat([torch.full((*spec.shape[:-1], DELTA_DIM), self.limit), spec.space.high.float()], -1)
         new = Bounded(low=low, high=high, shape=(*spec.shape[:-1], DELTA_DIM + rest), dtype=spec.dtype)
-        if "action" in action_spec.keys():
+        if "action" in action_spec.keys():  # noqa: SIM118 (a TensorSpec, not a dict)
             action_spec = action_spec.clone()
             action_spec["action"] = new
             return action_spec

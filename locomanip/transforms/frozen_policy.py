@@ -35,14 +35,14 @@ class FrozenPolicyAction(Transform):
         return self._learner_ids
 
     def transform_action_spec(self, action_spec):
-        spec = action_spec["action"] if "action" in action_spec.keys() else action_spec
+        spec = action_spec["action"] if "action" in action_spec.keys() else action_spec  # noqa: SIM118
         total = spec.shape[-1]
         if self.action_ids.numel() and (self.action_ids.max() >= total or self.action_ids.min() < 0):
             raise ValueError(f"FrozenPolicyAction: action_ids {self.action_ids.tolist()} outside the env's {total} actions")
         keep = self._ids(total)
         low, high = spec.space.low[..., keep], spec.space.high[..., keep]
         new = Bounded(low=low, high=high, shape=(*spec.shape[:-1], keep.numel()), dtype=spec.dtype)
-        if "action" in action_spec.keys():
+        if "action" in action_spec.keys():  # noqa: SIM118 (a TensorSpec, not a dict)
             action_spec = action_spec.clone()
             action_spec["action"] = new
             return action_spec

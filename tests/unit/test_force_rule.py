@@ -4,7 +4,13 @@ import math
 
 import torch
 
-from locomanip.mdp.force import curriculum_condition, heading_w, reaction_wrench, sample_force, update_f_max
+from locomanip.mdp.force import (
+    curriculum_condition,
+    heading_w,
+    reaction_wrench,
+    sample_force,
+    update_f_max,
+)
 
 
 def test_force_sampler_frequencies_match_0_1_0_4_0_5():
@@ -21,7 +27,7 @@ def test_force_sampler_frequencies_match_0_1_0_4_0_5():
 
 
 def _cycle(lin=0.1, ang=0.2, dis=5.0, force=20.0, f_max=20.0):
-    t = lambda v: torch.tensor([v])  # noqa: E731
+    t = lambda v: torch.tensor([v])
     return curriculum_condition(t(lin), t(ang), t(dis), t(force), t(f_max))
 
 
