@@ -81,6 +81,21 @@ class RobotState:
     def hand_quat_w(self) -> torch.Tensor:  # [N, 2, 4]
         return torch.stack((self.sensor("left_hand_quat_w"), self.sensor("right_hand_quat_w")), 1)
 
+    @property
+    def joint_acc(self) -> torch.Tensor:  # [N, n_act] rad/s^2
+        return self.sim.field("qacc")[:, self._dof_adr].float()
+
+    @property
+    def joint_torque(self) -> torch.Tensor:  # [N, n_act] N m, the PD actuators' output
+        return self.sim.field("actuator_force").float()
+
+    @property
+    def torso_ang_vel_w(self) -> torch.Tensor:  # [N, 3] the torso (and head) angular velocity
+        return self.sensor("torso_angvel_w")
+
+    def foot_lin_vel_w(self) -> torch.Tensor:  # [N, 2, 3] left, right
+        return torch.stack((self.sensor("left_foot_linvel_w"), self.sensor("right_foot_linvel_w")), 1)
+
     def foot_force_w(self) -> torch.Tensor:  # [N, 2, 3] contact force (applied wrenches removed)
         feet = list(self.info.foot_bodies)
         return (self.sim.field("cfrc_ext")[:, feet, 3:6] - self.sim.field("xfrc_applied")[:, feet, 0:3]).float()

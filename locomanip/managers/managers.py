@@ -174,6 +174,7 @@ class TerminationManager:
     def __init__(self, terms: dict[str, tuple[Callable[..., torch.Tensor], dict]] | None = None) -> None:
         self.terms = dict(terms or {})
         self.counts = {k: 0 for k in self.terms}
+        self.last: torch.Tensor | None = None  # this step's result, for the termination penalty
 
     def compute(self, env) -> torch.Tensor:
         out = torch.zeros(env.num_envs, dtype=torch.bool)
@@ -181,6 +182,7 @@ class TerminationManager:
             hit = fn(env, **params)
             self.counts[name] += int(hit.sum())
             out |= hit
+        self.last = out
         return out
 
     def metrics(self) -> dict:

@@ -57,6 +57,9 @@ class ManagerTask(Task):
     def observations(self) -> dict[str, torch.Tensor]:
         return self.observation_manager.compute(self.env)
 
+    def event(self, name: str):
+        return self.event_manager[name]
+
     def reset_envs(self, env_ids: torch.Tensor) -> None:
         self.event_manager.reset(env_ids)
         self.command_manager.reset(env_ids)
@@ -67,9 +70,12 @@ class ManagerTask(Task):
 
     def post_physics(self) -> None:
         self.command_manager.post_physics()
+        self.event_manager.post_physics()  # trackers (feet contacts) before rewards read them
+        # terminations before rewards, so a termination penalty sees this step's result
+        self._terminated = self.termination_manager.compute(self.env)
 
     def terminated(self) -> torch.Tensor:
-        return self.termination_manager.compute(self.env)
+        return self._terminated
 
     def compute_rewards(self):
         return self.reward_manager.compute(self.env)

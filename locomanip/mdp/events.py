@@ -76,3 +76,46 @@ def randomization_events(cfg: RandomizationConfig) -> dict[str, TermBase]:
         return {}
     return {"model": ModelRandomization(cfg), "hand_pushes": HandPushEvent(cfg),
             "initial_joints": InitialJointScale(cfg.joint_pos_scale)}  # fmt: skip
+
+
+class FeetContactTracker(TermBase):
+    """Per-foot contact state for the feet rewards: ``contact`` (vertical contact force above
+    ``threshold_n``), ``air_time_s`` (time since lift-off), ``first_contact`` (touched down this
+    step) and ``last_air_time_s`` (the air time that touchdown ended). Updated after physics."""
+
+    def __init__(self, threshold_n: float = 1.0) -> None:
+        self.threshold_n = threshold_n
+
+    def bind(self, env) -> None:
+        super().bind(env)
+        n = env.num_envs
+        self.contact = torch.ones(n, 2)
+        self.air_time_s = torch.zeros(n, 2)
+        self.last_air_time_s = torch.zeros(n, 2)
+        self.first_contact = torch.zeros(n, 2)
+
+    def reset(self, env_ids):
+        self.contact[env_ids] = 1.0
+        self.air_time_s[env_ids] = 0.0
+        self.last_air_time_s[env_ids] = 0.0
+        self.first_contact[env_ids] = 0.0
+
+    def update(self, contact: torch.Tensor, dt: float) -> None:
+        """One step with the new contact state [N, 2] (bool)."""
+        contact = contact.float()
+        self.first_contact = (contact > 0) & (self.contact == 0)
+        self.air_time_s = torch.where(contact > 0, self.air_time_s, self.air_time_s + dt)
+        self.last_air_time_s = torch.where(self.first_contact, self.air_time_s, self.last_air_time_s)
+        self.first_contact = self.first_contact.float()
+        self.air_time_s = torch.where(contact > 0, torch.zeros_like(self.air_time_s), self.air_time_s)
+        self.contact = contact
+
+    def post_physics(self):
+        self.update(self.env.state.foot_force_w()[..., 2] > self.threshold_n, self.env.step_dt_s)
+
+    def state_dict(self) -> dict:
+        return {k: getattr(self, k).clone() for k in ("contact", "air_time_s", "last_air_time_s", "first_contact")}
+
+    def load_state_dict(self, state: dict) -> None:
+        for k, v in state.items():
+            setattr(self, k, v.clone())

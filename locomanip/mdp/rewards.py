@@ -8,6 +8,7 @@ from __future__ import annotations
 import torch
 
 from locomanip.mdp.math import quat_error_angle
+from locomanip.mdp.math import quat_rotate_inv as quat_rotate_inverse
 
 
 def alive(env) -> torch.Tensor:
@@ -56,4 +57,125 @@ REWARDS = {
     "collision": self_collision, "heuristic_joint": heuristic_joint, "heuristic_pose": heuristic_pose,
 }  # fmt: skip
 
-__all__ = ["REWARDS", "quat_error_angle", *REWARDS]
+
+
+# --- locomotion (Table II, lower-body column) -----------------------------------------------
+
+
+def _heading_frame_vel(env) -> torch.Tensor:
+    """Root linear velocity [N, 3] in the base frame (IsaacLab's root_lin_vel_b)."""
+    s = env.state
+    return quat_rotate_inverse(s.root_quat_w, s.root_lin_vel_w)
+
+
+def track_lin_vel_xy_exp(env, std: float = 0.5, command: str = "velocity") -> torch.Tensor:
+    """exp(-||v*_xy - v_xy||^2 / std^2); v* = (v*_x, 0) and v in the base frame."""
+    c = env.task.command(command)
+    v = _heading_frame_vel(env)
+    err = (c.lin_vel_x - v[:, 0]).square() + v[:, 1].square()
+    return torch.exp(-err / std**2)
+
+
+def lin_vel_z_l2(env) -> torch.Tensor:
+    """v_z^2 of the root (base frame)."""
+    return _heading_frame_vel(env)[:, 2].square()
+
+
+def track_ang_vel_z_exp(env, std: float = 0.5, command: str = "velocity") -> torch.Tensor:
+    """exp(-(w*_z - w_z)^2 / std^2), w from the IMU gyro."""
+    c = env.task.command(command)
+    return torch.exp(-(c.ang_vel_z - env.state.base_ang_vel_b[:, 2]).square() / std**2)
+
+
+def ang_vel_xy_l2(env) -> torch.Tensor:
+    """||w_xy||^2 of the root (IMU gyro)."""
+    return env.state.base_ang_vel_b[:, :2].square().sum(-1)
+
+
+def head_ang_vel_xy_l2(env) -> torch.Tensor:
+    """||w^head_xy||^2: the head is rigid on the torso link; its angular velocity in the torso frame."""
+    s = env.state
+    return quat_rotate_inverse(s.torso_quat_w, s.torso_ang_vel_w)[:, :2].square().sum(-1)
+
+
+def is_terminated(env) -> torch.Tensor:
+    """1 where a termination term fired this step (not on time-outs)."""
+    return env.task.termination_manager.last.float()
+
+
+def joint_acc_l2(env) -> torch.Tensor:
+    return env.state.joint_acc.square().sum(-1)
+
+
+def joint_power_l1(env) -> torch.Tensor:
+    """sum_i |tau_i * qdot_i| [W]."""
+    s = env.state
+    return (s.joint_torque * s.joint_vel).abs().sum(-1)
+
+
+def joint_pos_limits(env, soft_ratio: float = 0.9) -> torch.Tensor:
+    """sum_i of how far q_i is outside the soft range: the joint range shrunk about its middle
+    to ``soft_ratio`` of its width (the paper writes the upper side; both sides count here)."""
+    rng = torch.as_tensor(env.info.joint_range, dtype=torch.float32)
+    mid, half = rng.mean(-1), 0.5 * (rng[:, 1] - rng[:, 0]) * soft_ratio
+    q = env.state.joint_pos
+    return ((q - (mid + half)).clamp_min(0) + ((mid - half) - q).clamp_min(0)).sum(-1)
+
+
+def undesired_contacts(env, threshold_n: float = 1.0) -> torch.Tensor:
+    """1 where any body but the feet carries a contact force above ``threshold_n`` (the
+    floating model's collision penalty: the feet touch the floor by design)."""
+    f = env.state.contact_force_norm()  # bodies 1.. (world excluded)
+    feet = [b - 1 for b in env.info.foot_bodies]
+    f[:, feet] = 0.0
+    return (f.amax(-1) > threshold_n).float()
+
+
+def feet_air_time(env, max_air_s: float = 0.4, min_command_mps: float = 0.1, tracker: str = "feet") -> torch.Tensor:
+    """0.3 * min(T_air, 0.4) summed over feet at touchdown, only while |v*_x| > 0.1 m/s (Table
+    II; the 0.3 is the table's factor, the weight 0.15 is separate)."""
+    t = env.task.event_manager[tracker]
+    moving = env.task.command("velocity").lin_vel_x.abs() > min_command_mps
+    r = (0.3 * t.last_air_time_s.clamp(max=max_air_s) * t.first_contact).sum(-1)
+    return r * moving
+
+
+def feet_slide(env, tracker: str = "feet") -> torch.Tensor:
+    """sum_feet 1[contact] * ||v^foot_xy||."""
+    t = env.task.event_manager[tracker]
+    return (t.contact * env.state.foot_lin_vel_w()[..., :2].norm(dim=-1)).sum(-1)
+
+
+def feet_stumble(env, ratio: float = 5.0) -> torch.Tensor:
+    """1 where a foot's horizontal contact force exceeds ``ratio`` times its vertical one."""
+    f = env.state.foot_force_w()
+    return (f[..., :2].norm(dim=-1) > ratio * f[..., 2].abs()).any(-1).float()
+
+
+def feet_force(env, threshold_n: float = 500.0, max_n: float = 400.0) -> torch.Tensor:
+    """sum_feet min(max(F_z - 500, 0), 400) [N]."""
+    return (env.state.foot_force_w()[..., 2] - threshold_n).clamp(min=0.0, max=max_n).sum(-1)
+
+
+def joint_deviation_l1(env, joints: list[str]) -> torch.Tensor:
+    """sum |q - q_default| over the named joints."""
+    idx = [env.info.actuated_joints.index(j) for j in joints]
+    return (env.state.joint_pos[:, idx] - env.task.default_pos[idx]).abs().sum(-1)
+
+
+def action_rate_of(env, first: int = 0, count: int | None = None) -> torch.Tensor:
+    """||a_t - a_{t-1}||^2 over a slice of the action (the learner's part beside a frozen policy)."""
+    sl = slice(first, None if count is None else first + count)
+    return (env.action[:, sl] - env.last_action[:, sl]).square().sum(-1)
+
+
+REWARDS.update({
+    "track_lin_vel_xy": track_lin_vel_xy_exp, "lin_vel_z": lin_vel_z_l2, "track_ang_vel_z": track_ang_vel_z_exp,
+    "ang_vel_xy": ang_vel_xy_l2, "head_ang_vel_xy": head_ang_vel_xy_l2, "termination": is_terminated,
+    "joint_acc": joint_acc_l2, "joint_power": joint_power_l1, "joint_pos_limits": joint_pos_limits,
+    "undesired_contacts": undesired_contacts, "feet_air_time": feet_air_time, "feet_slide": feet_slide,
+    "feet_stumble": feet_stumble, "feet_force": feet_force, "joint_deviation": joint_deviation_l1,
+    "action_rate_of": action_rate_of,
+})  # fmt: skip
+
+__all__ = ["REWARDS", *REWARDS]

@@ -87,6 +87,9 @@ def _add_sensors(spec: mujoco.MjSpec, floating: bool) -> None:
     if floating:
         # IMU angular velocity and gravity direction, in the IMU (pelvis) frame
         add("imu_gravity_z", S.mjSENS_FRAMEZAXIS, mujoco.mjtObj.mjOBJ_BODY, "world", obj_site, g1.IMU_SITE)
+        # feet velocities for the slide penalty (appended: earlier sensor addresses unchanged)
+        for side, body in zip(("left", "right"), g1.FOOT_BODIES):
+            add(f"{side}_foot_linvel_w", S.mjSENS_FRAMELINVEL, obj_body, body)
         # foot contact forces are read from cfrc_ext of the foot bodies (world-frame net
         # external force; the model's accelerometer already makes MuJoCo compute it)
 

@@ -20,7 +20,8 @@ _UNSTABLE_WARNINGS = (
 )
 
 
-ALWAYS_BOUND = ("qpos", "qvel", "qacc", "ctrl", "sensordata", "cfrc_ext", "xfrc_applied", "xpos", "xquat")
+ALWAYS_BOUND = ("qpos", "qvel", "qacc", "ctrl", "sensordata", "cfrc_ext", "xfrc_applied", "xpos", "xquat",
+                "actuator_force")
 
 
 def _as_ids(env_ids) -> np.ndarray | None:
