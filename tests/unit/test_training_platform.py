@@ -62,8 +62,8 @@ def test_nonfinite_metrics_stop_the_run(tmp_path, monkeypatch):
 
     real_update = ppo.PPO.update
 
-    def bad_update(self, rollout):
-        out = real_update(self, rollout)
+    def bad_update(self, rollout, *args):
+        out = real_update(self, rollout, *args)
         out["loss_value"] = float("nan")
         return out
 
