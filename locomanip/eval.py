@@ -112,6 +112,7 @@ def evaluate_upper(cfg: Config, ckpt: dict, run_dir: Path) -> dict:
         scalars, points = env.task.trace(0)
         trace.log(step, step * step_dt, scalars, points)
     pos, ori = pos_sum / measure_steps, ori_sum / measure_steps  # [goals, hand]
+    floor = oracle_upper(cfg)
     reached = env.state.hand_pos_torso()
     trace.log(settle_steps + measure_steps, (settle_steps + measure_steps) * step_dt, {},
               {"all_goals/goal_torso": goals.pos_torso.reshape(-1, 3).numpy(),
@@ -130,6 +131,7 @@ def evaluate_upper(cfg: Config, ckpt: dict, run_dir: Path) -> dict:
         "measure_s": ev.measure_s,
         "randomization": ev.randomization,
         "sim_unstable": env.counters["sim_unstable"],
+        **floor,
     }
 
 
@@ -155,19 +157,28 @@ def main(argv: list[str] | None = None) -> dict:
     run_dir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     result = evaluate(cfg, ckpt, run_dir)
-    result.update(oracle_upper(cfg))
     result.update({"checkpoint": ckpt["path"], "ablation": ckpt.get("ablation"), "iteration": ckpt["iteration"],
                    "trained_env_steps": ckpt["env_steps"], "schedule_phase": ckpt_io.schedule_phase(ckpt),
                    "eval_wall_s": time.perf_counter() - t0})  # fmt: skip
     (run_dir / "eval.json").write_text(json.dumps(result, indent=2))
-    print(
-        f"position error {result['position_error_m']:.4f} m  orientation error "
-        f"{result['orientation_error_rad']:.4f} rad  ({result['num_goals']} goals; oracle floor "
-        f"{result['oracle_position_error_m']:.4f} m / {result['oracle_orientation_error_rad']:.4f} rad; "
-        f"{result['trained_env_steps']:,} env steps, phase {result['schedule_phase']})"
-    )
+    print(summary(cfg.stage.name, result))
     print(f"run dir: {run_dir}")
     return result
+
+
+def summary(stage: str, r: dict) -> str:
+    """The one line an eval prints above ``run dir:``."""
+    if stage == "upper":
+        return (
+            f"position error {r['position_error_m']:.4f} m  orientation error {r['orientation_error_rad']:.4f} rad  "
+            f"({r['num_goals']} goals; oracle floor {r['oracle_position_error_m']:.4f} m / "
+            f"{r['oracle_orientation_error_rad']:.4f} rad; {r['trained_env_steps']:,} env steps, phase {r['schedule_phase']})"
+        )
+    if stage == "lower":
+        parts = [f"f*={f} N: lin {m['lin_vel_error_mps']:.3f} m/s ang {m['ang_vel_error_radps']:.3f} rad/s "
+                 f"falls {m['fall_rate']:.1%}" for f, m in r["by_force_n"].items()]  # fmt: skip
+        return "; ".join(parts) + f"  ({r['trained_env_steps']:,} env steps, f_max {r['curriculum_fmax_n']})"
+    return json.dumps(r)
 
 
 if __name__ == "__main__":

@@ -13,7 +13,7 @@ import sys
 from locomanip.rl import checkpoint as ckpt_io
 
 KEEP = ("format", "stage", "ablation", "iteration", "env_steps", "obs_dims", "act_dim", "config_yaml", "run_dir",
-        "schedule_phase")
+        "schedule_phase", "curriculum_fmax_n")
 
 
 def strip(ckpt: dict) -> dict:

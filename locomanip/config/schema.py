@@ -87,6 +87,7 @@ class RewardTermConfig:
 
     weight: float = MISSING
     params: dict[str, Any] = field(default_factory=dict)
+    func: str | None = None  # the REWARDS function; None: the entry's own name
 
 
 @dataclass
@@ -233,6 +234,9 @@ class EvalConfig:
     settle_s: float = 2.0  # the hand gets this long to reach each goal from the default pose
     measure_s: float = 0.5  # errors are averaged over this window after settling
     randomization: bool = False  # evaluate on the nominal model, without pushes
+    # stage=lower: the command grid, each cell for this many episodes of episode_s
+    episodes_per_cell: int = 100
+    episode_s: float = 20.0
 
 
 @dataclass

@@ -122,19 +122,25 @@ class VelocityCommand(TermBase):
                  ang_vel_z: tuple[float, float] = (-1.5707963267948966, 1.5707963267948966),
                  period_s: float = 10.0, rest_prob: float = 0.0) -> None:  # fmt: skip
         self.lin_range, self.ang_range, self.period_s, self.rest_prob = lin_vel_x, ang_vel_z, period_s, rest_prob
-        self.fixed: tuple[float, float] | None = None  # eval: one command for every env
+        # eval: pinned commands, (v*_x, w*_z) as floats (every env) or tensors [N] (per env)
+        self.fixed: tuple | None = None
 
     def bind(self, env) -> None:
         super().bind(env)
         self.lin_vel_x = torch.zeros(env.num_envs)
         self.ang_vel_z = torch.zeros(env.num_envs)
         self.period_steps = max(1, int(round(self.period_s / env.step_dt_s)))
+        # its own cycle counter (not the episode step): cycles stay aligned with the force
+        # command's, which counts from the same resets, also in staggered first episodes
+        self.cycle_step = torch.zeros(env.num_envs, dtype=torch.long)
 
     def _resample(self, ids: torch.Tensor) -> None:
         if ids.numel() == 0:
             return
         if self.fixed is not None:
-            self.lin_vel_x[ids], self.ang_vel_z[ids] = self.fixed
+            lin, ang = (torch.as_tensor(x, dtype=torch.float32) for x in self.fixed)
+            self.lin_vel_x[ids] = lin[ids] if lin.ndim else lin
+            self.ang_vel_z[ids] = ang[ids] if ang.ndim else ang
             return
         g, n = self.env.rng, ids.numel()
         lo, hi = self.lin_range
@@ -148,14 +154,18 @@ class VelocityCommand(TermBase):
 
     def reset(self, env_ids):
         self._resample(env_ids)
+        self.cycle_step[env_ids] = 0
 
     def post_physics(self):
-        due = (self.env.episode_step % self.period_steps == 0) & (self.env.episode_step > 0)
-        self._resample(due.nonzero().flatten())
+        self.cycle_step += 1
+        due = (self.cycle_step >= self.period_steps).nonzero().flatten()
+        self._resample(due)
+        self.cycle_step[due] = 0
 
     def state_dict(self) -> dict:
-        return {"lin_vel_x": self.lin_vel_x.clone(), "ang_vel_z": self.ang_vel_z.clone()}
+        return {"lin_vel_x": self.lin_vel_x.clone(), "ang_vel_z": self.ang_vel_z.clone(),
+                "cycle_step": self.cycle_step.clone()}  # fmt: skip
 
     def load_state_dict(self, state: dict) -> None:
-        self.lin_vel_x.copy_(state["lin_vel_x"])
-        self.ang_vel_z.copy_(state["ang_vel_z"])
+        for k in ("lin_vel_x", "ang_vel_z", "cycle_step"):
+            getattr(self, k).copy_(state[k])

@@ -119,3 +119,68 @@ class FeetContactTracker(TermBase):
     def load_state_dict(self, state: dict) -> None:
         for k, v in state.items():
             setattr(self, k, v.clone())
+
+
+class BodyMassOffset(TermBase):
+    """Adds U(lo, hi) kg to one body's mass at every reset (Table III: torso mass +-5 kg),
+    inertia scaled with it."""
+
+    def __init__(self, body: str, offset_kg: tuple[float, float]) -> None:
+        self.body, self.offset_kg = body, offset_kg
+
+    def bind(self, env) -> None:
+        super().bind(env)
+        self.bid = env.model.body(self.body).id
+        self.mass = env.sim.model_field("body_mass")
+        self.inertia = env.sim.model_field("body_inertia")
+        self.mass0 = float(self.mass[0, self.bid])
+        self.inertia0 = self.inertia[0, self.bid].clone()
+
+    def reset(self, env_ids):
+        m = self.mass0 + uniform(self.offset_kg, (env_ids.numel(),), self.env.rng)
+        self.mass[env_ids, self.bid] = m
+        self.inertia[env_ids, self.bid] = self.inertia0 * (m / self.mass0)[:, None]
+        self.env.sim.set_const(env_ids.numpy())
+
+
+class RootVelocityReset(TermBase):
+    """Root linear xy velocity and yaw rate ~ U(lo, hi) at reset (Table III: U(-0.5, 0.5) m/s)."""
+
+    def __init__(self, velocity: tuple[float, float]) -> None:
+        self.velocity = velocity
+
+    def reset(self, env_ids):
+        qvel = self.env.sim.field("qvel")
+        v = uniform(self.velocity, (env_ids.numel(), 3), self.env.rng)
+        qvel[env_ids, 0] = v[:, 0]
+        qvel[env_ids, 1] = v[:, 1]
+        qvel[env_ids, 5] = v[:, 2]
+
+
+class PushRobot(TermBase):
+    """Every U(10, 15) s, set the root's xy velocity to U(-1, 1) m/s (Table III's push; the
+    IsaacLab push_by_setting_velocity event)."""
+
+    def __init__(self, interval_s: tuple[float, float], velocity: tuple[float, float]) -> None:
+        self.interval_s, self.velocity = interval_s, velocity
+
+    def bind(self, env) -> None:
+        super().bind(env)
+        self.next_s = torch.zeros(env.num_envs, dtype=torch.float64)
+
+    def reset(self, env_ids):
+        self.next_s[env_ids] = uniform(self.interval_s, (env_ids.numel(),), self.env.rng)
+
+    def pre_physics(self):
+        self.next_s -= self.env.step_dt_s
+        due = (self.next_s <= 0).nonzero().flatten()
+        if due.numel():
+            qvel = self.env.sim.field("qvel")
+            qvel[due, 0:2] = uniform(self.velocity, (due.numel(), 2), self.env.rng)
+            self.next_s[due] = uniform(self.interval_s, (due.numel(),), self.env.rng)
+
+    def state_dict(self) -> dict:
+        return {"next_s": self.next_s.clone()}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.next_s.copy_(state["next_s"])

@@ -73,8 +73,18 @@ class LowerForceRule:
     ``ang_vel_z``, [N] each). Keeps per-cycle sums for the condition and the shares of cycles
     meeting each condition (``metrics``)."""
 
+    SAMPLINGS = ("paper", "max", "uniform")
+
     def __init__(self, env, velocity_command: str = "velocity", eps_lin: float = 0.3, eps_ang: float = 0.45,
-                 eps_dis_m: float = 4.0, step_n: float = 2.0, cap_n: float = 50.0) -> None:  # fmt: skip
+                 eps_dis_m: float = 4.0, step_n: float = 2.0, cap_n: float = 50.0, sampling: str = "paper",
+                 curriculum: bool = True) -> None:  # fmt: skip
+        """``sampling``: ``paper`` (Eq. force sampling), ``max`` (f* = f_max always: the
+        no-sampling ablation), ``uniform`` (f* ~ U(0, f_max): with ``curriculum=False`` and
+        f_max at the cap, the no-curriculum ablation). ``curriculum=False`` never moves f_max."""
+        if sampling not in self.SAMPLINGS:
+            raise ValueError(f"stage.force.sampling={sampling!r}; allowed: {list(self.SAMPLINGS)}")
+        self.sampling, self.curriculum = sampling, curriculum
+        self.fixed: tuple[float, float] | None = None  # eval: (f* [N], sign) for every env
         self.env, self.velocity_command = env, velocity_command
         self.eps = (eps_lin, eps_ang, eps_dis_m)
         self.step_n, self.cap_n = step_n, cap_n
@@ -89,6 +99,12 @@ class LowerForceRule:
         return c.lin_vel_x, c.ang_vel_z
 
     def sample(self, n, f_max, gen):
+        if self.fixed is not None:
+            return torch.full((n,), float(self.fixed[0]))
+        if self.sampling == "max":
+            return f_max.clone()
+        if self.sampling == "uniform":
+            return torch.rand(f_max.shape, generator=gen) * f_max
         return sample_force(f_max, gen)
 
     def start_cycle(self, ids: torch.Tensor, gen: torch.Generator) -> None:
@@ -96,6 +112,8 @@ class LowerForceRule:
         rest = vx[ids] == 0
         coin = torch.where(torch.rand(ids.numel(), generator=gen) < 0.5, 1.0, -1.0)
         self.sign[ids] = torch.where(rest, coin, torch.sign(vx[ids]))
+        if self.fixed is not None:
+            self.sign[ids] = float(self.fixed[1])
         self.lin_sum[ids] = self.ang_sum[ids] = self.steps[ids] = 0.0
         self.start_xy[ids] = self.env.state.root_pos_w[ids, :2]
 
@@ -122,6 +140,8 @@ class LowerForceRule:
         self.counts["cycles"] += ids.numel()
         for k in ("lin", "ang", "dis", "force", "all"):
             self.counts[k] += int(c[k].sum())
+        if not self.curriculum:
+            return command.f_max[ids]
         return update_f_max(command.f_max[ids], c["all"], self.step_n, self.cap_n)
 
     def state_dict(self) -> dict:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import torch
 
-from locomanip.mdp.math import quat_error_angle, quat_to_euler_xyz, quat_to_rot6d
+from locomanip.mdp.math import quat_error_angle, quat_rotate_inv, quat_to_euler_xyz, quat_to_rot6d
 
 ORIENTATION_ENCODINGS = {"rot6d": 6, "euler": 3}
 
@@ -16,16 +16,35 @@ def encode_quat(quat: torch.Tensor, encoding: str) -> torch.Tensor:
     return enc.flatten(1)
 
 
-def joint_pos_rel(env) -> torch.Tensor:  # q - q_default [rad]
-    return env.state.joint_pos - env.task.default_pos
+def _slice(first: int, count: int | None) -> slice:
+    return slice(first, None if count is None else first + count)
 
 
-def joint_vel(env) -> torch.Tensor:  # [rad/s]
-    return env.state.joint_vel
+def joint_pos_rel(env, first: int = 0, count: int | None = None) -> torch.Tensor:
+    """q - q_default [rad] of the actuated joints (or the slice [first, first + count))."""
+    sl = _slice(first, count)
+    return env.state.joint_pos[:, sl] - env.task.default_pos[sl]
 
 
-def last_action(env) -> torch.Tensor:  # a_{t-1} (the action applied this step)
-    return env.action.clone()
+def joint_vel(env, first: int = 0, count: int | None = None) -> torch.Tensor:  # [rad/s]
+    return env.state.joint_vel[:, _slice(first, count)]
+
+
+def last_action(env, first: int = 0, count: int | None = None) -> torch.Tensor:
+    """a_{t-1}: the action applied this step (a slice of it beside a frozen policy)."""
+    return env.action[:, _slice(first, count)].clone()
+
+
+def base_lin_vel_b(env) -> torch.Tensor:
+    """Root linear velocity in the base frame [m/s] (privileged: no such sensor on the robot)."""
+    s = env.state
+    return quat_rotate_inv(s.root_quat_w, s.root_lin_vel_w)
+
+
+def velocity_command(env, command: str = "velocity") -> torch.Tensor:
+    """[v*_x (m/s), w*_z (rad/s)]."""
+    c = env.task.command(command)
+    return torch.stack((c.lin_vel_x, c.ang_vel_z), -1)
 
 
 def base_ang_vel_b(env) -> torch.Tensor:  # IMU gyro, pelvis frame [rad/s]
@@ -65,4 +84,5 @@ OBSERVATIONS = {
     "base_ang_vel_b": base_ang_vel_b, "projected_gravity_b": projected_gravity_b,
     "hand_goal_torso": hand_goal_torso, "goal_joint_error": goal_joint_error,
     "hand_pose_error": hand_pose_error, "hand_pose_torso": hand_pose_torso,
+    "base_lin_vel_b": base_lin_vel_b, "velocity_command": velocity_command,
 }  # fmt: skip

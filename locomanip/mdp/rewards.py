@@ -103,22 +103,28 @@ def is_terminated(env) -> torch.Tensor:
     return env.task.termination_manager.last.float()
 
 
-def joint_acc_l2(env) -> torch.Tensor:
-    return env.state.joint_acc.square().sum(-1)
+def _sl(first: int, count: int | None) -> slice:
+    return slice(first, None if count is None else first + count)
 
 
-def joint_power_l1(env) -> torch.Tensor:
+def joint_acc_l2(env, first: int = 0, count: int | None = None) -> torch.Tensor:
+    """||qddot||^2 of the actuated joints (or a slice: the learner's joints)."""
+    return env.state.joint_acc[:, _sl(first, count)].square().sum(-1)
+
+
+def joint_power_l1(env, first: int = 0, count: int | None = None) -> torch.Tensor:
     """sum_i |tau_i * qdot_i| [W]."""
-    s = env.state
-    return (s.joint_torque * s.joint_vel).abs().sum(-1)
+    s, sl = env.state, _sl(first, count)
+    return (s.joint_torque[:, sl] * s.joint_vel[:, sl]).abs().sum(-1)
 
 
-def joint_pos_limits(env, soft_ratio: float = 0.9) -> torch.Tensor:
+def joint_pos_limits(env, soft_ratio: float = 0.9, first: int = 0, count: int | None = None) -> torch.Tensor:
     """sum_i of how far q_i is outside the soft range: the joint range shrunk about its middle
     to ``soft_ratio`` of its width (the paper writes the upper side; both sides count here)."""
-    rng = torch.as_tensor(env.info.joint_range, dtype=torch.float32)
+    sl = _sl(first, count)
+    rng = torch.as_tensor(env.info.joint_range, dtype=torch.float32)[sl]
     mid, half = rng.mean(-1), 0.5 * (rng[:, 1] - rng[:, 0]) * soft_ratio
-    q = env.state.joint_pos
+    q = env.state.joint_pos[:, sl]
     return ((q - (mid + half)).clamp_min(0) + ((mid - half) - q).clamp_min(0)).sum(-1)
 
 

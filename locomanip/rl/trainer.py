@@ -109,7 +109,24 @@ class Trainer:
             "rng": _rng_state(),
             "wandb_id": self.wandb_id,
             "schedule_phase": self._schedule_phase(),
+            "curriculum_fmax_n": self._curriculum_fmax(),
         }
+
+    def _stateful_transforms(self) -> list:
+        ts = getattr(self.env.transform, "transforms", [self.env.transform])
+        return [t for t in ts if hasattr(t, "metrics")]
+
+    def _transform_metrics(self) -> dict:
+        out: dict = {}
+        for t in self._stateful_transforms():
+            out.update(t.metrics())
+        return out
+
+    def _curriculum_fmax(self) -> float | None:
+        for t in self._stateful_transforms():
+            if hasattr(t, "f_max"):
+                return float(t.f_max.mean())
+        return None
 
     def _schedule_phase(self) -> int | None:
         curricula = getattr(self.env.task, "curriculum_manager", None)
@@ -196,6 +213,7 @@ class Trainer:
                     "env_steps_per_s": steps_per_iter / wall,
                     "collect_env_steps_per_s": steps_per_iter / col["collect_s"],
                     **col, **upd, **self._episode_metrics(), **self.env.task.metrics(),
+                    **self._transform_metrics(),
                 }  # fmt: skip
                 bad = [k for k, v in row.items() if isinstance(v, float) and not math.isfinite(v)]
                 if bad:

@@ -16,6 +16,7 @@ from types import ModuleType
 STAGES: dict[str, str] = {
     "whole_body": "locomanip.stages.whole_body",
     "upper": "locomanip.stages.upper",
+    "lower": "locomanip.stages.lower",
 }
 
 

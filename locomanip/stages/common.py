@@ -10,7 +10,8 @@ def reward_manager(rewards_cfg) -> RewardManager:
     """``stage.rewards`` -> RewardManager; an unknown name fails naming the choices."""
     terms = {}
     for name, term in rewards_cfg.items():
-        if name not in REWARDS:
-            raise ValueError(f"stage.rewards.{name}: no reward term {name!r}; allowed: {sorted(REWARDS)}")
-        terms[name] = RewardTerm(REWARDS[name], float(term.weight), dict(term.params))
+        func = term.func or name
+        if func not in REWARDS:
+            raise ValueError(f"stage.rewards.{name}: no reward term {func!r}; allowed: {sorted(REWARDS)}")
+        terms[name] = RewardTerm(REWARDS[func], float(term.weight), dict(term.params))
     return RewardManager(terms)

@@ -110,5 +110,8 @@ class ForceCommand(Transform):
 
     def metrics(self) -> dict[str, float]:
         extra = self.rule.metrics() if hasattr(self.rule, "metrics") else {}
+        q = torch.quantile(self.f_max, torch.tensor([0.1, 0.5, 0.9]))
         return {**extra, "force/f_max_mean_n": float(self.f_max.mean()), "force/f_max_min_n": float(self.f_max.min()),
+                "force/f_max_p10_n": float(q[0]), "force/f_max_p50_n": float(q[1]), "force/f_max_p90_n": float(q[2]),
+                "force/share_at_cap": float((self.f_max >= getattr(self.rule, "cap_n", float("inf"))).float().mean()),
                 "force/command_mean_n": float(self.force.mean()), "force/cycles_done": int(self.cycles_done)}  # fmt: skip

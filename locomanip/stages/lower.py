@@ -1,0 +1,155 @@
+"""Lower-body stage (Sec. III-C): the floating G1 walks to a velocity command while exerting
+a commanded force f*; the frozen upper policy drives the arms from its own Alg. 1 goals.
+
+- Actions: the 15 lower joints (waist, legs) at scale 0.1; the 14 arm joints come from the
+  frozen ``stage.upper_policy`` (``FrozenPolicyAction``, scale 0.5), which reads the arms'
+  state and its own last action under ``upper_*`` keys and the hand goals ``hand_goal_torso``.
+- G^l = [v*_x, w*_z, f*, s]: the velocity command cycles every ``velocity.period_s``; the
+  force command (``ForceCommand`` + ``mdp.force.LowerForceRule``) shares the cycle. ``s`` is
+  the push (+1) / pull (-1) sign, our extension for commands at rest (see mdp/force.py).
+- Terminations: a fall (pelvis below 0.4 m or tilted past 60 deg) and the time-out.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from locomanip.config.schema import RandomizationConfig, StageConfig, WorkspaceConfig
+
+LOWER, UPPER = slice(0, 15), slice(15, 29)
+
+
+@dataclass
+class VelocityConfig:
+    lin_vel_x: tuple[float, float] = (-0.6, 1.0)  # m/s (Sec. IV-A)
+    ang_vel_z: tuple[float, float] = (-math.pi / 2, math.pi / 2)  # rad/s
+    period_s: float = 10.0  # the command cycle: 4 m is reachable above 0.4 m/s
+    rest_prob: float = 0.1  # ours: cycles at zero velocity (pushing from rest)
+
+
+@dataclass
+class ForceConfig:
+    enabled: bool = True
+    curriculum: bool = True  # False: f_max never moves (the no-curriculum ablation)
+    sampling: str = "paper"  # paper | max (no-sampling ablation) | uniform
+    f_max_init_n: float = 0.0
+    step_n: float = 2.0  # delta f
+    cap_n: float = 50.0  # f^max
+    eps_lin: float = 0.3  # m/s
+    eps_ang: float = 0.45  # rad/s
+    eps_dis_m: float = 4.0
+
+
+@dataclass
+class LowerRandomizationConfig(RandomizationConfig):
+    """Table III, lower-body column (friction, hand mass, initial joints and hand pushes as the
+    upper column, plus the floating-base terms)."""
+
+    torso_mass_offset_kg: tuple[float, float] = (-5.0, 5.0)
+    root_velocity: tuple[float, float] = (-0.5, 0.5)
+    push_interval_s: tuple[float, float] = (10.0, 15.0)
+    push_velocity: tuple[float, float] = (-1.0, 1.0)
+
+
+@dataclass
+class Config(StageConfig):
+    """``stage=lower``; values in conf/stage/lower.yaml."""
+
+    name: str = "lower"
+    action_scale: float = 0.1
+    upper_action_scale: float = 0.5
+    episode_length_s: float = 20.0
+    upper_policy: str = "pretrained:upper"
+    goal_period_s: float = 5.0  # the frozen upper policy's goals are resampled this often
+    workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
+    velocity: VelocityConfig = field(default_factory=VelocityConfig)
+    force: ForceConfig = field(default_factory=ForceConfig)
+    randomization: LowerRandomizationConfig = field(default_factory=LowerRandomizationConfig)
+    min_pelvis_height_m: float = 0.4
+    max_tilt_cos: float = 0.5
+
+
+def build(cfg: Config):
+    from locomanip.managers import (
+        CommandManager,
+        EventManager,
+        ManagerTask,
+        ObservationManager,
+        TerminationManager,
+    )
+    from locomanip.mdp import events as ev
+    from locomanip.mdp.commands import HandGoalCommand, VelocityCommand
+    from locomanip.mdp.observations import OBSERVATIONS as O
+    from locomanip.mdp.terminations import fell
+    from locomanip.robot import g1
+    from locomanip.stages.common import reward_manager
+
+    lo = {"first": 0, "count": 15}
+    up = {"first": 15, "count": 14}
+    observations = ObservationManager({
+        "joint_pos_rel": (O["joint_pos_rel"], lo), "joint_vel": (O["joint_vel"], lo),
+        "base_ang_vel_b": (O["base_ang_vel_b"], {}), "projected_gravity_b": (O["projected_gravity_b"], {}),
+        "last_action": (O["last_action"], lo), "velocity_command": (O["velocity_command"], {}),
+        "base_lin_vel_b": (O["base_lin_vel_b"], {}),  # privileged (critic)
+        # the frozen upper policy's own inputs
+        "upper_joint_pos_rel": (O["joint_pos_rel"], up), "upper_joint_vel": (O["joint_vel"], up),
+        "upper_last_action": (O["last_action"], up), "hand_goal_torso": (O["hand_goal_torso"], {}),
+    })  # fmt: skip
+    r = cfg.randomization
+    events = {"feet": ev.FeetContactTracker()}
+    if r.enabled:
+        events.update({
+            "model": ev.ModelRandomization(r), "torso_mass": ev.BodyMassOffset(g1.TORSO_BODY, r.torso_mass_offset_kg),
+            "hand_pushes": ev.HandPushEvent(r), "initial_joints": ev.InitialJointScale(r.joint_pos_scale),
+            "root_velocity": ev.RootVelocityReset(r.root_velocity),
+            "push": ev.PushRobot(r.push_interval_s, r.push_velocity),
+        })  # fmt: skip
+    v = cfg.velocity
+    commands = {
+        "velocity": VelocityCommand(tuple(v.lin_vel_x), tuple(v.ang_vel_z), v.period_s, v.rest_prob),
+        "hand_goal": HandGoalCommand(cfg.workspace, cfg.goal_period_s),
+    }
+    scale = [cfg.action_scale] * 15 + [cfg.upper_action_scale] * 14
+    return ManagerTask(
+        name="lower", variant="floating", action_joints=g1.JOINT_NAMES, action_scale=scale,
+        episode_length_s=cfg.episode_length_s, observations=observations, rewards=reward_manager(cfg.rewards),
+        terminations=TerminationManager({"fell": (fell, {"min_pelvis_height_m": cfg.min_pelvis_height_m,
+                                                         "max_tilt_cos": cfg.max_tilt_cos})}),
+        events=EventManager(events), commands=CommandManager(commands),
+        wrench_bodies=(g1.TORSO_BODY,) if cfg.force.enabled else (),
+    )  # fmt: skip
+
+
+UPPER_KEYS = {"joint_pos_rel": "upper_joint_pos_rel", "joint_vel": "upper_joint_vel",
+              "last_action": "upper_last_action", "hand_goal_torso": "hand_goal_torso"}  # fmt: skip
+
+
+def transforms(cfg, base_env) -> list:
+    """Innermost first: the force command (its wrench and observation), then the frozen upper
+    policy filling the arm joints 15..28 of the action."""
+    from locomanip.mdp.force import LowerForceRule
+    from locomanip.rl.policy import check_obs_dims, load_actor
+    from locomanip.transforms import ForceCommand, FrozenPolicyAction
+
+    st = cfg.stage
+    out = []
+    if st.force.enabled:
+        f = st.force
+        rule = LowerForceRule(base_env, eps_lin=f.eps_lin, eps_ang=f.eps_ang, eps_dis_m=f.eps_dis_m,
+                              step_n=f.step_n, cap_n=f.cap_n, sampling=f.sampling, curriculum=f.curriculum)  # fmt: skip
+        cycle = base_env.task.command("velocity").period_steps
+        out.append(ForceCommand(rule, base_env.num_envs, cycle, f.f_max_init_n, seed=cfg.seed + 7919))
+    actor = load_actor(st.upper_policy)
+    unknown = [k for k in actor.obs_keys if k not in UPPER_KEYS]
+    if unknown:
+        raise ValueError(f"stage.upper_policy={st.upper_policy!r} reads {unknown}; the lower stage provides {sorted(UPPER_KEYS)}")
+    check_obs_dims(actor, base_env.observation_spec, UPPER_KEYS)
+    out.append(FrozenPolicyAction(actor.net, [UPPER_KEYS[k] for k in actor.obs_keys], list(range(15, 29))))
+    return out
+
+
+def evaluate(cfg, ckpt: dict, run_dir):
+    from locomanip.eval_lower import evaluate_lower
+
+    return evaluate_lower(cfg, ckpt, run_dir)

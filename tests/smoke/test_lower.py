@@ -1,0 +1,58 @@
+"""The lower-body stage: frozen upper policy, privileged critic, force curriculum on resume,
+the ablations as configs and as smoke trainings."""
+
+import pytest
+import torch
+
+from locomanip.config import compose, to_typed
+from locomanip.envs import make_training_env
+from locomanip.rl.policy import load_actor
+from locomanip.rl.ppo import group_keys
+from locomanip.rl.trainer import train
+from tests.helpers import metrics_without_timing, smoke_cfg
+
+pytestmark = pytest.mark.smoke
+# every cycle meets C as soon as f* = f_max (2-step cycles): the curriculum moves in a smoke run
+MOVING = ["stage.velocity.period_s=0.04", "stage.force.eps_dis_m=-1.0", "stage.force.eps_lin=100.0",
+          "stage.force.eps_ang=100.0"]  # fmt: skip
+
+
+def test_frozen_upper_policy_drives_the_arms_and_the_critic_alone_sees_the_root_velocity():
+    cfg = to_typed(compose(["stage=lower", "env.num_envs=4", "stage.randomization.enabled=false"]))
+    env = make_training_env(cfg)
+    policy_keys, critic_keys = group_keys(env)
+    assert "base_lin_vel_b" in critic_keys and "base_lin_vel_b" not in policy_keys
+    assert env.action_spec.shape == (4, 15)  # the learner drives waist and legs only
+    td = env.reset()
+    upper = load_actor("pretrained:upper")
+    obs = torch.cat([td[k] for k in ("upper_joint_pos_rel", "upper_joint_vel", "upper_last_action", "hand_goal_torso")], -1)
+    expected = upper.net(obs)[0].detach()
+    td["action"] = torch.zeros(4, 15)
+    env.step(td)
+    base = env.base_env
+    ctrl = base.sim.field("ctrl")
+    torch.testing.assert_close(ctrl[:, 15:], base.default_ctrl[15:] + 0.5 * expected.double().clamp(-10, 10))
+    assert all(not p.requires_grad for p in env.transform.transforms[1].actor.parameters())
+
+
+def test_lower_resume_restores_the_force_curriculum_exactly(tmp_path):
+    full = train(smoke_cfg(tmp_path / "full", "iterations=4", *MOVING, stage="lower"))
+    part = train(smoke_cfg(tmp_path / "part", "iterations=2", *MOVING, stage="lower"))
+    resumed = train(smoke_cfg(tmp_path / "part", "iterations=4", f"resume={part}", *MOVING, stage="lower"))
+    a, b = metrics_without_timing(resumed), metrics_without_timing(full)
+    assert a == b
+    assert b[-1]["force/f_max_mean_n"] > 0  # the curriculum did move
+
+
+@pytest.mark.parametrize("ablation", ["none", "no_curriculum", "no_force_sampling"])
+def test_each_lower_ablation_trains(tmp_path, ablation):
+    run = train(smoke_cfg(tmp_path, "iterations=2", f"ablation={ablation}", stage="lower"))
+    assert (run / "checkpoints" / "last.pt").is_file()
+
+
+def test_lower_ablation_configs_change_only_the_force_command():
+    base = to_typed(compose(["stage=lower"])).stage.force
+    nc = to_typed(compose(["stage=lower", "ablation=no_curriculum"])).stage.force
+    ns = to_typed(compose(["stage=lower", "ablation=no_force_sampling"])).stage.force
+    assert (nc.curriculum, nc.sampling, nc.f_max_init_n) == (False, "uniform", 50.0)
+    assert (ns.curriculum, ns.sampling, ns.f_max_init_n) == (True, "max", base.f_max_init_n)
