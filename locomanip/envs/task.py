@@ -1,4 +1,5 @@
-"""What a stage plugs into the G1 environment: observations, rewards, resets, terminations.
+"""The interface between ``G1Env`` and a stage: observations, rewards, resets, terminations.
+Every stage is a ``managers.ManagerTask``; this base class only fixes the hooks the env calls.
 
 The env owns the simulator, the action -> PD target map, episode bookkeeping and the TorchRL
 contract; a ``Task`` owns everything stage-specific. Tasks read simulator data through
@@ -7,23 +8,12 @@ contract; a ``Task`` owns everything stage-specific. Tasks read simulator data t
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import torch
 
 if TYPE_CHECKING:
     from locomanip.envs.g1_env import G1Env
-
-
-@dataclass
-class RewardTerm:
-    """One reward term: ``fn(task) -> Tensor[N]`` times ``weight``; weight 0 is never computed."""
-
-    fn: Callable[..., torch.Tensor]
-    weight: float
-    params: dict
 
 
 class Task:
@@ -39,7 +29,6 @@ class Task:
         """``action_scale``: one float, or one per action joint."""
         self.action_joints = action_joints
         self.action_scale = action_scale
-        self.reward_terms: dict[str, RewardTerm] = {}
         self.env: G1Env | None = None
 
     # --- wiring -------------------------------------------------------------------------
@@ -94,15 +83,5 @@ class Task:
 
     # --- rewards ------------------------------------------------------------------------
     def compute_rewards(self) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
-        """Sum of weight x term x dt: weights are in IsaacLab's convention (the paper's
-        simulator), where a term's contribution per second does not depend on the step rate."""
-        total = torch.zeros(self.env.num_envs)
-        dt = self.env.step_dt_s
-        terms: dict[str, torch.Tensor] = {}
-        for name, term in self.reward_terms.items():
-            if term.weight == 0.0:
-                continue
-            value = (term.weight * dt) * term.fn(self, **term.params)
-            terms[name] = value
-            total += value
-        return total, terms
+        """(total reward [N], per-term contributions); ``ManagerTask`` sums its reward terms."""
+        raise NotImplementedError
