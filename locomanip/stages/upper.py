@@ -8,9 +8,18 @@ termination (the torso is fixed, nothing can fall), so every episode ends in a t
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 
-from locomanip.config.schema import RandomizationConfig, StageConfig, UpperCurriculumConfig, WorkspaceConfig
+import torch
+from tensordict import TensorDict
+
+from locomanip.config.schema import (
+    RandomizationConfig,
+    StageConfig,
+    UpperCurriculumConfig,
+    WorkspaceConfig,
+)
 
 
 @dataclass
@@ -29,20 +38,19 @@ class Config(StageConfig):
 
 UpperStageConfig = Config  # the name other modules import
 
-def evaluate(cfg, ckpt: dict, run_dir):
-    """``python -m locomanip.eval stage=upper``: errors on the fixed held-out goal set."""
-    from locomanip.eval import evaluate_upper
-
-    return evaluate_upper(cfg, ckpt, run_dir)
-
-
 OBSERVATION_TERMS = ("joint_pos_rel", "joint_vel", "last_action", "hand_goal_torso",
                      "goal_joint_error", "hand_pose_error", "hand_pose_torso")  # fmt: skip
 ENCODED = ("hand_goal_torso", "hand_pose_torso")  # take stage.orientation_encoding
 
 
 def build(cfg: Config):
-    from locomanip.managers import CommandManager, CurriculumManager, EventManager, ManagerTask, ObservationManager
+    from locomanip.managers import (
+        CommandManager,
+        CurriculumManager,
+        EventManager,
+        ManagerTask,
+        ObservationManager,
+    )
     from locomanip.mdp.commands import HandGoalCommand
     from locomanip.mdp.curricula import PhaseCurriculum, RewardWeightRamp
     from locomanip.mdp.events import randomization_events
@@ -115,3 +123,113 @@ def upgrade_state(state: dict) -> dict:
         nxt, left, force = state["pushes"]
         out["events"]["hand_pushes"] = {"next_push_s": nxt, "push_left_s": left, "force": force}
     return out
+
+
+# --- evaluation ------------------------------------------------------------------------------
+
+
+def _eval_env(cfg):
+    """The eval env (one pinned held-out goal per env) and its step counts."""
+    from locomanip.envs import make_env_from_config
+    from locomanip.robot import g1
+
+    ev = cfg.eval
+    cfg = copy.deepcopy(cfg)
+    cfg.env.num_envs = ev.num_goals
+    cfg.env.nan_actions = "reset"
+    cfg.stage.randomization.enabled = ev.randomization
+    cfg.stage.workspace.collision_free = True  # the held-out set is collision-free for every run
+    step_dt = cfg.env.decimation * g1.PHYSICS_DT_S
+    settle_steps, measure_steps = round(ev.settle_s / step_dt), max(1, round(ev.measure_s / step_dt))
+    cfg.stage.episode_length_s = (settle_steps + measure_steps + 1) * step_dt  # no time-out inside
+    cfg.stage.goal_period_s = cfg.stage.episode_length_s * 10  # goals are pinned anyway
+    env = make_env_from_config(cfg, seed=ev.seed)
+    command = env.task.command("hand_goal")
+    goals = command.sampler.sample(ev.num_goals, torch.Generator().manual_seed(ev.seed))
+    command.set_fixed_goals(goals)
+    return cfg, env, goals, settle_steps, measure_steps, step_dt
+
+
+@torch.no_grad()
+def oracle(cfg) -> dict:
+    """The floor of the task on the same goals: the PD targets set straight to the goal's own
+    joints q* (no policy, no randomisation unless eval.randomization), measured exactly as a
+    policy is. What is left is the PD law's steady-state error under gravity."""
+    cfg, env, goals, settle_steps, measure_steps, _ = _eval_env(cfg)
+    env.reset()
+    default = torch.as_tensor(env.info.default_joint_pos, dtype=torch.float32)
+    action = (goals.joint_pos - default) / env.action_scale
+    td = TensorDict({"action": action}, batch_size=[env.num_envs])
+    pos_sum, ori_sum = torch.zeros(goals.joint_pos.shape[0], 2), torch.zeros(goals.joint_pos.shape[0], 2)
+    for step in range(settle_steps + measure_steps):
+        env.step(td)
+        if step >= settle_steps:
+            pos_err, ori_err = env.task.command("hand_goal").tracking_errors()
+            pos_sum += pos_err
+            ori_sum += ori_err
+    env.close()
+    return {"oracle_position_error_m": float((pos_sum / measure_steps).mean()),
+            "oracle_orientation_error_rad": float((ori_sum / measure_steps).mean())}  # fmt: skip
+
+
+@torch.no_grad()
+def evaluate(cfg, ckpt: dict, run_dir) -> dict:
+    """``python -m locomanip.eval stage=upper``: errors on the fixed held-out goal set
+    (``eval.num_goals`` Alg. 1 goals with the fixed seed ``eval.seed``, collision-free, one per
+    env, nominal model unless ``eval.randomization``). Each arm starts at the default pose;
+    after ``eval.settle_s`` the errors are averaged over ``eval.measure_s``, then over goals and
+    hands; ``oracle_*`` is the floor on the same goals."""
+    from locomanip.log.rerun_log import RerunTrace
+    from locomanip.rl.policy import check_obs_dims, load_actor
+    from locomanip.rl.ppo import concat_obs
+
+    ev = cfg.eval
+    cfg, env, goals, settle_steps, measure_steps, step_dt = _eval_env(cfg)
+    actor = load_actor(ckpt)
+    check_obs_dims(actor, env.observation_spec)
+    policy, keys = actor.net, actor.obs_keys
+    td = env.reset()
+    trace = RerunTrace(run_dir / "eval.rrd", recording=f"eval-{cfg.stage.name}")
+    pos_sum, ori_sum = torch.zeros(ev.num_goals, 2), torch.zeros(ev.num_goals, 2)
+    for step in range(settle_steps + measure_steps):
+        loc, _ = policy(concat_obs(td, keys))
+        td["action"] = loc
+        td = env.step(td)["next"]
+        if step >= settle_steps:
+            pos_err, ori_err = env.task.command("hand_goal").tracking_errors()
+            pos_sum += pos_err
+            ori_sum += ori_err
+        scalars, points = env.task.trace(0)
+        trace.log(step, step * step_dt, scalars, points)
+    pos, ori = pos_sum / measure_steps, ori_sum / measure_steps  # [goals, hand]
+    floor = oracle(cfg)
+    reached = env.state.hand_pos_torso()
+    trace.log(settle_steps + measure_steps, (settle_steps + measure_steps) * step_dt, {},
+              {"all_goals/goal_torso": goals.pos_torso.reshape(-1, 3).numpy(),
+               "all_goals/reached_torso": reached.reshape(-1, 3).numpy()})  # fmt: skip
+    trace.close()
+    return {
+        "position_error_m": float(pos.mean()),
+        "orientation_error_rad": float(ori.mean()),
+        "left": {"position_error_m": float(pos[:, 0].mean()), "orientation_error_rad": float(ori[:, 0].mean())},
+        "right": {"position_error_m": float(pos[:, 1].mean()), "orientation_error_rad": float(ori[:, 1].mean())},
+        "position_error_m_median": float(pos.median()),
+        "orientation_error_rad_median": float(ori.median()),
+        "num_goals": ev.num_goals,
+        "goal_seed": ev.seed,
+        "settle_s": ev.settle_s,
+        "measure_s": ev.measure_s,
+        "randomization": ev.randomization,
+        "sim_unstable": env.counters["sim_unstable"],
+        **floor,
+    }
+
+
+
+def summary(r: dict) -> str:
+    """The line ``python -m locomanip.eval stage=upper`` prints above ``run dir:``."""
+    return (
+        f"position error {r['position_error_m']:.4f} m  orientation error {r['orientation_error_rad']:.4f} rad  "
+        f"({r['num_goals']} goals; oracle floor {r['oracle_position_error_m']:.4f} m / "
+        f"{r['oracle_orientation_error_rad']:.4f} rad; {r['trained_env_steps']:,} env steps, phase {r['schedule_phase']})"
+    )

@@ -5,6 +5,7 @@ import pytest
 import torch
 
 from locomanip import eval as eval_mod
+from locomanip.stages import upper as upper_stage
 from locomanip.rl import checkpoint as ckpt_io
 from locomanip.rl.trainer import train
 from locomanip.ship import strip
@@ -43,7 +44,7 @@ def test_oracle_floor_drives_the_joints_to_the_goal(tmp_path):
     from locomanip.config import compose, to_typed
 
     cfg = to_typed(compose(["stage=upper", "eval.num_goals=32", "eval.settle_s=2.0", "eval.measure_s=0.2"]))
-    floor = eval_mod.oracle_upper(cfg)
+    floor = upper_stage.oracle(cfg)
     assert floor["oracle_position_error_m"] < 0.03 and floor["oracle_orientation_error_rad"] < 0.1
 
 
