@@ -1,0 +1,119 @@
+"""Export a trained policy to ONNX for a robot-side controller (ONNX Runtime, no training code).
+
+    python -m locomanip.export checkpoint=<run dir | .pt | pretrained:<name>> [out=<dir>]
+
+Writes ``<out>/<stage>.onnx`` (input ``obs`` [B, d], output ``action`` [B, n]: the policy's mean,
+with the observation normaliser baked in) and ``<out>/<stage>.json``; the same metadata is in
+the ONNX file's ``metadata_props`` under ``locomanip``:
+joint names in action order, default pose, Kp, Kd and effort limits of those joints, the action
+scale (q_des = default + scale * action), the observation layout (key, slice, unit and frame
+of every input), the control rate and the opset. Default ``out``: ``exported/``.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import torch
+from omegaconf import OmegaConf
+
+from locomanip.rl import checkpoint as ckpt_io
+from locomanip.rl.policy import load_actor
+from locomanip.robot import g1
+
+OPSET = 17
+RATE_HZ = 1.0 / (g1.PHYSICS_DT_S * g1.DECIMATION)  # 50 Hz
+# what each observation key means on the robot: (unit, frame / source)
+OBS_MEANING = {
+    "joint_pos_rel": ("rad", "q - q_default of the policy's joints, action order"),
+    "joint_vel": ("rad/s", "joint velocities of the policy's joints"),
+    "last_action": ("1", "the policy's previous output"),
+    "base_ang_vel_b": ("rad/s", "IMU gyro, pelvis frame"),
+    "projected_gravity_b": ("1", "unit gravity direction, IMU frame"),
+    "hand_goal_torso": ("m, rot6d", "left then right palm goal: positions then rot6d orientations, torso frame"),
+    "hand_pose_torso": ("m, rot6d", "the palms' own pose, torso frame"),
+    "velocity_command": ("m/s, rad/s", "v*_x (heading frame), w*_z"),
+    "force_command": ("N", "f*, the force to exert"),
+    "force_sign": ("1", "+1 push, -1 pull"),
+}
+POLICY_JOINTS = {"upper": g1.UPPER_JOINTS, "lower": g1.LOWER_JOINTS, "whole_body": g1.JOINT_NAMES}
+
+
+class _Deterministic(torch.nn.Module):
+    def __init__(self, net):
+        super().__init__()
+        self.net = net
+
+    def forward(self, obs):
+        return self.net(obs)[0]
+
+
+def metadata(ckpt: dict) -> dict:
+    stage = ckpt["stage"]
+    saved = OmegaConf.create(ckpt["config_yaml"])
+    joints = list(POLICY_JOINTS[stage])
+    idx = [g1.JOINT_NAMES.index(j) for j in joints]
+    dims, keys = ckpt["obs_dims"]["policy"], ckpt["obs_dims"]["policy_keys"]
+    layout, start = [], 0
+    for k, d in zip(keys, dims):
+        unit, frame = OBS_MEANING.get(k, ("?", "?"))
+        layout.append({"key": k, "start": start, "stop": start + d, "unit": unit, "frame": frame})
+        start += d
+    return {
+        "stage": stage, "checkpoint": ckpt["path"], "iteration": ckpt["iteration"], "env_steps": ckpt["env_steps"],
+        "joint_names": joints, "default_joint_pos_rad": g1.DEFAULT_JOINT_POS[idx].tolist(),
+        "kp": g1.KP[idx].tolist(), "kd": g1.KD[idx].tolist(), "effort_limit_nm": g1.EFFORT_LIMIT[idx].tolist(),
+        "action_scale": float(saved.stage.action_scale), "action_clip": float(saved.env.action_clip),
+        "observation": layout, "observation_dim": start, "action_dim": ckpt["act_dim"],
+        "rate_hz": RATE_HZ, "opset": OPSET,
+        "orientation_encoding": saved.stage.get("orientation_encoding"),
+    }  # fmt: skip
+
+
+def export(ref: str, out: str | Path = "exported") -> tuple[Path, Path]:
+    import onnx
+
+    ckpt = ckpt_io.load(ref)
+    actor = load_actor(ckpt)
+    meta = metadata(ckpt)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    onnx_path, json_path = out / f"{meta['stage']}.onnx", out / f"{meta['stage']}.json"
+    model = _Deterministic(actor.net).eval()
+    dummy = torch.zeros(1, meta["observation_dim"])
+    torch.onnx.export(model, (dummy,), str(onnx_path), input_names=["obs"], output_names=["action"],
+                      dynamic_axes={"obs": {0: "batch"}, "action": {0: "batch"}}, opset_version=OPSET,
+                      dynamo=False)  # fmt: skip
+    proto = onnx.load(str(onnx_path))
+    entry = proto.metadata_props.add()
+    entry.key, entry.value = "locomanip", json.dumps(meta)
+    onnx.save(proto, str(onnx_path))
+    json_path.write_text(json.dumps(meta, indent=2))
+    return onnx_path, json_path
+
+
+def read_metadata(onnx_path: str | Path) -> dict:
+    import onnx
+
+    props = {p.key: p.value for p in onnx.load(str(onnx_path)).metadata_props}
+    return json.loads(props["locomanip"])
+
+
+def main(argv: list[str] | None = None) -> tuple[Path, Path]:
+    args = dict(a.split("=", 1) for a in (sys.argv[1:] if argv is None else argv))
+    unknown = set(args) - {"checkpoint", "out"}
+    if unknown or "checkpoint" not in args:
+        raise ValueError(f"export: usage checkpoint=<ref> [out=<dir>]; unknown keys {sorted(unknown)}")
+    onnx_path, json_path = export(args["checkpoint"], args.get("out", "exported"))
+    meta = json.loads(json_path.read_text())
+    print(f"exported {meta['stage']} ({meta['observation_dim']} -> {meta['action_dim']}) to {onnx_path} and {json_path}")
+    return onnx_path, json_path
+
+
+if __name__ == "__main__":
+    from locomanip.cli import run_cli
+
+    run_cli(main, "locomanip.export")
