@@ -1,6 +1,6 @@
 # @package _global_
-# The CPU budget used for docs/results.md: the upper stage trained on this 2-core machine,
-# two ablation groups at a time, one core each.
+# The first release's CPU budget (its Table IV in git history; the shipped policy's recipe is
+# now experiment=upper_recipe): the upper stage on this 2-core machine, one core per run.
 # What changes against the paper (Table I) and why:
 # - actor/critic [256, 128, 64] instead of [512, 256, 128]: the PPO update is ~70% of the wall
 #   time on a CPU; halving the widths doubles env-steps/s (measured: 2.9k -> 5.7k on one core)
