@@ -42,6 +42,8 @@ def main() -> None:
     runs = sorted((p.name for p in DATA.glob("recipe_*")), key=lambda n: int(n.split("_")[1]))
     for name in runs:
         r = load(name)
+        if r is None:
+            continue
         print(f"| iteration {r['iteration'] + 1} | {r['trained_env_steps']:,} | {r['position_error_m']:.4f} | "
               f"{r['orientation_error_rad']:.4f} | {r['oracle_position_error_m']:.4f} / {r['oracle_orientation_error_rad']:.4f} |")
     print()
