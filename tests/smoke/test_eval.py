@@ -74,8 +74,11 @@ def test_eval_rejects_wrong_stage_checkpoint(tmp_path):
         eval_mod.main(["stage=upper", "checkpoint=pretrained:lower", f"run_dir={tmp_path / 'e'}"])
 
 
-def test_pretrained_upper_is_shipped_and_evaluates(tmp_path):
+def test_pretrained_upper_is_shipped_and_tracks_goals(tmp_path):
+    """The shipped policy reached Stage III of the schedule and tracks held-out goals; the
+    gate itself (1000 goals: <= 0.05 m, <= 0.20 rad) is docs/results.md's eval command."""
     ckpt = ckpt_io.load("pretrained:upper")
-    assert ckpt["stage"] == "upper" and ckpt["ablation"] == "optimal_sigma"
-    r = eval_mod.main(["stage=upper", "checkpoint=pretrained:upper", "eval.num_goals=16", f"run_dir={tmp_path}"])
-    assert math.isfinite(r["position_error_m"]) and r["iteration"] == ckpt["iteration"]
+    assert ckpt["stage"] == "upper" and ckpt_io.schedule_phase(ckpt) == 2
+    r = eval_mod.main(["stage=upper", "checkpoint=pretrained:upper", "eval.num_goals=100", f"run_dir={tmp_path}"])
+    assert r["iteration"] == ckpt["iteration"] and r["trained_env_steps"] == ckpt["env_steps"]
+    assert r["position_error_m"] < 0.06 and r["orientation_error_rad"] < 0.22  # 100 goals: some slack
