@@ -39,7 +39,8 @@ def main() -> None:
     print()
     print("| recipe checkpoint | env steps | position error [m] | orientation error [rad] | oracle floor [m / rad] |")
     print("|---|---:|---:|---:|---:|")
-    runs = sorted((p.name for p in DATA.glob("recipe_*")), key=lambda n: int(n.split("_")[1]))
+    runs = sorted((p.name for p in DATA.glob("recipe_*") if p.name.split("_")[1].isdigit()),
+                  key=lambda n: int(n.split("_")[1])) + ["recipe_final"]  # fmt: skip
     for name in runs:
         r = load(name)
         if r is None:
