@@ -32,7 +32,6 @@ class ManagerTask(Task):
         self.wrench_bodies = tuple(wrench_bodies)
         self.observation_manager = observations
         self.reward_manager = rewards
-        self.reward_terms = rewards.terms  # the base class's view, for code that reads weights
         self.termination_manager = terminations or TerminationManager()
         self.event_manager = events or EventManager()
         self.command_manager = commands or CommandManager()

@@ -16,23 +16,25 @@ def encode_quat(quat: torch.Tensor, encoding: str) -> torch.Tensor:
     return enc.flatten(1)
 
 
-def _slice(first: int, count: int | None) -> slice:
+def joint_slice(first: int, count: int | None) -> slice:
+    """Columns [first, first + count) of a per-joint tensor (all from ``first`` if count is None):
+    the learner's part of the joints or the action beside a frozen policy."""
     return slice(first, None if count is None else first + count)
 
 
 def joint_pos_rel(env, first: int = 0, count: int | None = None) -> torch.Tensor:
     """q - q_default [rad] of the actuated joints (or the slice [first, first + count))."""
-    sl = _slice(first, count)
+    sl = joint_slice(first, count)
     return env.state.joint_pos[:, sl] - env.task.default_pos[sl]
 
 
 def joint_vel(env, first: int = 0, count: int | None = None) -> torch.Tensor:  # [rad/s]
-    return env.state.joint_vel[:, _slice(first, count)]
+    return env.state.joint_vel[:, joint_slice(first, count)]
 
 
 def last_action(env, first: int = 0, count: int | None = None) -> torch.Tensor:
     """a_{t-1}: the action applied this step (a slice of it beside a frozen policy)."""
-    return env.action[:, _slice(first, count)].clone()
+    return env.action[:, joint_slice(first, count)].clone()
 
 
 def base_lin_vel_b(env) -> torch.Tensor:

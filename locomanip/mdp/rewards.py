@@ -7,8 +7,8 @@ from __future__ import annotations
 
 import torch
 
-from locomanip.mdp.math import quat_error_angle
 from locomanip.mdp.math import quat_rotate_inv as quat_rotate_inverse
+from locomanip.mdp.observations import joint_slice
 
 
 def alive(env) -> torch.Tensor:
@@ -103,25 +103,21 @@ def is_terminated(env) -> torch.Tensor:
     return env.task.termination_manager.last.float()
 
 
-def _sl(first: int, count: int | None) -> slice:
-    return slice(first, None if count is None else first + count)
-
-
 def joint_acc_l2(env, first: int = 0, count: int | None = None) -> torch.Tensor:
     """||qddot||^2 of the actuated joints (or a slice: the learner's joints)."""
-    return env.state.joint_acc[:, _sl(first, count)].square().sum(-1)
+    return env.state.joint_acc[:, joint_slice(first, count)].square().sum(-1)
 
 
 def joint_power_l1(env, first: int = 0, count: int | None = None) -> torch.Tensor:
     """sum_i |tau_i * qdot_i| [W]."""
-    s, sl = env.state, _sl(first, count)
+    s, sl = env.state, joint_slice(first, count)
     return (s.joint_torque[:, sl] * s.joint_vel[:, sl]).abs().sum(-1)
 
 
 def joint_pos_limits(env, soft_ratio: float = 0.9, first: int = 0, count: int | None = None) -> torch.Tensor:
     """sum_i of how far q_i is outside the soft range: the joint range shrunk about its middle
     to ``soft_ratio`` of its width (the paper writes the upper side; both sides count here)."""
-    sl = _sl(first, count)
+    sl = joint_slice(first, count)
     rng = torch.as_tensor(env.info.joint_range, dtype=torch.float32)[sl]
     mid, half = rng.mean(-1), 0.5 * (rng[:, 1] - rng[:, 0]) * soft_ratio
     q = env.state.joint_pos[:, sl]
@@ -171,7 +167,7 @@ def joint_deviation_l1(env, joints: list[str]) -> torch.Tensor:
 
 def action_rate_of(env, first: int = 0, count: int | None = None) -> torch.Tensor:
     """||a_t - a_{t-1}||^2 over a slice of the action (the learner's part beside a frozen policy)."""
-    sl = slice(first, None if count is None else first + count)
+    sl = joint_slice(first, count)
     return (env.action[:, sl] - env.last_action[:, sl]).square().sum(-1)
 
 
@@ -183,5 +179,3 @@ REWARDS.update({
     "feet_stumble": feet_stumble, "feet_force": feet_force, "joint_deviation": joint_deviation_l1,
     "action_rate_of": action_rate_of,
 })  # fmt: skip
-
-__all__ = ["REWARDS", *REWARDS]

@@ -76,10 +76,7 @@ class PlateauSchedule:
             self.history.append(float(ret))
             if self.is_final or len(self.history) < 2 * w:
                 continue
-            h = self.history
-            mean_new = sum(h[i] for i in range(w, 2 * w)) / w
-            mean_old = sum(h[i] for i in range(w)) / w
-            if abs(mean_new - mean_old) < self.threshold:
+            if self.criterion() < self.threshold:
                 self.index += 1
                 self.history.clear()
                 self.advanced_at.append(self.episodes_seen)
