@@ -1,7 +1,7 @@
 """Throughput benchmark: the TorchRL env against raw batched MuJoCo stepping, in one run.
 
     python -m locomanip.bench [out=bench.json] [stage=whole_body] [num_envs=64,256,1024]
-                              [seconds=3] [threads=0]
+                              [seconds=3] [threads=0] [env.backend=mjbatch|warp] [device=cpu|cuda]
 
 For each num_envs, on the same model and thread count, it measures
 (a) raw: ``decimation`` mj_step calls per env with constant controls (mjbatch, the ceiling);
@@ -11,6 +11,10 @@ For each num_envs, on the same model and thread count, it measures
     of the env's motion without any env code;
 and prints a table and writes JSON with ``raw_env_steps_per_s``, ``env_steps_per_s`` and
 ``ratio`` = env / raw per num_envs. An env step is one 50 Hz policy step of one env.
+
+With ``env.backend=warp`` the raw baseline is mujoco-warp's own stepping of the same model
+(``WarpSim.advance``: the ``decimation`` ``mjw.step`` calls, a CUDA graph on a GPU), and every
+timing waits for the device to finish.
 """
 
 from __future__ import annotations
@@ -29,34 +33,56 @@ from locomanip.envs import make_env_from_config
 from locomanip.sim.mjbatch_sim import MjBatchSim
 
 ROUNDS = 5
+KEYS = ("out", "stage", "num_envs", "seconds", "threads", "backend", "device")
 
 
 def _parse(argv: list[str]) -> dict[str, str]:
     out = {}
     for arg in argv:
         if "=" not in arg:
-            raise SystemExit(f"bench: argument {arg!r} is not key=value; keys: out, stage, num_envs, seconds, threads")
+            raise SystemExit(f"bench: argument {arg!r} is not key=value; keys: {', '.join(KEYS)}")
         k, v = arg.split("=", 1)
-        if k not in {"out", "stage", "num_envs", "seconds", "threads"}:
-            raise SystemExit(f"bench: unknown key {k!r}; allowed: out, stage, num_envs, seconds, threads")
+        k = {"env.backend": "backend"}.get(k, k)
+        if k not in KEYS:
+            raise SystemExit(f"bench: unknown key {k!r}; allowed: {', '.join(KEYS)}")
         out[k] = v
     return out
 
 
+_SYNC = [lambda: None]  # waits for the device (CUDA) before a clock is read
+
+
 def _rate(fn, calls: int) -> float:
+    _SYNC[0]()
     t0 = time.perf_counter()
     for _ in range(calls):
         fn()
+    _SYNC[0]()
     return calls / (time.perf_counter() - t0)
 
 
-def bench_one(stage: str, num_envs: int, seconds: float, threads: int) -> dict:
-    cfg = to_typed(compose([f"stage={stage}", f"env.num_envs={num_envs}", f"env.num_threads={threads}"]))
-    env = make_env_from_config(cfg)
-    # (a) raw stepping of the same model with the same threads and decimation
+def _raw_sim(env, num_envs: int, threads: int):
+    """A bare simulation of the env's model on the env's backend, and its raw step."""
+    if env.backend == "warp":
+        from locomanip.sim.warp_sim import WarpSim
+
+        raw = WarpSim(env.model, num_envs, env.sim.decimation, str(env.sim.wp_device))
+        return raw, raw.advance
     raw = MjBatchSim(env.model, num_envs, env.sim.decimation, threads)
-    raw.field("ctrl")[:] = torch.as_tensor(env.info.default_joint_pos, dtype=torch.float64)
-    gen = torch.Generator().manual_seed(0)
+    return raw, lambda: raw._batch.step(nstep=raw.decimation)
+
+
+def bench_one(stage: str, num_envs: int, seconds: float, threads: int, backend: str = "mjbatch",
+              device: str = "cpu") -> dict:
+    cfg = to_typed(compose([f"stage={stage}", f"env.num_envs={num_envs}", f"env.num_threads={threads}",
+                            f"env.backend={backend}", f"device={device}"]))  # fmt: skip
+    env = make_env_from_config(cfg)
+    if env.backend == "warp":
+        _SYNC[0] = env.sim.synchronize
+    # (a) raw stepping of the same model with the same threads and decimation
+    raw, raw_step = _raw_sim(env, num_envs, threads)
+    raw.field("ctrl")[:] = torch.as_tensor(env.info.default_joint_pos).to(raw.field("ctrl"))
+    gen = torch.Generator(device=env.device).manual_seed(0)
     state = {"td": env.reset()}
     # time spent inside the physics call of the env, to split env cost into physics + overhead
     physics_s = [0.0]
@@ -70,25 +96,22 @@ def bench_one(stage: str, num_envs: int, seconds: float, threads: int) -> dict:
 
     env.sim.step = timed_sim_step
 
-    def raw_step():
-        raw._batch.step(nstep=raw.decimation)
-
     # (c) raw stepping with the env's kind of motion: fresh random PD targets every call.
     # Moving robots cost the constraint solver more iterations than standing ones, so this
     # separates physics workload from env overhead.
-    raw_moving = MjBatchSim(env.model, num_envs, env.sim.decimation, threads)
+    raw_moving, moving_advance = _raw_sim(env, num_envs, threads)
     ctrl_moving = raw_moving.field("ctrl")
-    default = torch.as_tensor(env.info.default_joint_pos, dtype=torch.float64)
-    idx = env.action_ctrl_idx
+    default = torch.as_tensor(env.info.default_joint_pos).to(ctrl_moving)
+    idx = env.action_ctrl_idx.to(ctrl_moving.device)
 
     def raw_moving_step():
-        a = torch.rand(num_envs, env.num_actions, generator=gen, dtype=torch.float64) * 2 - 1
-        ctrl_moving[:, idx] = default[idx] + env.action_scale * a
-        raw_moving._batch.step(nstep=raw_moving.decimation)
+        a = torch.rand(num_envs, env.num_actions, generator=gen, device=env.device) * 2 - 1
+        ctrl_moving[:, idx] = (default[idx] + env.action_scale * a.to(ctrl_moving)).to(ctrl_moving)
+        moving_advance()
 
     def env_step():
         td = state["td"]
-        td["action"] = torch.rand(num_envs, env.num_actions, generator=gen) * 2 - 1
+        td["action"] = torch.rand(num_envs, env.num_actions, generator=gen, device=env.device) * 2 - 1
         _, state["td"] = env.step_and_maybe_reset(td)
 
     # calibrate a call count, then interleave the two measurements in rounds so that machine
@@ -117,6 +140,8 @@ def bench_one(stage: str, num_envs: int, seconds: float, threads: int) -> dict:
         # share of the env's wall time spent outside the physics call (Python, torch, resets)
         "env_overhead_fraction": 1.0 - physics_s[0] / env_total_s,
         "threads": env.sim.num_threads,
+        "backend": env.backend,
+        "device": str(env.device),
     }
 
 
@@ -126,8 +151,16 @@ def main(argv: list[str] | None = None) -> list[dict]:
     sizes = [int(x) for x in args.get("num_envs", "64,256,1024").split(",")]
     seconds = float(args.get("seconds", "3"))
     threads = int(args.get("threads", "0"))
-    rows = [bench_one(stage, n, seconds, threads) for n in sizes]
-    print(f"stage={stage}  cpu={platform.processor() or platform.machine()}  cores={os.cpu_count()}")
+    backend, device = args.get("backend", "mjbatch"), args.get("device", "cpu")
+    from locomanip.sim.device import check_device
+
+    dev = check_device(device, backend)  # a clear error before any work
+    if dev.type != "cpu":
+        torch.set_default_device(dev)
+    rows = [bench_one(stage, n, seconds, threads, backend, device) for n in sizes]
+    gpu = torch.cuda.get_device_name(dev) if dev.type == "cuda" else "none"
+    print(f"stage={stage}  backend={backend}  device={device}  gpu={gpu}  "
+          f"cpu={platform.processor() or platform.machine()}  cores={os.cpu_count()}")
     print(f"{'num_envs':>9} {'threads':>7} {'raw env-steps/s':>16} {'env env-steps/s':>16} {'ratio':>6} {'raw moving':>11} {'ratio mv':>8} {'overhead':>8}")
     for r in rows:
         print(
@@ -137,7 +170,8 @@ def main(argv: list[str] | None = None) -> list[dict]:
         )
     out = args.get("out")
     if out:
-        meta = {"stage": stage, "cores": os.cpu_count(), "torch": torch.__version__, "machine": platform.machine()}
+        meta = {"stage": stage, "cores": os.cpu_count(), "torch": torch.__version__, "machine": platform.machine(),
+                "backend": backend, "device": device, "gpu": gpu}  # fmt: skip
         with open(out, "w") as f:
             json.dump({"meta": meta, "results": rows}, f, indent=2)
         print(f"wrote {out}")

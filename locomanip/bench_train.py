@@ -1,6 +1,7 @@
 """Training throughput: whole PPO iterations against env-only stepping, in one run.
 
     python -m locomanip.bench_train [stage=upper] [iterations=5] [out=train_bench.json] [hydra overrides...]
+    python -m locomanip.bench_train stage=upper env.backend=warp device=cuda env.num_envs=4096
 
 Measures, on the stage's default config (Table I network, 24 steps x num_envs per iteration):
 - env only: ``G1Env.step_and_maybe_reset`` with random actions (as ``locomanip.bench``);
@@ -41,6 +42,16 @@ def main(argv: list[str] | None = None) -> dict:
     cfg = to_typed(compose(overrides))
     if cfg.algo.torch_threads > 0:
         torch.set_num_threads(cfg.algo.torch_threads)
+    from locomanip.sim.device import check_device
+
+    dev = check_device(cfg.device, cfg.env.backend)
+    if dev.type != "cpu":
+        torch.set_default_device(dev)  # as the trainer does
+
+    def sync():  # CUDA work is asynchronous: wait for it before reading a clock
+        if dev.type == "cuda":
+            torch.cuda.synchronize(dev)
+
     iters = int(opts["iterations"])
     env = make_training_env(cfg)
     n, T = env.num_envs, cfg.algo.steps_per_env
@@ -49,12 +60,14 @@ def main(argv: list[str] | None = None) -> dict:
     ppo.warm_start_normalizers(ppo.td)
 
     # env only
-    gen = torch.Generator().manual_seed(0)
+    gen = torch.Generator(device=dev).manual_seed(0)
     td = env.reset()
+    sync()
     t0 = time.perf_counter()
     for _ in range(T * iters):
-        td["action"] = torch.rand(n, ppo.num_actions, generator=gen) * 2 - 1
+        td["action"] = torch.rand(n, ppo.num_actions, generator=gen, device=dev) * 2 - 1
         _, td = env.step_and_maybe_reset(td)
+    sync()
     env_sps = T * iters * n / (time.perf_counter() - t0)
 
     # PPO iterations with the lean loop
@@ -74,12 +87,13 @@ def main(argv: list[str] | None = None) -> dict:
     class _Policy(torch.nn.Module):
         def forward(self, obs):
             loc, scale = ppo.actor_net(obs)
-            return loc + scale * torch.randn(loc.shape, generator=gen)
+            return loc + scale * torch.randn(loc.shape, generator=gen, device=loc.device)
 
     policy = TensorDictModule(_Policy(), in_keys=[POLICY_OBS_KEY], out_keys=["action"])
     collector = Collector(env, policy, frames_per_batch=n * T, total_frames=n * T * (iters + 1))
     it = iter(collector)
     next(it)  # warm-up
+    sync()
     t0 = time.perf_counter()
     for _ in range(iters):
         batch = next(it)
@@ -87,11 +101,13 @@ def main(argv: list[str] | None = None) -> dict:
         with torch.no_grad():
             ppo.critic_net(batch.get(CRITIC_OBS_KEY))
             ppo.critic_net(batch.get(("next", CRITIC_OBS_KEY)))
+    sync()
     sync_s = time.perf_counter() - t0
     collector.shutdown()
 
     result = {
-        "stage": cfg.stage.name, "num_envs": n, "steps_per_env": T, "iterations": iters,
+        "stage": cfg.stage.name, "backend": cfg.env.backend, "device": str(dev),
+        "gpu": torch.cuda.get_device_name(dev) if dev.type == "cuda" else None, "num_envs": n, "steps_per_env": T, "iterations": iters,
         "actor_hidden": cfg.algo.actor_hidden, "torch_threads": torch.get_num_threads(),
         "env_only_env_steps_per_s": env_sps,
         "collect_env_steps_per_s": steps / col_s,

@@ -9,10 +9,27 @@ os.environ.setdefault("WANDB_MODE", "disabled")
 os.environ.setdefault("WANDB_SILENT", "true")
 
 
+def _backends():
+    try:
+        import mujoco_warp  # noqa: F401
+    except ImportError:
+        return ["mjbatch", pytest.param("warp", marks=pytest.mark.skip(reason="mujoco-warp not installed"))]
+    return ["mjbatch", "warp"]
+
+
+BACKENDS = _backends()
+
+
+@pytest.fixture(params=BACKENDS)
+def backend(request):
+    """Each env contract test runs on both physics backends (Warp on its CPU device here)."""
+    return request.param
+
+
 @pytest.fixture
-def whole_body_env():
+def whole_body_env(backend):
     from locomanip import make_env
 
-    env = make_env("whole_body", 4, seed=0, env__nan_actions="raise")
+    env = make_env("whole_body", 4, seed=0, env__nan_actions="raise", env__backend=backend)
     yield env
     env.close()

@@ -9,6 +9,9 @@ episode_length_s: 20.0
 iterations: 15000            # Table I
 upper_policy: pretrained:upper
 goal_period_s: 5.0
+upper_ramp_iterations: 0     # ours: ramp the arm motion in over N iterations (0 = paper)
+only_positive_rewards: false  # ours: legged_gym clip of the step reward at 0 (termination after)
+disturbance_ramp_iterations: 0  # ours: Table III disturbances ramp in over N iterations (0 = paper)
 policy_obs: [joint_pos_rel, joint_vel, base_ang_vel_b, projected_gravity_b, last_action,
              velocity_command, force_command, force_sign]
 # privileged critic (Table I): the true root linear velocity

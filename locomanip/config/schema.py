@@ -24,6 +24,9 @@ def _check_min(key: str, value, lowest) -> None:
         raise ValueError(f"{key}={value!r} must be >= {lowest}")
 
 
+BACKENDS = ("mjbatch", "warp")
+
+
 @dataclass
 class EnvConfig:
     num_envs: int = 1024
@@ -31,9 +34,15 @@ class EnvConfig:
     decimation: int = 4  # physics steps per policy step (5 ms x 4 = 50 Hz)
     action_clip: float = 10.0
     nan_actions: str = "reset"  # "raise" or "reset" (count and reset the env)
+    # physics backend: mjbatch (CPU threads, float64) or warp (mujoco-warp: CUDA, or Warp's
+    # CPU device for tests; float32). Same envs, stages and tests on either.
+    backend: str = "mjbatch"
+    nconmax: int = 48  # warp: contacts per env (preallocated; standing uses 28)
+    njmax: int = 256  # warp: constraint rows per env
 
     def __post_init__(self) -> None:
         _check_choice("env.nan_actions", self.nan_actions, ("raise", "reset"))
+        _check_choice("env.backend", self.backend, BACKENDS)
         _check_min("env.num_envs", self.num_envs, 1)
         _check_min("env.decimation", self.decimation, 1)
 
@@ -242,6 +251,9 @@ class EvalConfig:
 @dataclass
 class Config:
     stage: Any = MISSING
+    # where the env tensors, networks and rollout buffers live: cpu, cuda or cuda:<i>.
+    # cuda needs env.backend=warp (the mjbatch simulations are host memory).
+    device: str = "cpu"
     env: EnvConfig = field(default_factory=EnvConfig)
     algo: PPOConfig = field(default_factory=PPOConfig)
     logger: LoggerConfig = field(default_factory=LoggerConfig)

@@ -14,6 +14,7 @@ def make_env_from_config(cfg, *, seed: int | None = None) -> G1Env:
     return G1Env(
         task, e.num_envs, seed=cfg.seed if seed is None else seed, num_threads=e.num_threads,
         decimation=e.decimation, action_clip=e.action_clip, nan_actions=e.nan_actions,
+        backend=e.backend, device=getattr(cfg, "device", "cpu"), nconmax=e.nconmax, njmax=e.njmax,
     )  # fmt: skip
 
 

@@ -53,20 +53,36 @@ class G1Env(EnvBase):
         decimation: int = 4,
         action_clip: float = 10.0,
         nan_actions: str = "raise",
+        backend: str = "mjbatch",
+        device: str = "cpu",
+        nconmax: int = 48,
+        njmax: int = 256,
     ) -> None:
+        from locomanip.sim.device import check_device, generator
+
         if nan_actions not in NAN_ACTION_MODES:
             raise ValueError(f"env.nan_actions={nan_actions!r}; allowed: {NAN_ACTION_MODES}")
-        super().__init__(batch_size=torch.Size([num_envs]), device="cpu")
+        dev = check_device(device, backend)
+        model, info = build_model(task.variant)
+        if backend == "warp":
+            from locomanip.sim.warp_sim import WarpSim
+
+            sim = WarpSim(model, num_envs, decimation, "cpu" if dev.type == "cpu" else str(dev),
+                          nconmax=nconmax, njmax=njmax)  # fmt: skip
+        else:
+            sim = MjBatchSim(model, num_envs, decimation, num_threads)
+        super().__init__(batch_size=torch.Size([num_envs]), device=sim.device)
         self.task = task
         self.num_envs = num_envs
         self.nan_actions = nan_actions
         self.action_clip = action_clip
-        self.model, self.info = build_model(task.variant)
-        self.sim = MjBatchSim(self.model, num_envs, decimation, num_threads)
+        self.backend = backend
+        self.model, self.info = model, info
+        self.sim = sim
         self.state = RobotState(self.sim, self.info)
         self.step_dt_s = self.model.opt.timestep * decimation
         self.max_episode_steps = int(round(task.episode_length_s / self.step_dt_s))
-        self.rng = torch.Generator().manual_seed(seed)
+        self.rng = generator(seed)
 
         missing = [j for j in task.action_joints if j not in self.info.actuated_joints]
         if missing:
@@ -137,8 +153,7 @@ class G1Env(EnvBase):
     def reset_envs(self, ids: torch.Tensor) -> None:
         if ids.numel() == 0:
             return
-        ids_np = ids.numpy()
-        self.sim.reset(ids_np)
+        self.sim.reset(ids)
         self.action[ids] = 0.0
         self.last_action[ids] = 0.0
         self.episode_step[ids] = 0
@@ -147,8 +162,8 @@ class G1Env(EnvBase):
         for v in self.episode_terms.values():
             v[ids] = 0.0
         self.task.reset_envs(ids)
-        self.ctrl[ids_np] = self.default_ctrl
-        self.sim.forward(ids_np)
+        self.ctrl[ids] = self.default_ctrl.to(self.ctrl)
+        self.sim.forward(ids)
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         action = tensordict.get("action")
@@ -166,7 +181,7 @@ class G1Env(EnvBase):
         self.last_action.copy_(self.action)
         self.action.copy_(action.clamp(-self.action_clip, self.action_clip))
         target = self.default_ctrl[self.action_ctrl_idx] + self.action_scale * self.action.double()
-        self.ctrl[:, self.action_ctrl_idx] = target
+        self.ctrl[:, self.action_ctrl_idx] = target.to(self.ctrl)
         if self.wrench_bodies:
             wrench = tensordict.get("wrench", None)
             xfrc = self.sim.field("xfrc_applied")

@@ -128,10 +128,19 @@ class RewardTerm:
 
 class RewardManager:
     """Sum of weight x term x dt: weights are in IsaacLab's convention (the paper's
-    simulator), where a term's contribution per second does not depend on the step rate."""
+    simulator), where a term's contribution per second does not depend on the step rate.
 
-    def __init__(self, terms: dict[str, RewardTerm]) -> None:
+    ``only_positive``: legged_gym's ``only_positive_rewards``: the step's total is clipped at
+    0 from below, and the terms named in ``after_clip`` (the termination penalty) are added
+    after the clip, so a falling policy is still punished for the fall but not for every
+    penalised step before it (dying early then pays less than living badly only through the
+    termination term). Per-term logs stay unclipped."""
+
+    def __init__(self, terms: dict[str, RewardTerm], only_positive: bool = False,
+                 after_clip: tuple[str, ...] = ("termination",)) -> None:
         self.terms = dict(terms)
+        self.only_positive = bool(only_positive)
+        self.after_clip = tuple(after_clip)
 
     def __getitem__(self, name: str) -> RewardTerm:
         try:
@@ -141,6 +150,7 @@ class RewardManager:
 
     def compute(self, env) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
         total = torch.zeros(env.num_envs)
+        late = torch.zeros(env.num_envs)
         dt = env.step_dt_s
         values: dict[str, torch.Tensor] = {}
         for name, term in self.terms.items():
@@ -148,7 +158,12 @@ class RewardManager:
                 continue
             value = (term.weight * dt) * term.fn(env, **term.params)
             values[name] = value
-            total += value
+            if self.only_positive and name in self.after_clip:
+                late += value
+            else:
+                total += value
+        if self.only_positive:
+            total = total.clamp_min(0.0) + late
         return total, values
 
     def weights(self) -> dict[str, float]:

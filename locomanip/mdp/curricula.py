@@ -82,3 +82,21 @@ class RewardWeightRamp(TermBase):
 
     def metrics(self) -> dict:
         return {f"weight/{self.cfg.term}": self.env.task.reward_manager[self.cfg.term].weight}
+
+
+class LinearGain(TermBase):
+    """A gain that grows linearly from 0 to 1 over ``iterations`` PPO iterations (1 from the
+    start when ``iterations`` is 0). It is a function of the iteration alone, so a resumed run
+    has the gain a fresh run would have; ``name`` labels its metric."""
+
+    def __init__(self, iterations: int, name: str) -> None:
+        if iterations < 0:
+            raise ValueError(f"{name}: iterations must be >= 0, got {iterations}")
+        self.iterations, self.name = int(iterations), name
+        self.value = 1.0 if iterations == 0 else 0.0
+
+    def on_iteration(self, iteration):
+        self.value = 1.0 if self.iterations == 0 else min(1.0, iteration / self.iterations)
+
+    def metrics(self) -> dict:
+        return {f"curriculum/{self.name}": self.value}

@@ -9,6 +9,11 @@ from locomanip.managers.managers import TermBase
 from locomanip.mdp.randomization import HandPushes, ModelRandomizer, uniform
 
 
+def _gain(gain) -> float:
+    """The current value of an optional curriculum gain (an object with ``.value``)."""
+    return 1.0 if gain is None else float(gain.value)
+
+
 class ModelRandomization(TermBase):
     """Friction and hand mass per env, at every reset (see ``ModelRandomizer``)."""
 
@@ -26,8 +31,9 @@ class ModelRandomization(TermBase):
 class HandPushEvent(TermBase):
     """A force on each hand every U(2, 5) s (Table III's "add force on hand")."""
 
-    def __init__(self, cfg: RandomizationConfig) -> None:
+    def __init__(self, cfg: RandomizationConfig, gain=None) -> None:
         self.cfg = cfg
+        self.gain = gain
 
     def bind(self, env) -> None:
         super().bind(env)
@@ -37,7 +43,7 @@ class HandPushEvent(TermBase):
         self.pushes.reset(env_ids, self.env.rng)
 
     def pre_physics(self):
-        self.pushes.step(self.env.rng)
+        self.pushes.step(self.env.rng, _gain(self.gain))
 
     def trace(self, env_id):
         p = self.pushes
@@ -54,10 +60,12 @@ class HandPushEvent(TermBase):
 
 
 class InitialJointScale(TermBase):
-    """Initial joint positions x U(lo, hi) of the default pose, per joint (Table III)."""
+    """Initial joint positions x U(lo, hi) of the default pose, per joint (Table III).
+    ``gain`` (optional, e.g. a ``LinearGain`` curriculum) shrinks the deviation from 1."""
 
-    def __init__(self, scale: tuple[float, float]) -> None:
+    def __init__(self, scale: tuple[float, float], gain=None) -> None:
         self.scale = scale
+        self.gain = gain
 
     def bind(self, env) -> None:
         super().bind(env)
@@ -67,7 +75,10 @@ class InitialJointScale(TermBase):
 
     def reset(self, env_ids):
         scale = uniform(self.scale, (env_ids.numel(), self.adr.numel()), self.env.rng)
-        self.env.sim.field("qpos")[env_ids[:, None], self.adr] = self.default * scale
+        g = _gain(self.gain)
+        if g != 1.0:  # (1 + (u - 1)) is not always u in floating point: keep gain-1 runs exact
+            scale = 1.0 + (scale - 1.0) * g
+        self.env.sim.field("qpos")[env_ids[:, None], self.adr] = (self.default * scale).to(self.env.sim.field("qpos"))
 
 
 def randomization_events(cfg: RandomizationConfig) -> dict[str, TermBase]:
@@ -138,20 +149,25 @@ class BodyMassOffset(TermBase):
 
     def reset(self, env_ids):
         m = self.mass0 + uniform(self.offset_kg, (env_ids.numel(),), self.env.rng)
-        self.mass[env_ids, self.bid] = m
-        self.inertia[env_ids, self.bid] = self.inertia0 * (m / self.mass0)[:, None]
-        self.env.sim.set_const(env_ids.numpy())
+        self.mass[env_ids, self.bid] = m.to(self.mass)
+        self.inertia[env_ids, self.bid] = (self.inertia0 * (m / self.mass0)[:, None]).to(self.inertia)
+        self.env.sim.set_const(env_ids)
 
 
 class RootVelocityReset(TermBase):
     """Root linear xy velocity and yaw rate ~ U(lo, hi) at reset (Table III: U(-0.5, 0.5) m/s)."""
 
-    def __init__(self, velocity: tuple[float, float]) -> None:
+    def __init__(self, velocity: tuple[float, float], gain=None) -> None:
         self.velocity = velocity
+        self.gain = gain
 
     def reset(self, env_ids):
         qvel = self.env.sim.field("qvel")
         v = uniform(self.velocity, (env_ids.numel(), 3), self.env.rng)
+        g = _gain(self.gain)
+        if g != 1.0:
+            v = v * g
+        v = v.to(qvel)
         qvel[env_ids, 0] = v[:, 0]
         qvel[env_ids, 1] = v[:, 1]
         qvel[env_ids, 5] = v[:, 2]
@@ -161,8 +177,9 @@ class PushRobot(TermBase):
     """Every U(10, 15) s, set the root's xy velocity to U(-1, 1) m/s (Table III's push; the
     IsaacLab push_by_setting_velocity event)."""
 
-    def __init__(self, interval_s: tuple[float, float], velocity: tuple[float, float]) -> None:
+    def __init__(self, interval_s: tuple[float, float], velocity: tuple[float, float], gain=None) -> None:
         self.interval_s, self.velocity = interval_s, velocity
+        self.gain = gain
 
     def bind(self, env) -> None:
         super().bind(env)
@@ -176,7 +193,9 @@ class PushRobot(TermBase):
         due = (self.next_s <= 0).nonzero().flatten()
         if due.numel():
             qvel = self.env.sim.field("qvel")
-            qvel[due, 0:2] = uniform(self.velocity, (due.numel(), 2), self.env.rng)
+            v = uniform(self.velocity, (due.numel(), 2), self.env.rng)
+            g = _gain(self.gain)
+            qvel[due, 0:2] = (v * g if g != 1.0 else v).to(qvel)
             self.next_s[due] = uniform(self.interval_s, (due.numel(),), self.env.rng)
 
     def state_dict(self) -> dict:

@@ -39,11 +39,13 @@ class ModelRandomizer:
         n = env_ids.numel()
         mu_s = uniform(self.cfg.static_friction, (n, 1), gen)
         self.dynamic_friction[env_ids] = uniform(self.cfg.dynamic_friction, (n,), gen)
-        self.friction[env_ids, :, 0] = mu_s
+        # .to(): the model fields are float64 on mjbatch and float32 on warp
+        self.friction[env_ids, :, 0] = mu_s.to(self.friction)
         scale = uniform(self.cfg.hand_mass_scale, (n, len(self.hand_bodies)), gen)
-        self.mass[env_ids[:, None], torch.tensor(self.hand_bodies)] = self.mass0 * scale
-        self.inertia[env_ids[:, None], torch.tensor(self.hand_bodies)] = self.inertia0 * scale[..., None]
-        self.sim.set_const(env_ids.numpy())
+        hands = torch.tensor(self.hand_bodies)
+        self.mass[env_ids[:, None], hands] = (self.mass0 * scale).to(self.mass)
+        self.inertia[env_ids[:, None], hands] = (self.inertia0 * scale[..., None]).to(self.inertia)
+        self.sim.set_const(env_ids)
 
 
 class HandPushes:
@@ -64,7 +66,7 @@ class HandPushes:
         self.push_left_s[env_ids] = 0.0
         self.force[env_ids] = 0.0
 
-    def step(self, gen: torch.Generator) -> None:
+    def step(self, gen: torch.Generator, gain: float = 1.0) -> None:
         self.next_push_s -= self.dt
         self.push_left_s -= self.dt
         start = self.next_push_s <= 0.0  # [N, H]
@@ -73,9 +75,11 @@ class HandPushes:
             direction = torch.randn(k, 3, generator=gen, dtype=torch.float64)
             direction /= direction.norm(dim=-1, keepdim=True).clamp_min(1e-9)
             magnitude = uniform(self.cfg.hand_force_n, (k, 1), gen)
+            if gain != 1.0:  # a curriculum's share of the full disturbance
+                magnitude = magnitude * gain
             self.force[start] = direction * magnitude
             self.push_left_s[start] = self.cfg.hand_force_duration_s
             self.next_push_s[start] = uniform(self.cfg.hand_force_interval_s, (k,), gen)
         active = (self.push_left_s > 0.0)[..., None]
         xfrc = self.sim.field("xfrc_applied")
-        xfrc[:, self.hand_bodies, 0:3] = torch.where(active, self.force, torch.zeros_like(self.force))
+        xfrc[:, self.hand_bodies, 0:3] = torch.where(active, self.force, torch.zeros_like(self.force)).to(xfrc)

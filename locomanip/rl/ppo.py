@@ -22,6 +22,7 @@ from locomanip.rl.models import (
     make_actor,
     make_critic,
 )
+from locomanip.sim.device import generator
 from locomanip.transforms.obs_groups import CRITIC_OBS_KEY, POLICY_OBS_KEY
 
 
@@ -101,7 +102,7 @@ class PPO:
         self.params = list(self.actor_net.parameters()) + list(self.critic_net.parameters())
         self.optimizer = torch.optim.Adam(self.params, lr=cfg.learning_rate)
         self.learning_rate = cfg.learning_rate
-        self.gen = torch.Generator().manual_seed(seed + 1)  # action noise and mini-batches
+        self.gen = generator(seed + 1)  # action noise and mini-batches
         self.td: TensorDict | None = None  # the env's current step output
 
     @torch.no_grad()

@@ -22,6 +22,7 @@ from locomanip.log.metrics import MetricsFile
 from locomanip.log.progress import Progress
 from locomanip.rl import checkpoint as ckpt_io
 from locomanip.rl.ppo import PPO
+from locomanip.sim.device import check_device
 
 CHECKPOINT_FORMAT = 2  # 2: plain tensors and containers (weights_only=True)
 EPISODE_WINDOW = 100  # metrics average over the last 100 finished episodes, like rsl_rl
@@ -71,6 +72,11 @@ class Trainer:
         if cfg.algo.torch_threads > 0:
             torch.set_num_threads(cfg.algo.torch_threads)
         resume = ckpt_io.load(cfg.resume) if cfg.resume else None  # fail before building
+        device = check_device(cfg.device, cfg.env.backend)
+        if device.type != "cpu":
+            # every tensor the env, its terms, the networks and the buffers create without a
+            # device then lands on the GPU, so nothing crosses the bus inside an iteration
+            torch.set_default_device(device)
 
         self.env = make_training_env(cfg)
         self.ppo = PPO(self.env, cfg.algo, cfg.seed)

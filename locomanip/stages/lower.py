@@ -66,6 +66,20 @@ class Config(StageConfig):
     episode_length_s: float = 20.0
     upper_policy: str = "pretrained:upper"
     goal_period_s: float = 5.0  # the frozen upper policy's goals are resampled this often
+    # Ours, not the paper's (0 = the paper: the arms move from iteration 0). The frozen upper
+    # policy's action is scaled by min(1, iteration / upper_ramp_iterations): with the arms at
+    # the default pose the PD-held robot stands passively, with the upper policy's arm motion it
+    # falls forward in ~1.3 s (measured, zero lower actions), so early training starts near
+    # the standing equilibrium and the arm disturbance grows as the policy learns to balance.
+    upper_ramp_iterations: int = 0
+    # Ours (legged_gym's only_positive_rewards; False = the paper as written): each step's
+    # reward is clipped at 0 before the termination penalty is added (RewardManager).
+    only_positive_rewards: bool = False
+    # Ours (0 = the paper): the disturbances of Table III (initial joint scale, root velocity,
+    # pushes, hand forces; not the model parameters) grow from 0 to their full range over this
+    # many iterations. Zero actions with the full set fall in 98 % of 10 s episodes (median
+    # 1.3 s), without them in 11 %: the policy first learns to walk, then to recover.
+    disturbance_ramp_iterations: int = 0
     workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
     velocity: VelocityConfig = field(default_factory=VelocityConfig)
     force: ForceConfig = field(default_factory=ForceConfig)
@@ -77,6 +91,7 @@ class Config(StageConfig):
 def build(cfg: Config):
     from locomanip.managers import (
         CommandManager,
+        CurriculumManager,
         EventManager,
         ManagerTask,
         ObservationManager,
@@ -84,6 +99,7 @@ def build(cfg: Config):
     )
     from locomanip.mdp import events as ev
     from locomanip.mdp.commands import HandGoalCommand, VelocityCommand
+    from locomanip.mdp.curricula import LinearGain
     from locomanip.mdp.observations import OBSERVATIONS as O
     from locomanip.mdp.terminations import fell
     from locomanip.robot import g1
@@ -102,12 +118,13 @@ def build(cfg: Config):
     })  # fmt: skip
     r = cfg.randomization
     events = {"feet": ev.FeetContactTracker()}
+    dist = LinearGain(cfg.disturbance_ramp_iterations, "disturbance_gain")
     if r.enabled:
         events.update({
             "model": ev.ModelRandomization(r), "torso_mass": ev.BodyMassOffset(g1.TORSO_BODY, r.torso_mass_offset_kg),
-            "hand_pushes": ev.HandPushEvent(r), "initial_joints": ev.InitialJointScale(r.joint_pos_scale),
-            "root_velocity": ev.RootVelocityReset(r.root_velocity),
-            "push": ev.PushRobot(r.push_interval_s, r.push_velocity),
+            "hand_pushes": ev.HandPushEvent(r, dist), "initial_joints": ev.InitialJointScale(r.joint_pos_scale, dist),
+            "root_velocity": ev.RootVelocityReset(r.root_velocity, dist),
+            "push": ev.PushRobot(r.push_interval_s, r.push_velocity, dist),
         })  # fmt: skip
     v = cfg.velocity
     commands = {
@@ -117,11 +134,13 @@ def build(cfg: Config):
     scale = [cfg.action_scale] * 15 + [cfg.upper_action_scale] * 14
     return ManagerTask(
         name="lower", variant="floating", action_joints=g1.JOINT_NAMES, action_scale=scale,
-        episode_length_s=cfg.episode_length_s, observations=observations, rewards=reward_manager(cfg.rewards),
+        episode_length_s=cfg.episode_length_s, observations=observations, rewards=reward_manager(cfg.rewards, cfg.only_positive_rewards),
         terminations=TerminationManager({"fell": (fell, {"min_pelvis_height_m": cfg.min_pelvis_height_m,
                                                          "max_tilt_cos": cfg.max_tilt_cos})}),
         events=EventManager(events), commands=CommandManager(commands),
         wrench_bodies=(g1.TORSO_BODY,) if cfg.force.enabled else (),
+        curricula=CurriculumManager({"upper_gain": LinearGain(cfg.upper_ramp_iterations, "upper_gain"),
+                                     "disturbance_gain": dist}),  # fmt: skip
     )  # fmt: skip
 
 
@@ -149,7 +168,9 @@ def transforms(cfg, base_env) -> list:
     if unknown:
         raise ValueError(f"stage.upper_policy={st.upper_policy!r} reads {unknown}; the lower stage provides {sorted(UPPER_KEYS)}")
     check_obs_dims(actor, base_env.observation_spec, UPPER_KEYS)
-    out.append(FrozenPolicyAction(actor.net, [UPPER_KEYS[k] for k in actor.obs_keys], list(range(15, 29))))
+    gain = base_env.task.curriculum("upper_gain")
+    out.append(FrozenPolicyAction(actor.net, [UPPER_KEYS[k] for k in actor.obs_keys], list(range(15, 29)),
+                                  gain=lambda: gain.value))
     return out
 
 
@@ -187,6 +208,8 @@ def evaluate(cfg, ckpt: dict, run_dir) -> dict:
     cfg.env.num_envs = len(cells) * per
     cfg.env.nan_actions = "reset"
     cfg.stage.randomization.enabled = ev.randomization
+    cfg.stage.upper_ramp_iterations = 0  # the arms move fully, as after training
+    cfg.stage.disturbance_ramp_iterations = 0
     cfg.stage.episode_length_s = (steps + 1) * step_dt  # no time-out inside the episode
     cfg.stage.velocity.period_s = cfg.stage.episode_length_s * 10  # pinned anyway
     actor = load_actor(ckpt)

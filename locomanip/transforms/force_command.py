@@ -10,6 +10,8 @@ from tensordict import TensorDictBase
 from torchrl.data import Unbounded
 from torchrl.envs import Transform
 
+from locomanip.sim.device import generator
+
 
 class ForceRule(Protocol):
     """What a stage decides about the force; ``ForceCommand`` owns the plumbing."""
@@ -49,7 +51,7 @@ class ForceCommand(Transform):
         self.register_buffer("f_max", torch.full((num_envs,), float(f_max_init_n)))
         self.register_buffer("cycle_step", torch.zeros(num_envs, dtype=torch.long))
         self.register_buffer("cycles_done", torch.zeros((), dtype=torch.long))
-        self.gen = torch.Generator().manual_seed(seed)
+        self.gen = generator(seed)
 
     # the generator is part of the state: a resumed run draws the same forces
     def get_extra_state(self):

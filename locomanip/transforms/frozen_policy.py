@@ -17,15 +17,18 @@ class FrozenPolicyAction(Transform):
     (rename a checkpoint's own keys with ``load_actor``'s ``obs_keys``). ``action_ids``: the
     positions in the env's action [N, A] that its outputs fill. The action spec seen from
     outside shrinks from A to A - len(action_ids). The actor's parameters are frozen and it runs
-    under ``torch.no_grad``: no gradient ever reaches it.
+    under ``torch.no_grad``: no gradient ever reaches it. ``gain``: an optional callable
+    returning a factor on the frozen action (a curriculum's ramp; the action is an offset from
+    the default pose, so gain 0 holds those joints at the default pose).
     """
 
-    def __init__(self, actor: torch.nn.Module, obs_keys: list[str], action_ids: list[int]) -> None:
+    def __init__(self, actor: torch.nn.Module, obs_keys: list[str], action_ids: list[int], gain=None) -> None:
         super().__init__(in_keys=[], out_keys=[], in_keys_inv=["action"], out_keys_inv=["action"])
         self.actor = actor.eval().requires_grad_(False)
         self.obs_keys = list(obs_keys)
         self.register_buffer("action_ids", torch.as_tensor(action_ids, dtype=torch.long))
         self._learner_ids: torch.Tensor | None = None
+        self.gain = gain
 
     def _ids(self, total: int) -> torch.Tensor:
         if self._learner_ids is None or self._learner_ids.numel() + self.action_ids.numel() != total:
@@ -52,6 +55,10 @@ class FrozenPolicyAction(Transform):
     def frozen_action(self, tensordict: TensorDictBase) -> torch.Tensor:
         obs = torch.cat([tensordict.get(k) for k in self.obs_keys], dim=-1)
         loc, _ = self.actor(obs)
+        if self.gain is not None:
+            g = float(self.gain())
+            if g != 1.0:
+                loc = loc * g
         return loc
 
     def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase:

@@ -110,3 +110,15 @@ def test_short_name_is_stable_and_distinguishes_lists():
     assert short_name("seed-1+stage-upper") == "seed-1+stage-upper"
     a, b = short_name("x" * 300 + "a"), short_name("x" * 300 + "b")
     assert len(a) == MAX_NAME_CHARS and a != b and a == short_name("x" * 300 + "a")
+
+
+@pytest.mark.parametrize("stage", sorted(STAGES))
+def test_every_stage_trains_on_the_warp_backend(tmp_path, stage):
+    """The same stages, transforms and trainer on mujoco-warp (Warp's CPU device here)."""
+    pytest.importorskip("mujoco_warp")
+    cfg = smoke_cfg(tmp_path, stage=stage)
+    cfg.env.backend = "warp"
+    cfg.env.num_envs = 4
+    run = train(cfg)
+    _check_run_folder(run, 3)
+    assert ckpt_io.load(str(run))["config_yaml"].count("backend: warp") == 1

@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import pytest
+import torch
 
 
 def _run(module, *args, cwd, full=False):
@@ -37,3 +38,23 @@ def test_bad_input_prints_one_line(tmp_path, module, args, expect):
 def test_full_error_keeps_the_traceback(tmp_path):
     out = _run("locomanip.eval", "stage=upper", "checkpoint=nowhere.pt", cwd=tmp_path, full=True)
     assert out.returncode != 0 and "Traceback" in out.stderr and "CheckpointError" in out.stderr
+
+
+def test_device_errors_name_the_key_and_the_choices():
+    from locomanip.sim.device import check_device
+
+    with pytest.raises(ValueError, match=r"device='gpu'; allowed: cpu, cuda"):
+        check_device("gpu", "mjbatch")
+    with pytest.raises(ValueError, match=r"needs env.backend=warp"):
+        check_device("cuda", "mjbatch")
+    if not torch.cuda.is_available():
+        with pytest.raises(ValueError, match=r"torch sees no CUDA device"):
+            check_device("cuda", "warp")
+    assert check_device("cpu", "warp").type == "cpu"
+
+
+def test_unknown_backend_fails_at_compose_time():
+    from locomanip.config import compose, to_typed
+
+    with pytest.raises(Exception, match=r"env.backend.*'physx'.*mjbatch.*warp"):
+        to_typed(compose(["stage=upper", "env.backend=physx"]))

@@ -37,8 +37,8 @@ def test_partial_reset_touches_only_masked_envs(whole_body_env):
     assert torch.isfinite(out["joint_pos_rel"]).all()
 
 
-def _trajectory(seed):
-    env = make_env("whole_body", 3, seed=seed)
+def _trajectory(seed, backend="mjbatch"):
+    env = make_env("whole_body", 3, seed=seed, env__backend=backend)
     gen = torch.Generator().manual_seed(seed)
     td = env.reset()
     obs = []
@@ -49,8 +49,8 @@ def _trajectory(seed):
     return torch.stack(obs)
 
 
-def test_same_seed_same_trajectory():
-    a, b, c = _trajectory(3), _trajectory(3), _trajectory(4)
+def test_same_seed_same_trajectory(backend):
+    a, b, c = _trajectory(3, backend), _trajectory(3, backend), _trajectory(4, backend)
     assert torch.equal(a, b)
     assert not torch.equal(a, c)
 
@@ -86,8 +86,8 @@ def test_nan_action_raises_by_default(whole_body_env):
         env.step(td)
 
 
-def test_nan_action_reset_mode_counts_and_ends_only_that_env():
-    env = make_env("whole_body", 4, env__nan_actions="reset")
+def test_nan_action_reset_mode_counts_and_ends_only_that_env(backend):
+    env = make_env("whole_body", 4, env__nan_actions="reset", env__backend=backend)
     td = env.reset()
     action = torch.zeros(env.num_envs, env.num_actions)
     action[1, 0] = float("inf")
@@ -114,4 +114,4 @@ def test_unstable_sim_resets_only_that_env_and_counts_it(whole_body_env):
     assert env.counters["sim_unstable"] == 1
     for key in ("joint_pos_rel", "joint_vel", "projected_gravity_b"):
         assert torch.isfinite(out[key]).all()
-    assert np.isfinite(env.sim.field("qpos").numpy()).all()
+    assert np.isfinite(env.sim.field("qpos").cpu().numpy()).all()
