@@ -92,6 +92,10 @@ def _add_sensors(spec: mujoco.MjSpec, floating: bool) -> None:
             add(f"{side}_foot_linvel_w", S.mjSENS_FRAMELINVEL, obj_body, body)
         # foot contact forces are read from cfrc_ext of the foot bodies (world-frame net
         # external force; the model's accelerometer already makes MuJoCo compute it)
+        # the IMU's orientation as the robot reports it (appended): sensors are evaluated at
+        # the start of mj_step, so a deploy controller reads gyro, gravity and this
+        # quaternion from the same instant, as on the robot
+        add("imu_quat_w", S.mjSENS_FRAMEQUAT, obj_site, g1.IMU_SITE)
 
 
 def make_spec(variant: str = "floating") -> mujoco.MjSpec:

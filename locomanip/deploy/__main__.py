@@ -1,0 +1,71 @@
+"""``python -m locomanip.deploy sim2sim scenario=walk ...`` (see ``sim2sim.py``) and
+``python -m locomanip.deploy bench [lower=<ref>] [upper=<ref>] [ticks=2000]``: the per-tick
+latency of the controller chain (observation building, both ONNX policies, the targets), as
+p50 / p99 in ms against the 20 ms budget of 50 Hz."""
+
+from __future__ import annotations
+
+import json
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def bench(args: dict) -> dict:
+    from locomanip.deploy.controller import Commands, Controller, RobotState
+    from locomanip.export import export
+
+    unknown = set(args) - {"lower", "upper", "ticks", "out"}
+    if unknown:
+        raise ValueError(f"deploy bench: unknown keys {sorted(unknown)}; allowed: lower, upper, ticks, out")
+    tmp = Path(args.get("out", "exported"))
+    paths = {}
+    for name in ("lower", "upper"):
+        ref = args.get(name, f"pretrained:{name}")
+        paths[name] = ref if str(ref).endswith(".onnx") else str(export(ref, tmp)[0])
+    c = Controller(lower=paths["lower"], upper=paths["upper"])
+    rng = np.random.default_rng(0)
+    n = len(c.joint_names)
+    ticks = int(args.get("ticks", 2000))
+    times = []
+    for k in range(ticks + 100):
+        q = rng.normal(0, 0.1, n).astype(np.float32)
+        state = RobotState(q, rng.normal(0, 0.5, n).astype(np.float32), np.array([1, 0, 0, 0], np.float32),
+                           rng.normal(0, 0.2, 3).astype(np.float32))  # fmt: skip
+        cmd = Commands(lin_vel_x=0.5, ang_vel_z=0.1, force_n=20.0)
+        t0 = time.perf_counter()
+        c.step(state, cmd)
+        if k >= 100:  # warm-up ticks left out
+            times.append((time.perf_counter() - t0) * 1e3)
+    t = np.asarray(times)
+    result = {"ticks": ticks, "p50_ms": float(np.percentile(t, 50)), "p99_ms": float(np.percentile(t, 99)),
+              "max_ms": float(t.max()), "budget_ms": 1e3 / c.rate_hz, "cpu": platform.processor() or platform.machine(),
+              "lower": paths["lower"], "upper": paths["upper"]}  # fmt: skip
+    print(f"controller tick (obs + upper + lower ONNX + targets) over {ticks} ticks: p50 {result['p50_ms']:.3f} ms, "
+          f"p99 {result['p99_ms']:.3f} ms, max {result['max_ms']:.3f} ms (budget {result['budget_ms']:.0f} ms)")  # fmt: skip
+    print(json.dumps(result))
+    return result
+
+
+def main(argv: list[str] | None = None):
+    argv = sys.argv[1:] if argv is None else argv
+    if not argv or argv[0] not in ("sim2sim", "bench"):
+        raise ValueError("deploy: usage: python -m locomanip.deploy sim2sim|bench [key=value ...]")
+    bad = [a for a in argv[1:] if "=" not in a]
+    if bad:
+        raise ValueError(f"deploy {argv[0]}: arguments must be key=value, got {bad}")
+    args = dict(a.split("=", 1) for a in argv[1:])
+    if argv[0] == "bench":
+        return bench(args)
+    from locomanip.deploy.sim2sim import main as sim2sim
+
+    return sim2sim(args)
+
+
+if __name__ == "__main__":
+    from locomanip.cli import run_cli
+
+    run_cli(main, "locomanip.deploy")

@@ -1,0 +1,146 @@
+"""Deployment (issue: deployment): the numpy + onnxruntime controller against training.
+
+The golden trace: along a rollout of the lower stage's training env (frozen upper policy,
+force command, randomisation on), the deploy observation builder, fed only what a robot
+provides (joint positions and velocities, the IMU quaternion and gyro) and the commands,
+reproduces every policy's training observation; the controller's ONNX actions equal the torch
+policies' actions.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+pytest.importorskip("onnxruntime")
+
+from locomanip.deploy import Commands, Controller, RobotState  # noqa: E402
+from locomanip.export import export  # noqa: E402
+from tests.helpers import smoke_cfg  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    from locomanip.rl.trainer import train
+
+    tmp = tmp_path_factory.mktemp("deploy")
+    run = train(smoke_cfg(tmp / "lower_run", stage="lower"))
+    export(str(run), tmp / "exp")
+    export("pretrained:upper", tmp / "exp")
+    return run, tmp / "exp"
+
+
+def _robot_state(env, i: int) -> RobotState:
+    s = env.state
+    return RobotState(
+        joint_pos=s.joint_pos[i].numpy(), joint_vel=s.joint_vel[i].numpy(),
+        imu_quat_wxyz=s.sensor("imu_quat_w")[i].numpy(),
+        imu_gyro=s.base_ang_vel_b[i].numpy(),
+    )  # fmt: skip
+
+
+def _commands(env, fc, i: int) -> Commands:
+    vel, goal = env.task.command("velocity"), env.task.command("hand_goal")
+    return Commands(lin_vel_x=float(vel.lin_vel_x[i]), ang_vel_z=float(vel.ang_vel_z[i]),
+                    force_n=float(fc.force[i]), force_sign=float(fc.rule.sign[i]),
+                    hand_goal_pos_torso=goal.pos[i].numpy(), hand_goal_quat_torso=goal.quat[i].numpy())  # fmt: skip
+
+
+def test_golden_trace_observations_and_actions_match_training(exported):
+    from locomanip.config import compose, to_typed
+    from locomanip.envs import make_training_env
+    from locomanip.rl.policy import load_actor
+    from locomanip.stages.lower import UPPER_KEYS
+
+    run, exp = exported
+    ctrl = Controller(lower=exp / "lower.onnx", upper=exp / "upper.onnx")
+    cfg = to_typed(compose(["stage=lower", "env.num_envs=4"]))
+    cfg.stage.velocity.period_s = 0.5  # several commands inside the trace
+    env = make_training_env(cfg, seed=5)
+    base = env.base_env
+    fc = next(t for t in env.transform.transforms if hasattr(t, "rule"))
+    fp = next(t for t in env.transform.transforms if hasattr(t, "frozen_action"))
+    lower = load_actor(str(run))
+    td = env.reset()
+    checked = 0
+    for step in range(60):
+        with torch.no_grad():
+            td["action"] = lower.net(td["policy_obs"])[0] * 3.0  # large enough to clip sometimes
+        td = env.step(td)["next"]
+        upper_obs = torch.cat([td[UPPER_KEYS[k]] for k in load_actor("pretrained:upper").obs_keys], -1)
+        for i in range(env.num_envs):
+            if td["done"][i]:
+                continue
+            ctrl.last_action = {"lower": base.action[i, :15].numpy().copy(), "upper": base.action[i, 15:].numpy().copy()}
+            state, cmd = _robot_state(base, i), _commands(base, fc, i)
+            np.testing.assert_allclose(ctrl.observation("lower", state, cmd), td["policy_obs"][i].numpy(), atol=2e-6, rtol=0)
+            np.testing.assert_allclose(ctrl.observation("upper", state, cmd), upper_obs[i].numpy(), atol=2e-6, rtol=0)
+            if step % 10 == 0:  # the controller's actions against torch's, from the same inputs
+                out = ctrl.step(state, cmd)
+                with torch.no_grad():
+                    a_low = lower.net(td["policy_obs"][i : i + 1])[0][0].clamp(-10, 10)
+                    a_up = fp.frozen_action(td[i : i + 1])[0].clamp(-10, 10)
+                np.testing.assert_allclose(ctrl.last_action["lower"], a_low.numpy(), atol=1e-5)
+                np.testing.assert_allclose(ctrl.last_action["upper"], a_up.numpy(), atol=1e-5)
+                want = base.default_ctrl.numpy().copy()
+                want[:15] += 0.1 * a_low.double().numpy()
+                want[15:] += 0.5 * a_up.double().numpy()
+                np.testing.assert_allclose(out.q_des, want, atol=1e-5)
+            checked += 1
+    assert checked > 150
+
+
+def test_metadata_round_trips_and_is_complete(exported):
+    from locomanip.deploy.policy import OnnxPolicy
+    from locomanip.export import read_metadata
+    from locomanip.robot import g1
+
+    _, exp = exported
+    for stage, joints, scale in (("lower", g1.LOWER_JOINTS, 0.1), ("upper", g1.UPPER_JOINTS, 0.5)):
+        p = OnnxPolicy(exp / f"{stage}.onnx")
+        import json
+
+        assert read_metadata(exp / f"{stage}.onnx") == json.loads((exp / f"{stage}.json").read_text()) == p.meta
+        assert p.joint_names == list(joints) and p.action_scale == scale
+        idx = [g1.JOINT_NAMES.index(j) for j in joints]
+        np.testing.assert_array_equal(p.kp, g1.KP[idx])
+        np.testing.assert_array_equal(p.kd, g1.KD[idx])
+        np.testing.assert_array_equal(p.effort_limit, g1.EFFORT_LIMIT[idx])
+        np.testing.assert_array_equal(p.default64, g1.DEFAULT_JOINT_POS[idx])
+        assert p.meta["rate_hz"] == 50.0 and p.meta["opset"] >= 17
+        spans = [(e["start"], e["stop"]) for e in p.layout]
+        assert spans[0][0] == 0 and spans[-1][1] == p.obs_dim
+        assert all(a[1] == b[0] for a, b in zip(spans, spans[1:]))
+        assert all(e["unit"] != "?" and e["frame"] != "?" for e in p.layout)
+
+
+def test_controller_refuses_a_wrong_policy_and_a_delta(exported):
+    _, exp = exported
+    with pytest.raises(ValueError, match="is a 'upper' policy, expected 'lower'"):
+        Controller(lower=exp / "upper.onnx", upper=exp / "upper.onnx")
+    with pytest.raises(NotImplementedError, match="delta"):
+        Controller(lower=exp / "lower.onnx", upper=exp / "upper.onnx", delta=exp / "lower.onnx")
+
+
+def test_sim2sim_smoke_run_completes(exported, tmp_path):
+    from locomanip.deploy.sim2sim import main as sim2sim
+
+    run, _ = exported
+    out = sim2sim({"scenario": "walk", "lower": str(run), "upper": "pretrained:upper", "duration_s": "1",
+                   "out": str(tmp_path / "s2s")})  # fmt: skip
+    import json
+
+    r = json.loads((out / "sim2sim.json").read_text())
+    assert r["physics"] == {"dt_s": 0.002, "substeps": 10}
+    for k in ("duration_s", "fell", "lin_vel_error_mps", "hand_height_oscillation_m"):
+        assert k in r and k in r["training_side"]
+    assert 0 < r["duration_s"] <= 1.0
+    assert (out / "sim2sim.png").stat().st_size > 0 and (out / "sim2sim.rrd").stat().st_size > 0
+
+
+def test_sim2sim_rejects_unknown_scenarios():
+    from locomanip.deploy.sim2sim import main as sim2sim
+
+    with pytest.raises(ValueError, match=r"scenario='run'; allowed: \['stand', 'walk'\]"):
+        sim2sim({"scenario": "run"})
