@@ -74,3 +74,18 @@ def quat_to_rot6d(q: torch.Tensor) -> torch.Tensor:
     c0 = torch.stack((1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)), -1)
     c1 = torch.stack((2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)), -1)
     return torch.cat((c0, c1), dim=-1)
+
+
+def quat_from_euler_xyz(roll: torch.Tensor, pitch: torch.Tensor, yaw: torch.Tensor) -> torch.Tensor:
+    """(w, x, y, z) of R = Rz(yaw) Ry(pitch) Rx(roll): the inverse of ``quat_to_euler_xyz``."""
+    cr, sr = torch.cos(roll / 2), torch.sin(roll / 2)
+    cp, sp = torch.cos(pitch / 2), torch.sin(pitch / 2)
+    cy, sy = torch.cos(yaw / 2), torch.sin(yaw / 2)
+    return torch.stack((cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
+                        cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy), -1)  # fmt: skip
+
+
+def yaw_of(q: torch.Tensor) -> torch.Tensor:
+    """Yaw [rad] of R = Rz(yaw) Ry Rx."""
+    w, x, y, z = q.unbind(-1)
+    return torch.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))

@@ -179,3 +179,11 @@ REWARDS.update({
     "feet_stumble": feet_stumble, "feet_force": feet_force, "joint_deviation": joint_deviation_l1,
     "action_rate_of": action_rate_of,
 })  # fmt: skip
+
+# the delta-command stage's terms (locomanip/mdp/delta.py)
+from locomanip.mdp import delta as _delta  # noqa: E402
+
+REWARDS.update({
+    "hand_height": _delta.hand_height_l2, "hand_orientation": _delta.hand_orientation_log,
+    "delta_action_rate": _delta.delta_action_rate, "delta_action": _delta.delta_action_l2,
+})  # fmt: skip

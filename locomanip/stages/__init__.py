@@ -17,6 +17,7 @@ STAGES: dict[str, str] = {
     "whole_body": "locomanip.stages.whole_body",
     "upper": "locomanip.stages.upper",
     "lower": "locomanip.stages.lower",
+    "delta": "locomanip.stages.delta",
 }
 
 

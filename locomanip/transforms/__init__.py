@@ -7,6 +7,8 @@
   PreTrainedPolicyAction); the learner's action spec shrinks to what it still outputs;
 - ``DeltaGoal``: the composition F of Sec. III-D, adding a^h to the height, roll and pitch of
   both hands' world-frame goal before a frozen upper policy reads it;
+- ``HeadingGoalToTorso``: the composed heading-frame hand goal in the torso frame, for the
+  frozen upper policy, from the robot's current torso pose;
 - ``ForceCommand``: samples f*, exposes it as an observation, sends its reaction wrench to
   the env in the action tensordict, and keeps its curriculum state (checkpointed).
 """
@@ -14,9 +16,10 @@
 from locomanip.transforms.delta_goal import DeltaGoal
 from locomanip.transforms.force_command import ForceCommand, ForceRule
 from locomanip.transforms.frozen_policy import FrozenPolicyAction
+from locomanip.transforms.goal_frames import HeadingGoalToTorso
 from locomanip.transforms.obs_groups import CRITIC_OBS_KEY, POLICY_OBS_KEY, observation_groups
 
 __all__ = [
     "CRITIC_OBS_KEY", "POLICY_OBS_KEY", "DeltaGoal", "ForceCommand", "ForceRule", "FrozenPolicyAction",
-    "observation_groups",
+    "HeadingGoalToTorso", "observation_groups",
 ]  # fmt: skip

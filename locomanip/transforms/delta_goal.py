@@ -25,14 +25,18 @@ class DeltaGoal(Transform):
     """
 
     def __init__(self, ref_key: str = "hand_goal_ref_w", goal_key: str = "hand_goal_w",
-                 delta_key: str = "delta_action", scale: float = 0.1, limit: float = 10.0) -> None:  # fmt: skip
+                 delta_key: str = "delta_action", scale: float = 0.1, limit: float = 10.0, on_delta=None) -> None:  # fmt: skip
         super().__init__(in_keys=[], out_keys=[], in_keys_inv=["action"], out_keys_inv=["action"])
         self.ref_key, self.goal_key, self.delta_key = ref_key, goal_key, delta_key
         self.scale, self.limit = scale, limit
+        # optional callable(delta [N, 6], clipped action units): where the env's terms read a^h
+        self.on_delta = on_delta
 
     @staticmethod
     def compose(ref: torch.Tensor, delta: torch.Tensor) -> torch.Tensor:
-        """F itself: ref [..., 2, 6], delta [..., 6] (already in m / rad)."""
+        """F itself: ref [..., 2, 6] (or flat [..., 12]), delta [..., 6] (already in m / rad)."""
+        if ref.shape[-1] == 2 * GOAL_DIM:
+            ref = ref.reshape(*ref.shape[:-1], 2, GOAL_DIM)
         out = ref.clone()
         out[..., list(EDITED)] += delta.reshape(*delta.shape[:-1], 2, len(EDITED))
         return out
@@ -51,8 +55,10 @@ class DeltaGoal(Transform):
 
     def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase:
         action = tensordict.get("action")
-        delta = action[..., :DELTA_DIM]
+        delta = action[..., :DELTA_DIM].clamp(-self.limit, self.limit)
         tensordict.set(self.delta_key, delta)
+        if self.on_delta is not None:
+            self.on_delta(delta)
         tensordict.set(self.goal_key, self.compose(tensordict.get(self.ref_key), self.scale * delta))
         tensordict.set("action", action[..., DELTA_DIM:])
         return tensordict

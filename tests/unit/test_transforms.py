@@ -179,7 +179,9 @@ def test_force_command_state_round_trips():
 def test_every_registered_stage_passes_check_env_specs(stage):
     from locomanip.envs import make_training_env
 
-    cfg = to_typed(compose([f"stage={stage}", f"env.num_envs={N}"]))
+    from tests.helpers import stage_overrides
+
+    cfg = to_typed(compose([f"stage={stage}", f"env.num_envs={N}", *stage_overrides(stage)]))
     env = make_training_env(cfg)
     check_env_specs(env)
     td = env.reset()

@@ -1,0 +1,160 @@
+"""The delta-command stage's terms (paper Sec. III-D, Table II's delta column).
+
+Frames. G^h, the delta targets, are per hand (d*_z, roll*, pitch*): the hand's height above
+the floor and its roll and pitch, all in the world frame; yaw is free. G^u_ref, the baseline
+upper goal, is per hand (x, y, z, roll, pitch, yaw) in the *heading frame* (origin under the
+torso, z up, x along the torso's heading): x, y and yaw come from the upper stage's own Alg. 1
+goal sampler (torso frame, read as heading frame), and z, roll, pitch are the targets G^h
+themselves, so with a^h = 0 the upper policy is asked for the target pose as if the torso were
+upright at its nominal height. F adds a^h to z, roll and pitch (``DeltaGoal``); the result is
+converted to the torso frame for the frozen upper policy (``goal_heading_to_torso``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+
+from locomanip.managers.managers import TermBase
+from locomanip.mdp.math import (
+    quat_conj,
+    quat_error_angle,
+    quat_from_euler_xyz,
+    quat_mul,
+    quat_rotate_inv,
+    yaw_of,
+)
+
+
+class DeltaTargetCommand(TermBase):
+    """G^h per env and hand: d*_z ~ U(height_m), roll*, pitch* ~ U(angle_rad), resampled at
+    reset and every ``period_s``; ``fixed`` pins (height, roll, pitch) for evaluation. Also keeps
+    the delta policy's action a^h and its previous value (``record``, called by ``DeltaGoal``),
+    which its observations and the action terms read."""
+
+    def __init__(self, height_m=(0.85, 1.0), angle_rad=(-math.pi / 2, math.pi / 2), period_s: float = 5.0) -> None:
+        self.height_m, self.angle_rad, self.period_s = tuple(height_m), tuple(angle_rad), period_s
+        self.fixed: tuple[float, float, float] | None = None
+
+    def bind(self, env) -> None:
+        super().bind(env)
+        n = env.num_envs
+        self.target = torch.zeros(n, 2, 3)  # [hand, (z m, roll rad, pitch rad)]
+        self.action = torch.zeros(n, 6)
+        self.last_action = torch.zeros(n, 6)
+        self.period_steps = max(1, round(self.period_s / env.step_dt_s))
+
+    def _resample(self, ids) -> None:
+        if ids.numel() == 0:
+            return
+        if self.fixed is not None:
+            self.target[ids] = torch.tensor(self.fixed, dtype=torch.float32)
+            return
+        g, n = self.env.rng, ids.numel()
+        lo, hi = self.height_m
+        self.target[ids, :, 0] = lo + (hi - lo) * torch.rand(n, 2, generator=g)
+        lo, hi = self.angle_rad
+        self.target[ids, :, 1:] = lo + (hi - lo) * torch.rand(n, 2, 2, generator=g)
+
+    def reset(self, env_ids):
+        self._resample(env_ids)
+        self.action[env_ids] = 0.0
+        self.last_action[env_ids] = 0.0
+
+    def post_physics(self):
+        due = (self.env.episode_step % self.period_steps == 0) & (self.env.episode_step > 0)
+        self._resample(due.nonzero().flatten())
+
+    def record(self, delta: torch.Tensor) -> None:
+        self.last_action.copy_(self.action)
+        self.action.copy_(delta)
+
+    def target_quat_w(self) -> torch.Tensor:
+        """[N, 2, 4] target orientation: (roll*, pitch*) with each hand's current yaw."""
+        yaw = yaw_of(self.env.state.hand_quat_w())
+        return quat_from_euler_xyz(self.target[..., 1], self.target[..., 2], yaw)
+
+    def state_dict(self) -> dict:
+        return {"target": self.target.clone(), "action": self.action.clone(), "last_action": self.last_action.clone()}
+
+    def load_state_dict(self, state: dict) -> None:
+        for k, v in state.items():
+            getattr(self, k).copy_(v)
+
+
+# --- observations ------------------------------------------------------------------------
+
+
+def delta_target(env, command: str = "delta") -> torch.Tensor:
+    """G^h [N, 6]: (d*_z m, roll* rad, pitch* rad) of the left hand, then the right."""
+    return env.task.command(command).target.flatten(1).clone()
+
+
+def delta_last_action(env, command: str = "delta") -> torch.Tensor:
+    """a^h_{t-1} [N, 6]."""
+    return env.task.command(command).action.clone()
+
+
+def hand_goal_ref_heading(env, goal: str = "hand_goal", command: str = "delta") -> torch.Tensor:
+    """G^u_ref [N, 12] = per hand (x, y, z, roll, pitch, yaw), heading frame (module doc)."""
+    g, t = env.task.command(goal), env.task.command(command)
+    yaw = yaw_of(g.quat)  # [N, 2]
+    ref = torch.cat((g.pos[..., :2], t.target, yaw[..., None]), -1)  # [N, 2, 6]
+    return ref.flatten(1)
+
+
+def hand_pose_w(env) -> torch.Tensor:
+    """Both hands' world pose [N, 2 x 3 + 2 x 4] (privileged, critic): heights matter, so
+    positions are relative to the floor's origin; orientations as quaternions."""
+    s = env.state
+    return torch.cat((s.hand_pos_w().flatten(1), s.hand_quat_w().flatten(1)), -1)
+
+
+def goal_heading_to_torso(goal: torch.Tensor, torso_pos_w: torch.Tensor, torso_quat_w: torch.Tensor):
+    """Heading-frame goals [N, 2, 6] (x, y, world z, roll, pitch, yaw) -> torso-frame
+    (pos [N, 2, 3], quat [N, 2, 4]) for the upper policy."""
+    psi = yaw_of(torso_quat_w)  # [N]
+    c, s = torch.cos(psi)[:, None], torch.sin(psi)[:, None]
+    x, y = goal[..., 0], goal[..., 1]
+    pos_w = torch.stack((torso_pos_w[:, None, 0] + c * x - s * y, torso_pos_w[:, None, 1] + s * x + c * y, goal[..., 2]), -1)
+    quat_w = quat_from_euler_xyz(goal[..., 3], goal[..., 4], goal[..., 5] + psi[:, None])
+    tq = torso_quat_w[:, None].expand_as(quat_w)
+    pos_t = quat_rotate_inv(tq, pos_w - torso_pos_w[:, None])
+    quat_t = quat_mul(quat_conj(tq), quat_w)
+    return pos_t, quat_t
+
+
+# --- rewards -------------------------------------------------------------------------------
+
+
+def hand_height_l2(env, command: str = "delta") -> torch.Tensor:
+    """sum over hands of (d*_z - d_z)^2 [m^2] (Table II: end-effector height, -10)."""
+    t = env.task.command(command)
+    return (t.target[..., 0] - env.state.hand_pos_w()[..., 2]).square().sum(-1)
+
+
+def hand_orientation_log(env, command: str = "delta") -> torch.Tensor:
+    """sum over hands of ||Log(eta (x) eta*^-1)|| [rad], the target's yaw being the hand's own
+    (Table II: end-effector orientation, -6)."""
+    t = env.task.command(command)
+    return quat_error_angle(env.state.hand_quat_w(), t.target_quat_w()).sum(-1)
+
+
+def delta_action_rate(env, command: str = "delta") -> torch.Tensor:
+    """||a^h_t - a^h_{t-1}||^2 (Table II: action rate, -0.5)."""
+    t = env.task.command(command)
+    return (t.action - t.last_action).square().sum(-1)
+
+
+def delta_action_l2(env, command: str = "delta") -> torch.Tensor:
+    """||a^h_t||^2 (Table II: action, -0.02)."""
+    return env.task.command(command).action.square().sum(-1)
+
+
+def hand_world_errors(env, command: str = "delta") -> tuple[torch.Tensor, torch.Tensor]:
+    """Per env: mean over hands of |d*_z - d_z| [m] and of the roll/pitch error [rad]."""
+    t = env.task.command(command)
+    h = (t.target[..., 0] - env.state.hand_pos_w()[..., 2]).abs().mean(-1)
+    ang = quat_error_angle(env.state.hand_quat_w(), t.target_quat_w()).mean(-1)
+    return h, ang

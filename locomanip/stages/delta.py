@@ -1,0 +1,248 @@
+"""Delta-command stage (Sec. III-D): both base policies frozen, the learner outputs a^h in R^6
+(height, roll, pitch of each hand, world frame) that F adds to the baseline upper goal.
+
+The loop, outermost first (``transforms``): the learner's a^h -> ``DeltaGoal`` (F, on the
+heading-frame G^u_ref of ``mdp/delta.py``) -> ``HeadingGoalToTorso`` (the composed goal in
+the torso frame) -> frozen ``stage.upper_policy`` (arms) -> frozen ``stage.lower_policy``
+(waist and legs, with its own velocity command and a ``ForceCommand`` sampled as in its
+training, no curriculum) -> ``G1Env``.
+
+Where G^u_ref comes from in training: x, y and yaw from the upper stage's Alg. 1 sampler
+(resampled every ``goal_period_s``), z, roll and pitch from the targets G^h (resampled every
+``target_period_s``). With a^h = 0 the frozen upper policy is asked for the target height and
+orientation as if the torso stood upright at its nominal pose, so a^h is exactly the
+correction for the torso's real motion; a reference taken from the robot's current pose
+instead would make a^h depend on where the arms happen to be.
+
+Terminations: a fall (pelvis below 0.4 m or tilted past 60 deg) and the time-out.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass, field
+
+import torch
+
+from locomanip.config.schema import StageConfig, WorkspaceConfig
+from locomanip.stages.lower import ForceConfig, LowerRandomizationConfig, VelocityConfig
+
+
+@dataclass
+class DeltaTargetConfig:
+    height_m: tuple[float, float] = (0.85, 1.0)  # d*_z (Sec. IV-A)
+    angle_rad: tuple[float, float] = (-math.pi / 2, math.pi / 2)  # roll*, pitch*
+    period_s: float = 5.0
+
+
+@dataclass
+class Config(StageConfig):
+    """``stage=delta``; values in conf/stage/delta.yaml."""
+
+    name: str = "delta"
+    action_scale: float = 0.1  # Table I: a^h x 0.1 -> m / rad
+    episode_length_s: float = 20.0
+    iterations: int = 3000  # Table I
+    upper_policy: str = "pretrained:upper"
+    lower_policy: str = "pretrained:lower"
+    goal_period_s: float = 5.0
+    target: DeltaTargetConfig = field(default_factory=DeltaTargetConfig)
+    workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
+    velocity: VelocityConfig = field(default_factory=VelocityConfig)
+    # the lower policy's force command, sampled as in its training but with f_max fixed
+    force: ForceConfig = field(default_factory=lambda: ForceConfig(curriculum=False, f_max_init_n=40.0))
+    randomization: LowerRandomizationConfig = field(default_factory=LowerRandomizationConfig)
+    min_pelvis_height_m: float = 0.4
+    max_tilt_cos: float = 0.5
+
+
+LOWER_KEYS = {"joint_pos_rel": "lower_joint_pos_rel", "joint_vel": "lower_joint_vel",
+              "base_ang_vel_b": "base_ang_vel_b", "projected_gravity_b": "projected_gravity_b",
+              "last_action": "lower_last_action", "velocity_command": "velocity_command",
+              "force_command": "force_command", "force_sign": "force_sign"}  # fmt: skip
+UPPER_KEYS = {"joint_pos_rel": "upper_joint_pos_rel", "joint_vel": "upper_joint_vel",
+              "last_action": "upper_last_action", "hand_goal_torso": "upper_hand_goal_torso"}  # fmt: skip
+
+
+def build(cfg: Config):
+    from locomanip.managers import (
+        CommandManager,
+        EventManager,
+        ManagerTask,
+        ObservationManager,
+        TerminationManager,
+    )
+    from locomanip.mdp import delta as D
+    from locomanip.mdp import events as ev
+    from locomanip.mdp.commands import HandGoalCommand, VelocityCommand
+    from locomanip.mdp.observations import OBSERVATIONS as O
+    from locomanip.mdp.terminations import fell
+    from locomanip.robot import g1
+    from locomanip.stages.common import reward_manager
+
+    lo, up = {"first": 0, "count": 15}, {"first": 15, "count": 14}
+    observations = ObservationManager({
+        # the delta policy's s_t: all 29 joints, IMU, a_{t-1} of the whole robot
+        "joint_pos_rel": (O["joint_pos_rel"], {}), "joint_vel": (O["joint_vel"], {}),
+        "base_ang_vel_b": (O["base_ang_vel_b"], {}), "projected_gravity_b": (O["projected_gravity_b"], {}),
+        "last_action": (O["last_action"], {}),
+        "delta_last_action": (D.delta_last_action, {}), "delta_target": (D.delta_target, {}),
+        # privileged (critic): root velocity and the hands' world poses (Table I)
+        "base_lin_vel_b": (O["base_lin_vel_b"], {}), "hand_pose_w": (D.hand_pose_w, {}),
+        # G^u_ref for DeltaGoal
+        "hand_goal_ref_w": (D.hand_goal_ref_heading, {}),
+        # the frozen policies' own inputs
+        "lower_joint_pos_rel": (O["joint_pos_rel"], lo), "lower_joint_vel": (O["joint_vel"], lo),
+        "lower_last_action": (O["last_action"], lo), "velocity_command": (O["velocity_command"], {}),
+        "upper_joint_pos_rel": (O["joint_pos_rel"], up), "upper_joint_vel": (O["joint_vel"], up),
+        "upper_last_action": (O["last_action"], up),
+    })  # fmt: skip
+    r = cfg.randomization
+    events = {"feet": ev.FeetContactTracker()}
+    if r.enabled:  # Table III's delta column: every term
+        events.update({
+            "model": ev.ModelRandomization(r), "torso_mass": ev.BodyMassOffset(g1.TORSO_BODY, r.torso_mass_offset_kg),
+            "hand_pushes": ev.HandPushEvent(r), "initial_joints": ev.InitialJointScale(r.joint_pos_scale),
+            "root_velocity": ev.RootVelocityReset(r.root_velocity),
+            "push": ev.PushRobot(r.push_interval_s, r.push_velocity),
+        })  # fmt: skip
+    v, t = cfg.velocity, cfg.target
+    commands = {
+        "velocity": VelocityCommand(tuple(v.lin_vel_x), tuple(v.ang_vel_z), v.period_s, v.rest_prob),
+        "hand_goal": HandGoalCommand(cfg.workspace, cfg.goal_period_s),
+        "delta": D.DeltaTargetCommand(t.height_m, t.angle_rad, t.period_s),
+    }
+    scale = [g1.ACTION_SCALE_LOWER] * 15 + [g1.ACTION_SCALE_UPPER] * 14  # the frozen policies' own
+    return ManagerTask(
+        name="delta", variant="floating", action_joints=g1.JOINT_NAMES, action_scale=scale,
+        episode_length_s=cfg.episode_length_s, observations=observations, rewards=reward_manager(cfg.rewards),
+        terminations=TerminationManager({"fell": (fell, {"min_pelvis_height_m": cfg.min_pelvis_height_m,
+                                                         "max_tilt_cos": cfg.max_tilt_cos})}),
+        events=EventManager(events), commands=CommandManager(commands),
+        wrench_bodies=(g1.TORSO_BODY,) if cfg.force.enabled else (),
+    )  # fmt: skip
+
+
+def _frozen(ref: str, keys: dict, spec, action_ids: list[int], what: str):
+    """A frozen policy from ``ref`` reading ``keys`` (its names -> the env's) out of ``spec``."""
+    from locomanip.rl import checkpoint as ckpt_io
+    from locomanip.rl.policy import check_obs_dims, load_actor
+    from locomanip.transforms import FrozenPolicyAction
+
+    try:
+        ckpt = ckpt_io.load(ref)
+    except ckpt_io.CheckpointError as e:
+        raise ckpt_io.CheckpointError(f"stage.{what}={ref!r}: {e}") from None
+    actor = load_actor(ckpt)
+    unknown = [k for k in actor.obs_keys if k not in keys]
+    if unknown:
+        raise ValueError(f"stage.{what}={ref!r} reads {unknown}; the delta stage provides {sorted(keys)}")
+    check_obs_dims(actor, spec, keys)
+    return ckpt, FrozenPolicyAction(actor.net, [keys[k] for k in actor.obs_keys], action_ids)
+
+
+def transforms(cfg, base_env) -> list:
+    """Innermost first: force command, frozen lower (joints 0..14), frozen upper (the
+    remaining 14), the goal in the torso frame, F."""
+    from omegaconf import OmegaConf
+    from torchrl.data import Unbounded
+
+    from locomanip.mdp.force import LowerForceRule
+    from locomanip.rl import checkpoint as ckpt_io
+    from locomanip.transforms import DeltaGoal, ForceCommand, HeadingGoalToTorso
+
+    st = cfg.stage
+    out = []
+    if st.force.enabled:
+        f = st.force
+        rule = LowerForceRule(base_env, eps_lin=f.eps_lin, eps_ang=f.eps_ang, eps_dis_m=f.eps_dis_m,
+                              step_n=f.step_n, cap_n=f.cap_n, sampling=f.sampling, curriculum=f.curriculum)  # fmt: skip
+        cycle = base_env.task.command("velocity").period_steps
+        out.append(ForceCommand(rule, base_env.num_envs, cycle, f.f_max_init_n, seed=cfg.seed + 7919))
+    spec = base_env.observation_spec.clone()
+    for t in out:  # the force command's observations, as the frozen lower policy sees them
+        spec = t.transform_observation_spec(spec)
+    _, lower_t = _frozen(st.lower_policy, LOWER_KEYS, spec, list(range(15)), "lower_policy")
+    # the upper policy reads its goal after HeadingGoalToTorso: check it as the env's goal
+    up_spec = spec.clone()
+    upper_ckpt = ckpt_io.load(st.upper_policy)
+    encoding = OmegaConf.create(upper_ckpt["config_yaml"]).stage.get("orientation_encoding", "rot6d")
+    from locomanip.mdp.observations import ORIENTATION_ENCODINGS
+
+    up_spec["upper_hand_goal_torso"] = Unbounded(shape=(*spec.shape, 6 + 2 * ORIENTATION_ENCODINGS[encoding]))
+    _, upper_t = _frozen(st.upper_policy, UPPER_KEYS, up_spec, list(range(14)), "upper_policy")
+    command = base_env.task.command("delta")
+    out += [lower_t, upper_t, HeadingGoalToTorso(base_env, encoding=encoding),
+            DeltaGoal(ref_key="hand_goal_ref_w", goal_key="hand_goal_w", scale=st.action_scale,
+                      on_delta=command.record)]  # fmt: skip
+    return out
+
+
+# --- evaluation ------------------------------------------------------------------------------
+
+
+@torch.no_grad()
+def evaluate(cfg, ckpt: dict, run_dir) -> dict:
+    """``python -m locomanip.eval stage=delta``: ``eval.episodes_per_cell`` episodes of
+    ``eval.episode_s`` on the nominal model for each v*_x in {0, 0.5} m/s (w*_z 0, f* 0),
+    targets d*_z 0.9 m and roll* = pitch* = 0, with the trained delta policy and with a^h = 0
+    (the baseline). Reports the mean |d*_z - d_z| and orientation error after a 2 s transient,
+    and falls."""
+    from locomanip.envs import make_training_env
+    from locomanip.rl.policy import load_actor
+    from locomanip.robot import g1
+    from locomanip.transforms import POLICY_OBS_KEY
+
+    ev = cfg.eval
+    step_dt = cfg.env.decimation * g1.PHYSICS_DT_S
+    steps = max(1, round(ev.episode_s / step_dt))
+    transient = round(2.0 / step_dt)
+    vxs = (0.0, 0.5)
+    per = ev.episodes_per_cell
+    cfg = copy.deepcopy(cfg)
+    cfg.env.num_envs = len(vxs) * per
+    cfg.env.nan_actions = "reset"
+    cfg.stage.randomization.enabled = ev.randomization
+    cfg.stage.episode_length_s = (steps + 1) * step_dt
+    actor = load_actor(ckpt)
+    vx = torch.tensor(vxs).repeat_interleave(per)
+    out = {}
+    for mode in ("with_delta", "without_delta"):
+        env = make_training_env(cfg, seed=ev.seed)
+        base = env.base_env
+        base.task.command("velocity").fixed = (vx, torch.zeros_like(vx))
+        base.task.command("delta").fixed = (0.9, 0.0, 0.0)
+        fc = next((t for t in env.transform.transforms if hasattr(t, "rule")), None)
+        if fc is not None:
+            fc.rule.fixed = (0.0, 1.0)
+        from locomanip.mdp.delta import hand_world_errors
+
+        td = env.reset()
+        h_sum, a_sum, n = torch.zeros(cfg.env.num_envs), torch.zeros(cfg.env.num_envs), torch.zeros(cfg.env.num_envs)
+        fell = torch.zeros(cfg.env.num_envs, dtype=torch.bool)
+        for k in range(steps):
+            a = actor.net(td[POLICY_OBS_KEY])[0]
+            td["action"] = a if mode == "with_delta" else torch.zeros_like(a)
+            td = env.step(td)["next"]
+            fell |= td["terminated"].reshape(-1)
+            if k >= transient:
+                h, ang = hand_world_errors(base)
+                live = (~fell).float()
+                h_sum += h * live
+                a_sum += ang * live
+                n += live
+        env.close()
+        seen = n > 0  # episodes with steps after the transient (NaN if none: nothing measured)
+        out[mode] = {"hand_height_error_m": float((h_sum[seen] / n[seen]).mean()) if seen.any() else float("nan"),
+                     "hand_orientation_error_rad": float((a_sum[seen] / n[seen]).mean()) if seen.any() else float("nan"),
+                     "fall_rate": float(fell.float().mean())}  # fmt: skip
+    out.update({"episodes_per_cell": per, "episode_s": ev.episode_s, "trained_env_steps": ckpt["env_steps"]})
+    return out
+
+
+def summary(r: dict) -> str:
+    w, b = r["with_delta"], r["without_delta"]
+    return (f"hand height error {w['hand_height_error_m']:.3f} m (without delta {b['hand_height_error_m']:.3f}), "
+            f"orientation {w['hand_orientation_error_rad']:.3f} rad ({b['hand_orientation_error_rad']:.3f}), "
+            f"falls {w['fall_rate']:.1%} ({b['fall_rate']:.1%})")  # fmt: skip

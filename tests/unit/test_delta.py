@@ -1,0 +1,121 @@
+"""The delta-command stage: F, the goal frames, the frozen policies and Table II's delta terms."""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import pytest
+import torch
+
+from locomanip.config import compose, to_typed
+from locomanip.mdp import delta as D
+from locomanip.mdp.math import quat_from_euler_xyz, quat_to_euler_xyz, quat_to_rot6d
+from tests.helpers import stage_overrides
+
+N = 3
+
+
+@pytest.fixture(scope="module")
+def delta_env():
+    from locomanip.envs import make_training_env
+
+    cfg = to_typed(compose(["stage=delta", f"env.num_envs={N}", *stage_overrides("delta")]))
+    return make_training_env(cfg, seed=2)
+
+
+def test_euler_quaternion_round_trip():
+    g = torch.Generator().manual_seed(0)
+    rpy = (torch.rand(50, 3, generator=g) - 0.5) * torch.tensor([3.0, 3.0, 6.0])  # |pitch| < pi/2
+    back = quat_to_euler_xyz(quat_from_euler_xyz(*rpy.unbind(-1)))
+    torch.testing.assert_close(back, rpy, atol=1e-5, rtol=0)
+
+
+def test_heading_goal_to_torso_on_an_upright_yawed_torso():
+    """Torso at (1, 2, 0.8) with yaw 90 deg: a heading-frame goal x=0.3 (ahead), y=0.1 (left),
+    world height 0.9 lies 0.3 along world +y and 0.1 along world -x; in the torso frame that is
+    (0.3, 0.1, 0.1); the orientation's yaw is relative to the heading."""
+    psi = torch.tensor([math.pi / 2])
+    tq = quat_from_euler_xyz(torch.zeros(1), torch.zeros(1), psi)
+    goal = torch.tensor([[[0.3, 0.1, 0.9, 0.2, -0.3, 0.4]] * 2])
+    pos_t, quat_t = D.goal_heading_to_torso(goal, torch.tensor([[1.0, 2.0, 0.8]]), tq)
+    torch.testing.assert_close(pos_t[0, 0], torch.tensor([0.3, 0.1, 0.1]), atol=1e-6, rtol=0)
+    torch.testing.assert_close(quat_to_euler_xyz(quat_t[0, 0]), torch.tensor([0.2, -0.3, 0.4]), atol=1e-5, rtol=0)
+
+
+def test_composed_goal_reaches_the_frozen_upper_policy(delta_env):
+    """a^h = (dz, droll, dpitch) per hand changes exactly z, roll, pitch of G^u_ref, and the
+    frozen upper policy's goal input is that composed goal in the torso frame."""
+    env = delta_env
+    base = env.base_env
+    td = env.reset()
+    seen = {}
+    upper = next(t for t in env.transform.transforms if getattr(t, "obs_keys", None) and "upper_hand_goal_torso" in t.obs_keys)
+    orig = upper.frozen_action
+
+    def spy(tdict):
+        seen["goal"] = tdict.get("upper_hand_goal_torso").clone()
+        seen["composed"] = tdict.get("hand_goal_w").clone()
+        return orig(tdict)
+
+    upper.frozen_action = spy
+    try:
+        ref = td["hand_goal_ref_w"].reshape(N, 2, 6).clone()
+        a = torch.tensor([[1.0, -2.0, 3.0, 0.5, 0.0, -1.0]] * N)
+        td["action"] = a
+        s = base.state
+        torso_pos, torso_quat = s.torso_pos_w.clone(), s.torso_quat_w.clone()
+        env.step(td)
+    finally:
+        upper.frozen_action = orig
+    composed = seen["composed"]
+    want = ref.clone()
+    want[..., 2:5] += 0.1 * a.reshape(N, 2, 3)
+    torch.testing.assert_close(composed, want)
+    assert torch.equal(composed[..., [0, 1, 5]], ref[..., [0, 1, 5]])  # x, y, yaw untouched
+    pos, quat = D.goal_heading_to_torso(composed, torso_pos, torso_quat)
+    torch.testing.assert_close(seen["goal"], torch.cat((pos.flatten(1), quat_to_rot6d(quat).flatten(1)), -1))
+    torch.testing.assert_close(base.task.command("delta").action, a)
+
+
+def test_frozen_policies_get_no_gradient(delta_env):
+    frozen = [t for t in delta_env.transform.transforms if hasattr(t, "frozen_action")]
+    assert len(frozen) == 2
+    for t in frozen:
+        assert all(not p.requires_grad for p in t.actor.parameters())
+
+
+def _fake_env(hand_pos_w, hand_quat_w, target, action, last_action):
+    cmd = SimpleNamespace(target=target, action=action, last_action=last_action)
+    env = SimpleNamespace(state=SimpleNamespace(hand_pos_w=lambda: hand_pos_w, hand_quat_w=lambda: hand_quat_w))
+    env.task = SimpleNamespace(command=lambda name: cmd)
+    cmd.target_quat_w = lambda: D.DeltaTargetCommand.target_quat_w(SimpleNamespace(env=env, target=target))
+    return env
+
+
+def test_delta_reward_terms_against_hand_computations():
+    # left hand at 0.8 m, right at 1.0 m; targets 0.9 m both
+    pos = torch.tensor([[[0.3, 0.2, 0.8], [0.3, -0.2, 1.0]]])
+    # left hand: roll 0.3, pitch 0, yaw 1.0; right: identity
+    ql = quat_from_euler_xyz(torch.tensor(0.3), torch.tensor(0.0), torch.tensor(1.0))
+    quat = torch.stack([ql, torch.tensor([1.0, 0.0, 0.0, 0.0])])[None]
+    target = torch.tensor([[[0.9, 0.0, 0.0], [0.9, 0.0, 0.2]]])  # right: pitch* 0.2
+    a, a_prev = torch.tensor([[0.1, -0.2, 0.0, 0.3, 0.0, 0.0]]), torch.tensor([[0.0, 0.0, 0.0, 0.3, 0.1, 0.0]])
+    env = _fake_env(pos, quat, target, a, a_prev)
+    torch.testing.assert_close(D.hand_height_l2(env), torch.tensor([0.01 + 0.01]))
+    # left: the target keeps the hand's yaw 1.0, so the error is the roll 0.3 alone; right: 0.2
+    torch.testing.assert_close(D.hand_orientation_log(env), torch.tensor([0.5]), atol=1e-5, rtol=0)
+    torch.testing.assert_close(D.delta_action_rate(env), torch.tensor([0.01 + 0.04 + 0.01]))
+    torch.testing.assert_close(D.delta_action_l2(env), torch.tensor([0.01 + 0.04 + 0.09]))
+
+
+def test_target_sampling_ranges_and_resume_state(delta_env):
+    cmd = delta_env.base_env.task.command("delta")
+    delta_env.reset()
+    t = cmd.target
+    assert ((t[..., 0] >= 0.85) & (t[..., 0] <= 1.0)).all()
+    assert (t[..., 1:].abs() <= math.pi / 2).all()
+    state = cmd.state_dict()
+    cmd.target.zero_()
+    cmd.load_state_dict(state)
+    assert torch.equal(cmd.target, t)
