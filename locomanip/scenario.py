@@ -1,0 +1,303 @@
+"""Whole-body scenarios of the paper (Sec. IV-C), on the nominal model.
+
+    python -m locomanip.scenario walk    delta=<ref> [duration_s=20] [out=<dir>]
+    python -m locomanip.scenario payload delta=<ref> [mass_kg=4] [duration_s=12]
+    python -m locomanip.scenario letters lower=<ref> [upper=pretrained:upper]
+
+``walk`` and ``payload`` run the delta stage's loop (frozen ``pretrained:upper`` and the lower
+policy the delta checkpoint was trained with) twice: with the delta policy and with a^h = 0.
+``letters`` runs the lower stage's loop (the upper policy on the robot standing under the lower
+policy at a zero command, no delta) with the hands' goals tracing a "T" (left) and a "J" (right).
+Each writes ``scenario.json`` ({"scenario", "with_delta", "without_delta", ...}), a Rerun trace
+and a PNG into its run folder; the last line is ``run dir: <path>``.
+
+Measurement rules: the start transient (``TRANSIENT_S``, the robot settling from its reset
+pose, as the paper excludes its "initial sharp drop") is left out; an oscillation amplitude is
+half the 5-95 % spread of the mean of both hands' world height (robust to single spikes).
+Not built yet (issue 11 stays open for them): ``squat`` (needs a height command in the lower
+stage) and ``cart_push`` / ``cart_pull`` (need the cart model).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+TRANSIENT_S = 2.0
+SCENARIOS = ("walk", "payload", "letters")
+NOT_BUILT = {"squat": "needs a torso-height command in the lower stage (not built yet)",
+             "cart_push": "needs the cart model (not built yet)", "cart_pull": "needs the cart model (not built yet)"}  # fmt: skip
+
+
+def amplitude(h: np.ndarray) -> float:
+    if h.size < 2:
+        return float("nan")
+    lo, hi = np.percentile(h, [5, 95])
+    return float((hi - lo) / 2)
+
+
+def _env(stage_ref: str, overrides: list[str]):
+    """The training env of ``stage_ref``'s stage (its saved config), 1 env, nominal model."""
+    from locomanip.config import compose, to_typed
+    from locomanip.envs import make_training_env
+    from locomanip.eval import config_from_checkpoint
+    from locomanip.rl import checkpoint as ckpt_io
+
+    ckpt = ckpt_io.load(stage_ref)
+    cfg = config_from_checkpoint(ckpt, to_typed(compose([f"stage={ckpt['stage']}", *overrides])))
+    cfg.env.num_envs = 1
+    cfg.env.nan_actions = "reset"
+    cfg.stage.randomization.enabled = False
+    for k in ("upper_ramp_iterations", "disturbance_ramp_iterations"):
+        if hasattr(cfg.stage, k):
+            setattr(cfg.stage, k, 0)
+    return cfg, ckpt, make_training_env
+
+
+def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: bool, payload=None) -> dict:
+    from locomanip.rl.policy import load_actor
+    from locomanip.transforms import POLICY_OBS_KEY
+
+    cfg, ckpt, make = _env(delta_ref, [])
+    cfg.stage.episode_length_s = duration_s + 1.0
+    env = make(cfg, seed=0)
+    base = env.base_env
+    base.task.command("velocity").fixed = (vx, 0.0)
+    base.task.command("delta").fixed = (0.9, 0.0, 0.0)
+    fc = next((t for t in env.transform.transforms if hasattr(t, "rule")), None)
+    if fc is not None:
+        fc.rule.fixed = (0.0, 1.0)
+    actor = load_actor(ckpt)
+    td = env.reset()
+    steps = round(duration_s / base.step_dt_s)
+    tr = {"t": [], "torso_z": [], "hand_z": [], "v_x": []}
+    fell = False
+    with torch.no_grad():
+        for k in range(steps):
+            t = (k + 1) * base.step_dt_s
+            if payload is not None and abs(t - payload["at_s"]) < base.step_dt_s / 2:
+                mass = base.sim.model_field("body_mass")
+                mass[0, payload["body"]] += payload["mass_kg"]
+                base.sim.set_const()
+            a = actor.net(td[POLICY_OBS_KEY])[0]
+            td["action"] = a if use_delta else torch.zeros_like(a)
+            td = env.step(td)["next"]
+            s = base.state
+            tr["t"].append(t)
+            tr["torso_z"].append(float(s.torso_pos_w[0, 2]))
+            tr["hand_z"].append(s.hand_pos_w()[0, :, 2].tolist())
+            tr["v_x"].append(float(s.root_lin_vel_w[0, 0]))
+            if bool(td["terminated"][0]):
+                fell = True
+                break
+    env.close()
+    arr = {k: np.asarray(v) for k, v in tr.items()}
+    return {"fell": fell, "duration_s": float(arr["t"][-1]) if len(arr["t"]) else 0.0, "trace": arr}
+
+
+def walk(args: dict) -> dict:
+    ref = _require(args, "delta")
+    duration = float(args.get("duration_s", 20.0))
+    out = {"scenario": "walk", "command": {"v_x_mps": 0.7, "hand_height_m": 0.9}, "transient_s": TRANSIENT_S}
+    traces = {}
+    for mode, use in (("with_delta", True), ("without_delta", False)):
+        r = _run_delta_loop(ref, 0.7, duration, use)
+        tr = r.pop("trace")
+        keep = tr["t"] >= TRANSIENT_S
+        h = tr["hand_z"][keep].mean(axis=1) if keep.any() else np.zeros(0)
+        out[mode] = {**r, "hand_height_oscillation_m": amplitude(h),
+                     "hand_height_mean_m": float(h.mean()) if h.size else float("nan")}  # fmt: skip
+        traces[mode] = tr
+    w, b = out["with_delta"]["hand_height_oscillation_m"], out["without_delta"]["hand_height_oscillation_m"]
+    out["reduction"] = float(1.0 - w / b) if b and np.isfinite(b) and b > 0 else float("nan")
+    return out, traces
+
+
+def payload(args: dict) -> dict:
+    from locomanip.robot.model import build_model
+
+    ref = _require(args, "delta")
+    duration = float(args.get("duration_s", 12.0))
+    mass = float(args.get("mass_kg", 4.0))
+    model, info = build_model("floating")
+    body = int(model.site("left_palm").bodyid[0])
+    at = 4.0
+    out = {"scenario": "payload", "mass_kg": mass, "hand": "left", "attached_at_s": at}
+    traces = {}
+    for mode, use in (("with_delta", True), ("without_delta", False)):
+        r = _run_delta_loop(ref, 0.0, duration, use, payload={"at_s": at, "body": body, "mass_kg": mass})
+        tr = r.pop("trace")
+        z = tr["hand_z"][:, 0]
+        before = z[(tr["t"] >= at - 1.5) & (tr["t"] < at)]
+        after = z[tr["t"] >= duration - 1.5]
+        out[mode] = {**r, "hand_height_drop_m": float(before.mean() - after.mean()) if before.size and after.size else float("nan")}
+        traces[mode] = tr
+    return out, traces
+
+
+def letter_paths(n: int = 200) -> dict[str, np.ndarray]:
+    """Polylines [n, 3] in the torso frame, 20 cm high and 10 cm wide, in the plane x = 0.35 m:
+    a "T" for the left hand (centre y = +0.2) and a "J" for the right (centre y = -0.2)."""
+    x, z0, z1 = 0.35, 0.0, 0.2
+
+    def along(points):
+        p = np.asarray(points, dtype=np.float64)
+        seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
+        s = np.concatenate([[0], np.cumsum(seg)])
+        u = np.linspace(0, s[-1], n)
+        return np.stack([np.interp(u, s, p[:, i]) for i in range(3)], -1)
+
+    yl, yr = 0.2, -0.2
+    t = along([[x, yl - 0.05, z1], [x, yl + 0.05, z1], [x, yl, z1], [x, yl, z0]])
+    hook = [[x, yr + 0.05 * np.cos(a), z0 + 0.04 + 0.04 * np.sin(a) * -1] for a in np.linspace(0, np.pi, 8)]
+    j = along([[x, yr + 0.05, z1], [x, yr + 0.05, z0 + 0.04], *hook[1:]])
+    return {"T": t, "J": j}
+
+
+def _dist_to_polyline(p: np.ndarray, line: np.ndarray) -> np.ndarray:
+    a, b = line[:-1], line[1:]
+    ab = b - a
+    t = np.clip(((p[:, None] - a[None]) * ab[None]).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-12)[None], 0, 1)
+    proj = a[None] + t[..., None] * ab[None]
+    return np.linalg.norm(p[:, None] - proj, axis=-1).min(axis=1)
+
+
+def letters(args: dict) -> dict:
+    from locomanip.rl.policy import load_actor
+    from locomanip.transforms import POLICY_OBS_KEY
+
+    ref = _require(args, "lower")
+    upper = args.get("upper", "pretrained:upper")
+    cfg, ckpt, make = _env(ref, [])
+    cfg.stage.upper_policy = upper
+    trace_s = float(args.get("trace_s", 8.0))
+    cfg.stage.episode_length_s = TRANSIENT_S + trace_s + 2.0
+    env = make(cfg, seed=0)
+    base = env.base_env
+    base.task.command("velocity").fixed = (0.0, 0.0)
+    fc = next((t for t in env.transform.transforms if hasattr(t, "rule")), None)
+    if fc is not None:
+        fc.rule.fixed = (0.0, 1.0)
+    goal = base.task.command("hand_goal")
+    goal.period_steps = 10**9
+    actor = load_actor(ckpt)
+    paths = letter_paths()
+    td = env.reset()
+    quat0 = base.state.hand_quat_torso().clone()  # a reachable orientation: the reset pose's
+    steps_settle = round(TRANSIENT_S / base.step_dt_s)
+    steps_trace = round(trace_s / base.step_dt_s)
+    hand = {"T": [], "J": []}
+    fell = False
+    with torch.no_grad():
+        for k in range(steps_settle + steps_trace):
+            i = min(max(0, k - steps_settle) * len(paths["T"]) // max(1, steps_trace), len(paths["T"]) - 1)
+            goal.pos[0, 0] = torch.as_tensor(paths["T"][i], dtype=torch.float32)
+            goal.pos[0, 1] = torch.as_tensor(paths["J"][i], dtype=torch.float32)
+            goal.quat[0] = quat0[0]
+            td["action"] = actor.net(td[POLICY_OBS_KEY])[0]
+            td = env.step(td)["next"]
+            if k >= steps_settle:
+                p = base.state.hand_pos_torso()[0].numpy()
+                hand["T"].append(p[0])
+                hand["J"].append(p[1])
+            if bool(td["terminated"][0]):
+                fell = True
+                break
+    env.close()
+    res = {"scenario": "letters", "fell": fell, "height_m": 0.2, "width_m": 0.1, "plane_x_torso_m": 0.35}
+    for name, side in (("T", "left"), ("J", "right")):
+        p = np.asarray(hand[name]).reshape(-1, 3)
+        d = _dist_to_polyline(p, paths[name]) if len(p) else np.zeros(0)
+        res[f"{side}_rms_m"] = float(np.sqrt((d**2).mean())) if d.size else float("nan")
+    return res, {"paths": paths, "hand": {k: np.asarray(v).reshape(-1, 3) for k, v in hand.items()}}
+
+
+def _require(args: dict, key: str) -> str:
+    if key not in args:
+        raise ValueError(f"scenario: {key}=<checkpoint> is required (no pretrained:{key} is shipped yet)")
+    return args[key]
+
+
+def _plot(name: str, result: dict, traces: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if name == "letters":
+        fig, ax = plt.subplots(1, 2, figsize=(7, 4))
+        for a, (letter, side) in zip(ax, (("T", "left"), ("J", "right"))):
+            p, h = traces["paths"][letter], traces["hand"][letter]
+            a.plot(p[:, 1], p[:, 2], "k--", lw=2, label=letter)
+            if len(h):
+                a.plot(h[:, 1], h[:, 2], "r", lw=1, label=f"{side} hand")
+            a.set_aspect("equal")
+            a.invert_xaxis()
+            a.set_xlabel("y, torso [m]")
+            a.set_ylabel("z, torso [m]")
+            a.set_title(f"{side}: RMS {result[f'{side}_rms_m'] * 100:.1f} cm")
+            a.legend()
+    else:
+        fig, ax = plt.subplots(1, 1, figsize=(7, 3.5))
+        for mode, color in (("without_delta", "b"), ("with_delta", "r")):
+            tr = traces[mode]
+            ax.plot(tr["t"], tr["hand_z"].mean(axis=1), color, label=f"hands, {mode.replace('_', ' ')}")
+        tr = traces["without_delta"]
+        ax.plot(tr["t"], tr["torso_z"], "k", label="torso")
+        ax.axvline(TRANSIENT_S, color="gray", ls=":")
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("height, world [m]")
+        ax.legend(loc="lower right", fontsize=8)
+    fig.suptitle(f"scenario {name}")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> dict:
+    from locomanip.log.rerun_log import RerunTrace
+
+    argv = sys.argv[1:] if argv is None else argv
+    if not argv:
+        raise ValueError(f"scenario: usage python -m locomanip.scenario <name> [key=value ...]; names: {list(SCENARIOS)}")
+    name, rest = argv[0], argv[1:]
+    if name in NOT_BUILT:
+        raise NotImplementedError(f"scenario {name!r}: {NOT_BUILT[name]}")
+    if name not in SCENARIOS:
+        raise ValueError(f"scenario {name!r} unknown; allowed: {list(SCENARIOS)}")
+    bad = [a for a in rest if "=" not in a]
+    if bad:
+        raise ValueError(f"scenario {name}: arguments must be key=value, got {bad}")
+    args = dict(a.split("=", 1) for a in rest)
+    out_dir = Path(args.pop("out", f"runs/scenario/{name}_{time.strftime('%Y-%m-%d_%H-%M-%S')}"))
+    out_dir.mkdir(parents=True, exist_ok=True)
+    result, traces = {"walk": walk, "payload": payload, "letters": letters}[name](args)
+    (out_dir / "scenario.json").write_text(json.dumps(result, indent=2))
+    rr = RerunTrace(out_dir / "scenario.rrd", recording=f"scenario-{name}")
+    if name == "letters":
+        for side, letter in (("left", "T"), ("right", "J")):
+            for i, p in enumerate(traces["hand"][letter]):
+                rr.log(i, i * 0.02, {f"hands/{side}_y_torso_m": float(p[1]), f"hands/{side}_z_torso_m": float(p[2])}, {})
+    else:
+        for mode, tr in traces.items():
+            for i in range(0, len(tr["t"]), 2):
+                rr.log(i, float(tr["t"][i]), {f"{mode}/torso_height_m": float(tr["torso_z"][i]),
+                                              f"{mode}/left_hand_height_m": float(tr["hand_z"][i, 0]),
+                                              f"{mode}/right_hand_height_m": float(tr["hand_z"][i, 1]),
+                                              f"{mode}/base_v_x_mps": float(tr["v_x"][i])}, {})  # fmt: skip
+    rr.close()
+    _plot(name, result, traces, out_dir / "scenario.png")
+    print(json.dumps({k: v for k, v in result.items()}, default=str))
+    print(f"run dir: {out_dir}")
+    return result
+
+
+if __name__ == "__main__":
+    from locomanip.cli import run_cli
+
+    run_cli(main, "locomanip.scenario")

@@ -1,0 +1,48 @@
+"""Smoke tier: every built scenario runs in seconds on tiny policies and writes its layout."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from locomanip import scenario
+from locomanip.rl.trainer import train
+from tests.helpers import smoke_cfg, smoke_lower_policy
+
+pytestmark = pytest.mark.smoke
+
+
+@pytest.fixture(scope="module")
+def tiny_delta(tmp_path_factory):
+    return str(train(smoke_cfg(tmp_path_factory.mktemp("delta"), stage="delta")))
+
+
+@pytest.mark.parametrize("name,extra", [("walk", ["duration_s=2.5"]), ("payload", ["duration_s=5"])])
+def test_delta_scenarios_write_both_arms(tmp_path, tiny_delta, name, extra):
+    r = scenario.main([name, f"delta={tiny_delta}", f"out={tmp_path}", *extra])
+    saved = json.loads((tmp_path / "scenario.json").read_text())
+    assert saved["scenario"] == name and set(saved) >= {"with_delta", "without_delta"}
+    key = "hand_height_oscillation_m" if name == "walk" else "hand_height_drop_m"
+    for mode in ("with_delta", "without_delta"):
+        assert key in saved[mode] and isinstance(saved[mode]["fell"], bool)
+    if name == "walk":
+        assert "reduction" in r
+    assert (tmp_path / "scenario.png").stat().st_size > 0 and (tmp_path / "scenario.rrd").stat().st_size > 0
+
+
+def test_letters_scenario(tmp_path):
+    r = scenario.main(["letters", f"lower={smoke_lower_policy()}", "trace_s=0.5", f"out={tmp_path}"])
+    assert set(r) >= {"left_rms_m", "right_rms_m", "fell"}
+
+
+def test_letter_paths_are_20_by_10_cm():
+    for p in scenario.letter_paths().values():
+        assert p[:, 2].max() - p[:, 2].min() == pytest.approx(0.2, abs=1e-3)  # resampled along the arc
+        assert p[:, 1].max() - p[:, 1].min() == pytest.approx(0.1, abs=1e-3)
+
+
+@pytest.mark.parametrize("name", ["squat", "cart_push", "cart_pull"])
+def test_unbuilt_scenarios_say_so(name):
+    with pytest.raises(NotImplementedError, match="not built yet"):
+        scenario.main([name])
