@@ -149,7 +149,7 @@ def letter_paths(n: int = 200) -> dict[str, np.ndarray]:
         p = np.asarray(points, dtype=np.float64)
         seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
         s = np.concatenate([[0], np.cumsum(seg)])
-        u = np.linspace(0, s[-1], n)
+        u = np.union1d(np.linspace(0, s[-1], n), s)  # the corners themselves are on the path
         return np.stack([np.interp(u, s, p[:, i]) for i in range(3)], -1)
 
     yl, yr = 0.2, -0.2
@@ -195,9 +195,10 @@ def letters(args: dict) -> dict:
     fell = False
     with torch.no_grad():
         for k in range(steps_settle + steps_trace):
-            i = min(max(0, k - steps_settle) * len(paths["T"]) // max(1, steps_trace), len(paths["T"]) - 1)
-            goal.pos[0, 0] = torch.as_tensor(paths["T"][i], dtype=torch.float32)
-            goal.pos[0, 1] = torch.as_tensor(paths["J"][i], dtype=torch.float32)
+            frac = max(0, k - steps_settle) / max(1, steps_trace)
+            for h, letter in enumerate(("T", "J")):
+                pts = paths[letter]
+                goal.pos[0, h] = torch.as_tensor(pts[min(int(frac * len(pts)), len(pts) - 1)], dtype=torch.float32)
             goal.quat[0] = quat0[0]
             td["action"] = actor.net(td[POLICY_OBS_KEY])[0]
             td = env.step(td)["next"]

@@ -38,8 +38,8 @@ def test_letters_scenario(tmp_path):
 
 def test_letter_paths_are_20_by_10_cm():
     for p in scenario.letter_paths().values():
-        assert p[:, 2].max() - p[:, 2].min() == pytest.approx(0.2, abs=1e-3)  # resampled along the arc
-        assert p[:, 1].max() - p[:, 1].min() == pytest.approx(0.1, abs=1e-3)
+        assert p[:, 2].max() - p[:, 2].min() == pytest.approx(0.2, abs=1e-9)
+        assert p[:, 1].max() - p[:, 1].min() == pytest.approx(0.1, abs=1e-9)
 
 
 @pytest.mark.parametrize("name", ["squat", "cart_push", "cart_pull"])
