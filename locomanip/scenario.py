@@ -154,7 +154,7 @@ def letter_paths(n: int = 200) -> dict[str, np.ndarray]:
 
     yl, yr = 0.2, -0.2
     t = along([[x, yl - 0.05, z1], [x, yl + 0.05, z1], [x, yl, z1], [x, yl, z0]])
-    hook = [[x, yr + 0.05 * np.cos(a), z0 + 0.04 + 0.04 * np.sin(a) * -1] for a in np.linspace(0, np.pi, 8)]
+    hook = [[x, yr + 0.05 * np.cos(a), z0 + 0.04 + 0.04 * np.sin(a) * -1] for a in np.linspace(0, np.pi, 9)]  # odd: the bottom is a vertex
     j = along([[x, yr + 0.05, z1], [x, yr + 0.05, z0 + 0.04], *hook[1:]])
     return {"T": t, "J": j}
 
