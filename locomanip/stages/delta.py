@@ -65,6 +65,18 @@ UPPER_KEYS = {"joint_pos_rel": "upper_joint_pos_rel", "joint_vel": "upper_joint_
               "last_action": "upper_last_action", "hand_goal_torso": "upper_hand_goal_torso"}  # fmt: skip
 
 
+def _trained_action_scale(ref: str, what: str) -> float:
+    from omegaconf import OmegaConf
+
+    from locomanip.rl import checkpoint as ckpt_io
+
+    try:
+        ckpt = ckpt_io.load(ref)
+    except ckpt_io.CheckpointError as e:
+        raise ckpt_io.CheckpointError(f"stage.{what}={ref!r}: {e}") from None
+    return float(OmegaConf.create(ckpt["config_yaml"]).stage.action_scale)
+
+
 def build(cfg: Config):
     from locomanip.managers import (
         CommandManager,
@@ -113,7 +125,9 @@ def build(cfg: Config):
         "hand_goal": HandGoalCommand(cfg.workspace, cfg.goal_period_s),
         "delta": D.DeltaTargetCommand(t.height_m, t.angle_rad, t.period_s),
     }
-    scale = [g1.ACTION_SCALE_LOWER] * 15 + [g1.ACTION_SCALE_UPPER] * 14  # the frozen policies' own
+    # the frozen policies' own action scales, as they were trained
+    scale = [_trained_action_scale(cfg.lower_policy, "lower_policy")] * 15 + \
+        [_trained_action_scale(cfg.upper_policy, "upper_policy")] * 14
     return ManagerTask(
         name="delta", variant="floating", action_joints=g1.JOINT_NAMES, action_scale=scale,
         episode_length_s=cfg.episode_length_s, observations=observations, rewards=reward_manager(cfg.rewards),
