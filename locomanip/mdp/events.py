@@ -203,3 +203,36 @@ class PushRobot(TermBase):
 
     def load_state_dict(self, state: dict) -> None:
         self.next_s.copy_(state["next_s"])
+
+
+class GaitClock(TermBase):
+    """A gait phase per env (ours, after unitree_rl_gym's G1 recipe; off in the paper's
+    configuration): phi in [0, 1) advances by dt / ``period_s`` every step from 0 at reset; the
+    right leg runs ``offset`` behind the left; a leg is in stance while its phase is below
+    ``stance``. The policy observes it (``gait_phase``) and ``gait_contact`` rewards feet
+    whose contact matches it, which gives a walking gait a reward before it tracks anything."""
+
+    def __init__(self, period_s: float = 0.8, offset: float = 0.5, stance: float = 0.55) -> None:
+        self.period_s, self.offset, self.stance = period_s, offset, stance
+
+    def bind(self, env) -> None:
+        super().bind(env)
+        self.phase = torch.zeros(env.num_envs)
+
+    def reset(self, env_ids):
+        self.phase[env_ids] = 0.0
+
+    def post_physics(self):
+        self.phase = (self.phase + self.env.step_dt_s / self.period_s) % 1.0
+
+    def leg_phase(self) -> torch.Tensor:  # [N, 2] left, right
+        return torch.stack((self.phase, (self.phase + self.offset) % 1.0), -1)
+
+    def stance_legs(self) -> torch.Tensor:  # [N, 2] bool
+        return self.leg_phase() < self.stance
+
+    def state_dict(self) -> dict:
+        return {"phase": self.phase.clone()}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.phase.copy_(state["phase"])

@@ -81,7 +81,14 @@ def hand_pose_torso(env, encoding: str = "rot6d") -> torch.Tensor:
     return torch.cat((s.hand_pos_torso().flatten(1), encode_quat(s.hand_quat_torso(), encoding)), dim=-1)
 
 
+def gait_phase(env, clock: str = "gait") -> torch.Tensor:
+    """[sin 2 pi phi, cos 2 pi phi] of the gait clock's left-leg phase (``GaitClock``)."""
+    phi = env.task.event_manager[clock].phase
+    return torch.stack((torch.sin(2 * torch.pi * phi), torch.cos(2 * torch.pi * phi)), -1)
+
+
 OBSERVATIONS = {
+    "gait_phase": gait_phase,
     "joint_pos_rel": joint_pos_rel, "joint_vel": joint_vel, "last_action": last_action,
     "base_ang_vel_b": base_ang_vel_b, "projected_gravity_b": projected_gravity_b,
     "hand_goal_torso": hand_goal_torso, "goal_joint_error": goal_joint_error,

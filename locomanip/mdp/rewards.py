@@ -180,6 +180,23 @@ REWARDS.update({
     "action_rate_of": action_rate_of,
 })  # fmt: skip
 
+def gait_contact(env, tracker: str = "feet", clock: str = "gait") -> torch.Tensor:
+    """Number of feet (0..2) whose contact matches the gait clock's stance (ours, off in the
+    paper's configuration; unitree_rl_gym's G1 "contact" term)."""
+    contact = env.task.event_manager[tracker].contact > 0
+    return (contact == env.task.event_manager[clock].stance_legs()).float().sum(-1)
+
+
+def feet_swing_height(env, height_m: float = 0.08, tracker: str = "feet") -> torch.Tensor:
+    """sum over swinging feet of (z_foot - height_m)^2 [m^2] (foot body origin; 0.035 m when
+    standing). Ours, with ``gait_contact``."""
+    z = env.sim.field("xpos")[:, list(env.info.foot_bodies), 2].float()
+    swing = 1.0 - env.task.event_manager[tracker].contact
+    return ((z - height_m).square() * swing).sum(-1)
+
+
+REWARDS.update({"gait_contact": gait_contact, "feet_swing_height": feet_swing_height})
+
 # the delta-command stage's terms (locomanip/mdp/delta.py)
 from locomanip.mdp import delta as _delta  # noqa: E402
 

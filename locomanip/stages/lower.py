@@ -46,6 +46,14 @@ class ForceConfig:
 
 
 @dataclass
+class GaitConfig:
+    enabled: bool = False
+    period_s: float = 0.8
+    offset: float = 0.5  # right leg behind the left, in cycles
+    stance: float = 0.55  # share of the cycle in stance
+
+
+@dataclass
 class LowerRandomizationConfig(RandomizationConfig):
     """Table III, lower-body column (friction, hand mass, initial joints and hand pushes as the
     upper column, plus the floating-base terms)."""
@@ -80,6 +88,9 @@ class Config(StageConfig):
     # many iterations. Zero actions with the full set fall in 98 % of 10 s episodes (median
     # 1.3 s), without them in 11 %: the policy first learns to walk, then to recover.
     disturbance_ramp_iterations: int = 0
+    # Ours (off = the paper): a gait clock the policy observes (add gait_phase to policy_obs and
+    # critic_obs) and the gait_contact / feet_swing_height rewards read (experiment=lower_gait).
+    gait: GaitConfig = field(default_factory=lambda: GaitConfig())
     workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
     velocity: VelocityConfig = field(default_factory=VelocityConfig)
     force: ForceConfig = field(default_factory=ForceConfig)
@@ -112,12 +123,15 @@ def build(cfg: Config):
         "base_ang_vel_b": (O["base_ang_vel_b"], {}), "projected_gravity_b": (O["projected_gravity_b"], {}),
         "last_action": (O["last_action"], lo), "velocity_command": (O["velocity_command"], {}),
         "base_lin_vel_b": (O["base_lin_vel_b"], {}),  # privileged (critic)
+        **({"gait_phase": (O["gait_phase"], {})} if cfg.gait.enabled else {}),
         # the frozen upper policy's own inputs
         "upper_joint_pos_rel": (O["joint_pos_rel"], up), "upper_joint_vel": (O["joint_vel"], up),
         "upper_last_action": (O["last_action"], up), "hand_goal_torso": (O["hand_goal_torso"], {}),
     })  # fmt: skip
     r = cfg.randomization
     events = {"feet": ev.FeetContactTracker()}
+    if cfg.gait.enabled:
+        events["gait"] = ev.GaitClock(cfg.gait.period_s, cfg.gait.offset, cfg.gait.stance)
     dist = LinearGain(cfg.disturbance_ramp_iterations, "disturbance_gain")
     if r.enabled:
         events.update({
