@@ -37,6 +37,7 @@ OBS_MEANING = {
     "velocity_command": ("m/s, rad/s", "v*_x (heading frame), w*_z"),
     "force_command": ("N", "f*, the force to exert"),
     "force_sign": ("1", "+1 push, -1 pull"),
+    "gait_phase": ("1", "sin, cos of 2 pi phi: the gait clock, phi = (t / gait_period_s) mod 1 from the start"),
 }
 POLICY_JOINTS = {"upper": g1.UPPER_JOINTS, "lower": g1.LOWER_JOINTS, "whole_body": g1.JOINT_NAMES}
 
@@ -69,6 +70,7 @@ def metadata(ckpt: dict) -> dict:
         "observation": layout, "observation_dim": start, "action_dim": ckpt["act_dim"],
         "rate_hz": RATE_HZ, "opset": OPSET,
         "orientation_encoding": saved.stage.get("orientation_encoding"),
+        "gait_period_s": float(saved.stage.gait.period_s) if saved.stage.get("gait") and saved.stage.gait.enabled else None,
     }  # fmt: skip
 
 

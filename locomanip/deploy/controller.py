@@ -87,10 +87,11 @@ class Controller:
     def reset(self) -> None:
         self.last_action = {p.stage: np.zeros(p.act_dim, dtype=np.float32) for p in self.policies}
         self.last_obs: dict[str, np.ndarray] = {}
+        self.ticks = 0  # the controller's clock (a gait phase), as training's from a reset
 
     def observation(self, stage: str, state: RobotState, cmd: Commands) -> np.ndarray:
         p = self.upper if stage == "upper" else self.lower
-        return obs_builder.build(p, state, cmd, self.last_action[stage], self.index[stage])
+        return obs_builder.build(p, state, cmd, self.last_action[stage], self.index[stage], self.ticks / self.rate_hz)
 
     def step(self, state: RobotState, cmd: Commands) -> JointCommand:
         q_des = self.default.copy()
@@ -101,4 +102,5 @@ class Controller:
             self.last_action[p.stage] = a
             i = self.index[p.stage]
             q_des[i] = p.default64 + p.action_scale * a.astype(np.float64)
+        self.ticks += 1
         return JointCommand(q_des, self.kp.copy(), self.kd.copy(), self.effort_limit.copy())

@@ -45,10 +45,11 @@ def encode(quat: np.ndarray, encoding: str | None) -> np.ndarray:
     return (euler_xyz(quat) if encoding == "euler" else rot6d(quat)).reshape(-1)
 
 
-def build(policy, state, cmd, last_action: np.ndarray, joint_index: np.ndarray) -> np.ndarray:
+def build(policy, state, cmd, last_action: np.ndarray, joint_index: np.ndarray, time_s: float = 0.0) -> np.ndarray:
     """The input vector of ``policy`` (an ``OnnxPolicy``): ``state`` a ``RobotState``, ``cmd``
     the ``Commands`` (hand goals already composed with the delta policy's offsets),
-    ``joint_index`` the positions of the policy's joints in ``state``'s arrays."""
+    ``joint_index`` the positions of the policy's joints in ``state``'s arrays, ``time_s`` the
+    controller's clock (a gait phase starts at 0 when the controller is reset)."""
     q = np.asarray(state.joint_pos, dtype=np.float32)[joint_index]
     dq = np.asarray(state.joint_vel, dtype=np.float32)[joint_index]
     enc = policy.meta.get("orientation_encoding")
@@ -71,6 +72,9 @@ def build(policy, state, cmd, last_action: np.ndarray, joint_index: np.ndarray) 
             v = [cmd.force_n]
         elif k == "force_sign":
             v = [cmd.force_sign]
+        elif k == "gait_phase":
+            phi = np.float32((time_s / policy.meta["gait_period_s"]) % 1.0)
+            v = [np.sin(np.float32(2 * np.pi) * phi), np.cos(np.float32(2 * np.pi) * phi)]
         elif k == "hand_goal_torso":
             v = np.concatenate([np.asarray(cmd.hand_goal_pos_torso, np.float32).reshape(-1),
                                 encode(cmd.hand_goal_quat_torso, enc)])  # fmt: skip

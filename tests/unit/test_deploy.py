@@ -144,3 +144,31 @@ def test_sim2sim_rejects_unknown_scenarios():
 
     with pytest.raises(ValueError, match=r"scenario='run'; allowed: \['stand', 'walk'\]"):
         sim2sim({"scenario": "run"})
+
+
+def test_gait_phase_observation_matches_training(tmp_path):
+    """With the gait clock on, the controller's clock gives the training env's gait phase."""
+    from locomanip.envs import make_training_env
+    from locomanip.rl.trainer import train
+
+    obs = ["joint_pos_rel", "joint_vel", "base_ang_vel_b", "projected_gravity_b", "last_action",
+           "velocity_command", "force_command", "force_sign", "gait_phase"]
+    over = ["stage.gait.enabled=true", f"stage.policy_obs=[{','.join(obs)}]", f"stage.critic_obs=[{','.join(obs)}]"]
+    run = train(smoke_cfg(tmp_path / "run", *over, stage="lower"))
+    export(str(run), tmp_path / "exp")
+    export("pretrained:upper", tmp_path / "exp")
+    ctrl = Controller(lower=tmp_path / "exp" / "lower.onnx", upper=tmp_path / "exp" / "upper.onnx")
+    from locomanip.config import compose, to_typed
+
+    cfg = to_typed(compose(["stage=lower", "env.num_envs=1", *over]))
+    env = make_training_env(cfg, seed=1)
+    base = env.base_env
+    fc = next(t for t in env.transform.transforms if hasattr(t, "rule"))
+    td = env.reset()
+    for k in range(1, 30):
+        td["action"] = torch.zeros(1, 15)
+        td = env.step(td)["next"]
+        ctrl.ticks = k
+        ctrl.last_action = {"lower": base.action[0, :15].numpy().copy(), "upper": base.action[0, 15:].numpy().copy()}
+        o = ctrl.observation("lower", _robot_state(base, 0), _commands(base, fc, 0))
+        np.testing.assert_allclose(o[-2:], td["policy_obs"][0, -2:].numpy(), atol=2e-6, rtol=0)

@@ -92,3 +92,27 @@ def test_disturbance_gain_scales_the_root_velocity_of_the_same_draw():
     full.reset()
     # same seed, same draws: the initial root velocity is halved
     torch.testing.assert_close(half.sim.field("qvel")[:, [0, 1, 5]], 0.5 * full.sim.field("qvel")[:, [0, 1, 5]])
+
+
+def test_gait_clock_and_its_rewards_against_hand_computations():
+    from types import SimpleNamespace
+
+    from locomanip.mdp import rewards as R
+    from locomanip.mdp.events import GaitClock
+
+    clock = GaitClock(period_s=0.8, offset=0.5, stance=0.55)
+    env = SimpleNamespace(num_envs=2, step_dt_s=0.02)
+    clock.bind(env)
+    for _ in range(10):  # 0.2 s = a quarter cycle
+        clock.post_physics()
+    torch.testing.assert_close(clock.leg_phase(), torch.tensor([[0.25, 0.75], [0.25, 0.75]]))
+    assert clock.stance_legs().tolist() == [[True, False], [True, False]]
+    feet = SimpleNamespace(contact=torch.tensor([[1.0, 0.0], [1.0, 1.0]]))
+    z = torch.zeros(2, 20, 3)
+    z[:, 7, 2], z[:, 13, 2] = 0.035, torch.tensor([0.10, 0.035])
+    fake = SimpleNamespace(task=SimpleNamespace(event_manager={"feet": feet, "gait": clock}),
+                           sim=SimpleNamespace(field=lambda name: z), info=SimpleNamespace(foot_bodies=(7, 13)))
+    # env 0 matches both legs; env 1 has its right foot down in its swing phase
+    torch.testing.assert_close(R.gait_contact(fake), torch.tensor([2.0, 1.0]))
+    # only swinging feet count: env 0's right foot at 0.10 m against 0.08 m; env 1 has none
+    torch.testing.assert_close(R.feet_swing_height(fake, height_m=0.08), torch.tensor([0.02**2, 0.0]))
