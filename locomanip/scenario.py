@@ -124,7 +124,7 @@ def payload(args: dict) -> dict:
     ref = _require(args, "delta")
     duration = float(args.get("duration_s", 12.0))
     mass = float(args.get("mass_kg", 4.0))
-    model, info = build_model("floating")
+    model = build_model("floating")[0]
     body = int(model.site("left_palm").bodyid[0])
     at = 4.0
     out = {"scenario": "payload", "mass_kg": mass, "hand": "left", "attached_at_s": at}

@@ -18,7 +18,7 @@ import torch
 def main(num_envs: int, out: str) -> None:
     import gymnasium as gym
     import mjlab
-    import mjlab.tasks  # noqa: F401  (registers the tasks)
+    import mjlab.tasks
 
     task = next(t for t in ("Mjlab-Velocity-Flat-Unitree-G1", "Velocity-Flat-Unitree-G1-v0") if t in gym.registry)
     entry = gym.registry[task].kwargs["env_cfg_entry_point"]

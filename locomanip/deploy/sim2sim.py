@@ -17,6 +17,7 @@ and a PNG of torso and hand heights; the last line is ``run dir: <path>``.
 
 from __future__ import annotations
 
+import copy
 import json
 import time
 from pathlib import Path
@@ -48,7 +49,8 @@ def _summary(t, v_err, hand_z, fell, duration_s, scenario) -> dict:
 
 
 def _sim_model(model: mujoco.MjModel) -> mujoco.MjModel:
-    m = model.__copy__() if hasattr(model, "__copy__") else model
+    """A copy (``build_model`` is cached: the training env shares its model)."""
+    m = copy.copy(model)
     m.opt.timestep = SIM_DT_S
     return m
 
@@ -58,8 +60,7 @@ def run_deploy(controller, scenario: str, duration_s: float) -> tuple[dict, dict
     from locomanip.deploy.controller import Commands, RobotState
     from locomanip.robot.model import build_model
 
-    model, info = build_model("floating")
-    model = _sim_model(model)
+    model = _sim_model(build_model("floating")[0])
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, 0)
     mujoco.mj_forward(model, data)

@@ -15,9 +15,9 @@ import torch
 
 pytest.importorskip("onnxruntime")
 
-from locomanip.deploy import Commands, Controller, RobotState  # noqa: E402
-from locomanip.export import export  # noqa: E402
-from tests.helpers import smoke_cfg  # noqa: E402
+from locomanip.deploy import Commands, Controller, RobotState
+from locomanip.export import export
+from tests.helpers import smoke_cfg
 
 
 @pytest.fixture(scope="module")
@@ -136,6 +136,9 @@ def test_sim2sim_smoke_run_completes(exported, tmp_path):
     for k in ("duration_s", "fell", "lin_vel_error_mps", "hand_height_oscillation_m"):
         assert k in r and k in r["training_side"]
     assert 0 < r["duration_s"] <= 1.0
+    from locomanip.robot.model import build_model
+
+    assert build_model("floating")[0].opt.timestep == 0.005  # training's cached model untouched
     assert (out / "sim2sim.png").stat().st_size > 0 and (out / "sim2sim.rrd").stat().st_size > 0
 
 

@@ -23,9 +23,9 @@ import torch
 
 pytest.importorskip("mujoco_warp")
 
-from locomanip.robot.model import build_model  # noqa: E402
-from locomanip.sim.mjbatch_sim import MjBatchSim  # noqa: E402
-from locomanip.sim.warp_sim import WarpSim  # noqa: E402
+from locomanip.robot.model import build_model
+from locomanip.sim.mjbatch_sim import MjBatchSim
+from locomanip.sim.warp_sim import WarpSim
 
 N = 4
 
