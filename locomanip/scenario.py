@@ -3,6 +3,7 @@
     python -m locomanip.scenario walk    delta=<ref> [duration_s=20] [out=<dir>]
     python -m locomanip.scenario payload delta=<ref> [mass_kg=4] [duration_s=12]
     python -m locomanip.scenario letters lower=<ref> [upper=pretrained:upper]
+    python -m locomanip.scenario cart_push delta=<ref> [duration_s=20]   (and cart_pull)
 
 ``walk`` and ``payload`` run the delta stage's loop (frozen ``pretrained:upper`` and the lower
 policy the delta checkpoint was trained with) twice: with the delta policy and with a^h = 0.
@@ -14,8 +15,10 @@ and a PNG into its run folder; the last line is ``run dir: <path>``.
 Measurement rules: the start transient (``TRANSIENT_S``, the robot settling from its reset
 pose, as the paper excludes its "initial sharp drop") is left out; an oscillation amplitude is
 half the 5-95 % spread of the mean of both hands' world height (robust to single spikes).
-Not built yet (issue 11 stays open for them): ``squat`` (needs a height command in the lower
-stage) and ``cart_push`` / ``cart_pull`` (need the cart model).
+``cart_push`` / ``cart_pull``: the ``cart`` model variant (``robot/cart.py`` states the cart's
+mass, bar, rolling resistance and the weld grip), commands from the paper's control-signal
+figure (``_cart_commands``), the force on the robot from the cart through its hands (no torso
+wrench). Not built yet: ``squat`` (needs a height command in the lower stage).
 """
 
 from __future__ import annotations
@@ -29,9 +32,8 @@ import numpy as np
 import torch
 
 TRANSIENT_S = 2.0
-SCENARIOS = ("walk", "payload", "letters")
-NOT_BUILT = {"squat": "needs a torso-height command in the lower stage (not built yet)",
-             "cart_push": "needs the cart model (not built yet)", "cart_pull": "needs the cart model (not built yet)"}  # fmt: skip
+SCENARIOS = ("walk", "payload", "letters", "cart_push", "cart_pull")
+NOT_BUILT = {"squat": "needs a torso-height command in the lower stage (not built yet)"}
 
 
 def amplitude(h: np.ndarray) -> float:
@@ -218,6 +220,115 @@ def letters(args: dict) -> dict:
     return res, {"paths": paths, "hand": {k: np.asarray(v).reshape(-1, 3) for k, v in hand.items()}}
 
 
+# the paper's control-signal figure: rest, force ramp in 5 N steps, then the velocity command
+CART = {"cart_push": {"force_n": 40.0, "sign": 1.0, "v_mps": 0.8},
+        "cart_pull": {"force_n": 35.0, "sign": -1.0, "v_mps": -0.4}}  # fmt: skip
+REST_S, RAMP_END_S, GRASP_S, MOVE_SPEED_MPS, DRIVE_S = 3.7, 6.3, 2.0, 0.05, 10.0
+
+
+def _cart_commands(kind: str, t: float, moving_since: float | None) -> tuple[float, float]:
+    """(v*_x, f*) at time t: rest until 3.7 s; f* up in 5 N steps until 6.3 s; v* once the
+    cart moves (at the latest at 6.3 s) for 10 s; then v* = 0 and, 1 s later, f* = 0."""
+    c = CART[kind]
+    if t < REST_S:
+        return 0.0, 0.0
+    steps = int(c["force_n"] // 5)
+    f = min(c["force_n"], 5.0 * (1 + int((t - REST_S) / ((RAMP_END_S - REST_S) / steps))))
+    if moving_since is None:
+        return 0.0, f
+    if t < moving_since + DRIVE_S:
+        return c["v_mps"], f
+    return 0.0, (f if t < moving_since + DRIVE_S + 1.0 else 0.0)
+
+
+def _run_cart(kind: str, delta_ref: str, duration_s: float, use_delta: bool) -> dict:
+    from locomanip.rl.policy import load_actor
+    from locomanip.robot import cart
+    from locomanip.transforms import POLICY_OBS_KEY
+
+    cfg, ckpt, make = _env(delta_ref, [])
+    cfg.stage.model_variant = "cart"
+    cfg.stage.episode_length_s = duration_s + 1.0
+    env = make(cfg, seed=0)
+    base = env.base_env
+    vel, tgt = base.task.command("velocity"), base.task.command("delta")
+    tgt.fixed = (cart.BAR_HEIGHT_M, 0.0, 0.0)
+    fc = next(t for t in env.transform.transforms if hasattr(t, "rule"))
+    fc.apply_wrench = False  # the force on the robot comes from the cart through its hands
+    actor = load_actor(ckpt)
+    m = base.model
+    jx, dx = m.joint("cart_x").qposadr[0], m.joint("cart_x").dofadr[0]
+    sign = CART[kind]["sign"]
+    td = env.reset()
+    steps = round(duration_s / base.step_dt_s)
+    tr = {k: [] for k in ("t", "torso_z", "hand_z", "v_x", "cart_x", "cart_v", "hand_force", "cmd_v", "cmd_f")}
+    fell, grasped, moving_since, x0, grip_offset = False, False, None, None, None
+    with torch.no_grad():
+        for k in range(steps):
+            t = k * base.step_dt_s
+            if not grasped and t >= GRASP_S:
+                hand_z = float(base.state.hand_pos_w()[0, :, 2].mean())
+                cart.grasp_env(base, 0)
+                grasped, x0, grip_offset = True, float(base.sim.field("qpos")[0, jx]), cart.BAR_HEIGHT_M - hand_z
+            qv = float(base.sim.field("qvel")[0, dx])
+            if grasped and moving_since is None and t >= REST_S and (abs(qv) > MOVE_SPEED_MPS or t >= RAMP_END_S):
+                moving_since = t
+            v_cmd, f_cmd = _cart_commands(kind, t, moving_since)
+            vel.fixed = (v_cmd, 0.0)
+            vel.lin_vel_x[:], vel.ang_vel_z[:] = v_cmd, 0.0
+            fc.rule.fixed = (f_cmd, sign)
+            fc.force[:], fc.rule.sign[:] = f_cmd, sign
+            a = actor.net(td[POLICY_OBS_KEY])[0]
+            td["action"] = a if use_delta else torch.zeros_like(a)
+            td = env.step(td)["next"]
+            s = base.state
+            acc = float(base.sim.field("qacc")[0, dx])
+            qv = float(base.sim.field("qvel")[0, dx])
+            # the hands' net horizontal push on the cart: its m a plus what resists the motion
+            push = cart.MASS_KG * acc + cart.BEARING_DAMPING * qv + (cart.RESISTANCE_N * np.sign(qv) if abs(qv) > 1e-3 else 0.0)
+            tr["t"].append(t + base.step_dt_s)
+            tr["torso_z"].append(float(s.torso_pos_w[0, 2]))
+            tr["hand_z"].append(s.hand_pos_w()[0, :, 2].tolist())
+            tr["v_x"].append(float(s.root_lin_vel_w[0, 0]))
+            tr["cart_x"].append(float(base.sim.field("qpos")[0, jx]))
+            tr["cart_v"].append(qv)
+            tr["hand_force"].append(push if grasped else 0.0)
+            tr["cmd_v"].append(v_cmd)
+            tr["cmd_f"].append(f_cmd)
+            if bool(td["terminated"][0]):
+                fell = True
+                break
+    env.close()
+    arr = {k: np.asarray(v) for k, v in tr.items()}
+    t = arr["t"]
+    drive = (t >= (moving_since or 1e9)) & (t < (moving_since or 1e9) + DRIVE_S)
+    out = {"fell": fell, "duration_s": float(t[-1]) if t.size else 0.0,
+           "cart_displacement_m": float(arr["cart_x"][-1] - x0) if x0 is not None and t.size else 0.0,
+           "cart_displacement_10s_m": float(arr["cart_x"][drive][-1] - x0) if drive.any() else 0.0,
+           "cart_speed_mps": float(arr["cart_v"][drive].mean()) if drive.any() else 0.0,
+           "hand_force_n": float(arr["hand_force"][drive].mean()) if drive.any() else float("nan"),
+           "hand_height_error_m": float(np.abs(arr["hand_z"][t >= GRASP_S].mean(1) - cart.BAR_HEIGHT_M).mean()) if (t >= GRASP_S).any() else float("nan"),
+           "velocity_command_at_s": moving_since, "grip_offset_m": grip_offset}  # fmt: skip
+    return {**out, "trace": arr}
+
+
+def cart_scenario(kind: str, args: dict) -> dict:
+    from locomanip.robot import cart
+
+    ref = _require(args, "delta")
+    duration = float(args.get("duration_s", 20.0))
+    out = {"scenario": kind, "cart": {"mass_kg": cart.MASS_KG, "bar_height_m": cart.BAR_HEIGHT_M,
+                                      "rolling_resistance": cart.ROLLING_RESISTANCE, "resistance_n": cart.RESISTANCE_N,
+                                      "hold": "weld of each palm to the cart at the grasp (t = 2 s)"},
+           "commands": CART[kind]}  # fmt: skip
+    traces = {}
+    for mode, use in (("with_delta", True), ("without_delta", False)):
+        r = _run_cart(kind, ref, duration, use)
+        traces[mode] = r.pop("trace")
+        out[mode] = r
+    return out, traces
+
+
 def _require(args: dict, key: str) -> str:
     if key not in args:
         raise ValueError(f"scenario: {key}=<checkpoint> is required (no pretrained:{key} is shipped yet)")
@@ -277,7 +388,9 @@ def main(argv: list[str] | None = None) -> dict:
     args = dict(a.split("=", 1) for a in rest)
     out_dir = Path(args.pop("out", f"runs/scenario/{name}_{time.strftime('%Y-%m-%d_%H-%M-%S')}"))
     out_dir.mkdir(parents=True, exist_ok=True)
-    result, traces = {"walk": walk, "payload": payload, "letters": letters}[name](args)
+    runners = {"walk": walk, "payload": payload, "letters": letters,
+               "cart_push": lambda a: cart_scenario("cart_push", a), "cart_pull": lambda a: cart_scenario("cart_pull", a)}  # fmt: skip
+    result, traces = runners[name](args)
     (out_dir / "scenario.json").write_text(json.dumps(result, indent=2))
     rr = RerunTrace(out_dir / "scenario.rrd", recording=f"scenario-{name}")
     if name == "letters":

@@ -14,7 +14,7 @@ import numpy as np
 
 from locomanip.robot import g1
 
-VARIANTS = ("floating", "fixed_torso")
+VARIANTS = ("floating", "fixed_torso", "cart")  # cart: floating + robot/cart.py
 
 
 @dataclass(frozen=True)
@@ -102,7 +102,7 @@ def make_spec(variant: str = "floating") -> mujoco.MjSpec:
     """The G1 MjSpec of a variant, before compilation (see ``build_model``)."""
     if variant not in VARIANTS:
         raise ValueError(f"model variant {variant!r} unknown; allowed: {VARIANTS}")
-    floating = variant == "floating"
+    floating = variant in ("floating", "cart")
     spec = mujoco.MjSpec.from_file(str(g1.G1_XML))
     spec.option.timestep = g1.PHYSICS_DT_S
     # implicitfast integrates the PD damping implicitly: stable at 5 ms with the gains above.
@@ -168,6 +168,11 @@ def make_spec(variant: str = "floating") -> mujoco.MjSpec:
         act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
 
     _add_sensors(spec, floating)
+    if variant == "cart":
+        from locomanip.robot import cart
+
+        palms = tuple(spec.site(s).parent.name for s in g1.HAND_SITES)
+        cart.add_cart(spec, palms)
     return spec
 
 
@@ -183,7 +188,7 @@ def build_model(variant: str = "floating") -> tuple[mujoco.MjModel, ModelInfo]:
     rigid at the default pose, only the 14 arm joints actuated.
     """
     spec = make_spec(variant)
-    floating = variant == "floating"
+    floating = variant in ("floating", "cart")
     actuated = g1.JOINT_NAMES if floating else g1.UPPER_JOINTS
     model = spec.compile()
     if floating:

@@ -55,6 +55,7 @@ class Config(StageConfig):
     randomization: LowerRandomizationConfig = field(default_factory=LowerRandomizationConfig)
     min_pelvis_height_m: float = 0.4
     max_tilt_cos: float = 0.5
+    model_variant: str = "floating"  # "cart" for the cart scenarios (robot/cart.py)
 
 
 LOWER_KEYS = {"joint_pos_rel": "lower_joint_pos_rel", "joint_vel": "lower_joint_vel",
@@ -129,7 +130,7 @@ def build(cfg: Config):
     scale = [_trained_action_scale(cfg.lower_policy, "lower_policy")] * 15 + \
         [_trained_action_scale(cfg.upper_policy, "upper_policy")] * 14
     return ManagerTask(
-        name="delta", variant="floating", action_joints=g1.JOINT_NAMES, action_scale=scale,
+        name="delta", variant=cfg.model_variant, action_joints=g1.JOINT_NAMES, action_scale=scale,
         episode_length_s=cfg.episode_length_s, observations=observations, rewards=reward_manager(cfg.rewards),
         terminations=TerminationManager({"fell": (fell, {"min_pelvis_height_m": cfg.min_pelvis_height_m,
                                                          "max_tilt_cos": cfg.max_tilt_cos})}),

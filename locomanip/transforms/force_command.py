@@ -106,8 +106,13 @@ class ForceCommand(Transform):
             self._new_cycle(ended)
         return self._call(next_tensordict)
 
+    # False: f* stays an observation but no reaction is applied (the cart scenarios, where the
+    # force on the robot comes from the cart through its hands)
+    apply_wrench: bool = True
+
     def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase:
-        tensordict.set("wrench", self.rule.wrench(tensordict, self.force).to(torch.float32))
+        w = self.rule.wrench(tensordict, self.force).to(torch.float32)
+        tensordict.set("wrench", w if self.apply_wrench else torch.zeros_like(w))
         return tensordict
 
     def metrics(self) -> dict[str, float]:

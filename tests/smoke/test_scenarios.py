@@ -42,7 +42,28 @@ def test_letter_paths_are_20_by_10_cm():
         assert p[:, 1].max() - p[:, 1].min() == pytest.approx(0.1, abs=1e-9)
 
 
-@pytest.mark.parametrize("name", ["squat", "cart_push", "cart_pull"])
-def test_unbuilt_scenarios_say_so(name):
+def test_unbuilt_scenario_says_so():
     with pytest.raises(NotImplementedError, match="not built yet"):
-        scenario.main([name])
+        scenario.main(["squat"])
+
+
+@pytest.mark.parametrize("name", ["cart_push", "cart_pull"])
+def test_cart_scenarios_write_their_layout(tmp_path, tiny_delta, name):
+    r = scenario.main([name, f"delta={tiny_delta}", "duration_s=2.5", f"out={tmp_path}"])
+    assert r["cart"]["mass_kg"] == 112.8 and r["cart"]["bar_height_m"] == 0.9
+    for mode in ("with_delta", "without_delta"):
+        assert {"cart_displacement_m", "hand_force_n", "fell"} <= set(r[mode])
+        assert isinstance(r[mode]["fell"], bool)
+
+
+def test_cart_commands_follow_the_control_signal_figure():
+    push = [scenario._cart_commands("cart_push", t, None) for t in (0.0, 3.69, 3.7, 5.0, 6.29)]
+    assert push[0] == push[1] == (0.0, 0.0)
+    assert push[2] == (0.0, 5.0) and push[-1] == (0.0, 40.0)
+    ramp = [scenario._cart_commands("cart_push", 3.7 + 0.01 * k, None)[1] for k in range(300)]
+    assert all(b - a in (0.0, 5.0) for a, b in zip(ramp, ramp[1:]))  # 5 N steps
+    assert ramp[0] == 5.0 and max(ramp) == 40.0
+    assert scenario._cart_commands("cart_push", 7.0, 6.5) == (0.8, 40.0)
+    assert scenario._cart_commands("cart_push", 16.8, 6.5) == (0.0, 40.0)  # stop: v first
+    assert scenario._cart_commands("cart_push", 17.6, 6.5) == (0.0, 0.0)  # then the force
+    assert scenario._cart_commands("cart_pull", 8.0, 6.3) == (-0.4, 35.0)
