@@ -37,6 +37,7 @@ OBS_MEANING = {
     "velocity_command": ("m/s, rad/s", "v*_x (heading frame), w*_z"),
     "force_command": ("N", "f*, the force to exert"),
     "force_sign": ("1", "+1 push, -1 pull"),
+    "height_command": ("m", "h*, the commanded pelvis height above the floor (squat extension)"),
     "gait_phase": ("1", "sin, cos of 2 pi phi: the gait clock, phi = (t / gait_period_s) mod 1 from the start"),
 }
 POLICY_JOINTS = {"upper": g1.UPPER_JOINTS, "lower": g1.LOWER_JOINTS, "whole_body": g1.JOINT_NAMES}

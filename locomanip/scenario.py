@@ -18,7 +18,8 @@ half the 5-95 % spread of the mean of both hands' world height (robust to single
 ``cart_push`` / ``cart_pull``: the ``cart`` model variant (``robot/cart.py`` states the cart's
 mass, bar, rolling resistance and the weld grip), commands from the paper's control-signal
 figure (``_cart_commands``), the force on the robot from the cart through its hands (no torso
-wrench). Not built yet: ``squat`` (needs a height command in the lower stage).
+wrench). ``squat``: the hands hold 0.9 m while the pelvis command h* (the lower stage's squat
+extension, ``experiment=lower_squat``; the paper's G^l has no height) lowers by 10 cm.
 """
 
 from __future__ import annotations
@@ -32,8 +33,9 @@ import numpy as np
 import torch
 
 TRANSIENT_S = 2.0
-SCENARIOS = ("walk", "payload", "letters", "cart_push", "cart_pull")
-NOT_BUILT = {"squat": "needs a torso-height command in the lower stage (not built yet)"}
+SCENARIOS = ("walk", "payload", "letters", "cart_push", "cart_pull", "squat")
+NOT_BUILT: dict[str, str] = {}
+SQUAT_FROM_M, SQUAT_BY_M, SQUAT_AT_S, SQUAT_OVER_S = 0.78, 0.10, 4.0, 2.0
 
 
 def amplitude(h: np.ndarray) -> float:
@@ -61,7 +63,7 @@ def _env(stage_ref: str, overrides: list[str]):
     return cfg, ckpt, make_training_env
 
 
-def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: bool, payload=None) -> dict:
+def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: bool, payload=None, squat=False) -> dict:
     from locomanip.rl.policy import load_actor
     from locomanip.transforms import POLICY_OBS_KEY
 
@@ -75,6 +77,10 @@ def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: boo
     if fc is not None:
         fc.rule.fixed = (0.0, 1.0)
     actor = load_actor(ckpt)
+    height = base.task.command_manager.terms.get("height") if squat else None
+    if squat and height is None:
+        raise ValueError("scenario squat: the delta checkpoint's lower policy has no height command; "
+                         "train the lower stage with experiment=lower_squat (stage.height.enabled=true)")  # fmt: skip
     td = env.reset()
     steps = round(duration_s / base.step_dt_s)
     tr = {"t": [], "torso_z": [], "hand_z": [], "v_x": []}
@@ -86,6 +92,10 @@ def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: boo
                 mass = base.sim.model_field("body_mass")
                 mass[0, payload["body"]] += payload["mass_kg"]
                 base.sim.set_const()
+            if height is not None:  # the pelvis lowers by 10 cm over 2 s from t = 4 s
+                frac = min(1.0, max(0.0, (t - SQUAT_AT_S) / SQUAT_OVER_S))
+                height.fixed = SQUAT_FROM_M - SQUAT_BY_M * frac
+                height.height_m[:] = height.fixed
             a = actor.net(td[POLICY_OBS_KEY])[0]
             td["action"] = a if use_delta else torch.zeros_like(a)
             td = env.step(td)["next"]
@@ -138,6 +148,23 @@ def payload(args: dict) -> dict:
         before = z[(tr["t"] >= at - 1.5) & (tr["t"] < at)]
         after = z[tr["t"] >= duration - 1.5]
         out[mode] = {**r, "hand_height_drop_m": float(before.mean() - after.mean()) if before.size and after.size else float("nan")}
+        traces[mode] = tr
+    return out, traces
+
+
+def squat(args: dict) -> dict:
+    ref = _require(args, "delta")
+    duration = float(args.get("duration_s", 10.0))
+    out = {"scenario": "squat", "pelvis_command_m": [SQUAT_FROM_M, SQUAT_FROM_M - SQUAT_BY_M], "hand_height_m": 0.9}
+    traces = {}
+    for mode, use in (("with_delta", True), ("without_delta", False)):
+        r = _run_delta_loop(ref, 0.0, duration, use, squat=True)
+        tr = r.pop("trace")
+        low = tr["t"] >= SQUAT_AT_S + SQUAT_OVER_S + 1.0
+        before = (tr["t"] >= TRANSIENT_S) & (tr["t"] < SQUAT_AT_S)
+        out[mode] = {**r,
+                     "torso_drop_m": float(tr["torso_z"][before].mean() - tr["torso_z"][low].mean()) if low.any() and before.any() else float("nan"),
+                     "hand_height_error_m": float(np.abs(tr["hand_z"][low].mean(1) - 0.9).mean()) if low.any() else float("nan")}  # fmt: skip
         traces[mode] = tr
     return out, traces
 
@@ -389,7 +416,8 @@ def main(argv: list[str] | None = None) -> dict:
     out_dir = Path(args.pop("out", f"runs/scenario/{name}_{time.strftime('%Y-%m-%d_%H-%M-%S')}"))
     out_dir.mkdir(parents=True, exist_ok=True)
     runners = {"walk": walk, "payload": payload, "letters": letters,
-               "cart_push": lambda a: cart_scenario("cart_push", a), "cart_pull": lambda a: cart_scenario("cart_pull", a)}  # fmt: skip
+               "cart_push": lambda a: cart_scenario("cart_push", a), "cart_pull": lambda a: cart_scenario("cart_pull", a),
+               "squat": squat}  # fmt: skip
     result, traces = runners[name](args)
     (out_dir / "scenario.json").write_text(json.dumps(result, indent=2))
     rr = RerunTrace(out_dir / "scenario.rrd", recording=f"scenario-{name}")

@@ -42,6 +42,7 @@ class Commands:
     ang_vel_z: float = 0.0  # rad/s
     force_n: float = 0.0  # f*, the force to exert [N]
     force_sign: float = 1.0  # +1 push (lean forward), -1 pull
+    height_m: float = 0.78  # h*, pelvis height (only policies trained with the squat extension)
     hand_goal_pos_torso: np.ndarray = field(default_factory=_default_goal_pos)  # [2, 3] m, left then right
     hand_goal_quat_torso: np.ndarray = field(default_factory=_default_goal_quat)  # [2, 4]
 

@@ -72,6 +72,8 @@ def build(policy, state, cmd, last_action: np.ndarray, joint_index: np.ndarray, 
             v = [cmd.force_n]
         elif k == "force_sign":
             v = [cmd.force_sign]
+        elif k == "height_command":
+            v = [cmd.height_m]
         elif k == "gait_phase":
             phi = np.float32((time_s / policy.meta["gait_period_s"]) % 1.0)
             v = [np.sin(np.float32(2 * np.pi) * phi), np.cos(np.float32(2 * np.pi) * phi)]

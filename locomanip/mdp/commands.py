@@ -169,3 +169,40 @@ class VelocityCommand(TermBase):
     def load_state_dict(self, state: dict) -> None:
         for k in ("lin_vel_x", "ang_vel_z", "cycle_step"):
             getattr(self, k).copy_(state[k])
+
+
+class HeightCommand(TermBase):
+    """Ours (the squat extension of the lower stage; off in the paper's configuration, whose
+    G^l has no height): a pelvis height h* [m] ~ U(range_m), resampled at reset and every
+    ``period_s``; ``fixed`` pins it (the squat scenario)."""
+
+    def __init__(self, range_m: tuple[float, float] = (0.68, 0.78), period_s: float = 10.0) -> None:
+        self.range_m, self.period_s = tuple(range_m), period_s
+        self.fixed: float | None = None
+
+    def bind(self, env) -> None:
+        super().bind(env)
+        self.height_m = torch.zeros(env.num_envs)
+        self.period_steps = max(1, round(self.period_s / env.step_dt_s))
+
+    def _resample(self, ids) -> None:
+        if ids.numel() == 0:
+            return
+        if self.fixed is not None:
+            self.height_m[ids] = float(self.fixed)
+            return
+        lo, hi = self.range_m
+        self.height_m[ids] = lo + (hi - lo) * torch.rand(ids.numel(), generator=self.env.rng)
+
+    def reset(self, env_ids):
+        self._resample(env_ids)
+
+    def post_physics(self):
+        due = (self.env.episode_step % self.period_steps == 0) & (self.env.episode_step > 0)
+        self._resample(due.nonzero().flatten())
+
+    def state_dict(self) -> dict:
+        return {"height_m": self.height_m.clone()}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.height_m.copy_(state["height_m"])

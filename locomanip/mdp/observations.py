@@ -87,8 +87,14 @@ def gait_phase(env, clock: str = "gait") -> torch.Tensor:
     return torch.stack((torch.sin(2 * torch.pi * phi), torch.cos(2 * torch.pi * phi)), -1)
 
 
+def height_command(env, command: str = "height") -> torch.Tensor:
+    """h* [m], the commanded pelvis height (the squat extension)."""
+    return env.task.command(command).height_m[:, None].clone()
+
+
 OBSERVATIONS = {
     "gait_phase": gait_phase,
+    "height_command": height_command,
     "joint_pos_rel": joint_pos_rel, "joint_vel": joint_vel, "last_action": last_action,
     "base_ang_vel_b": base_ang_vel_b, "projected_gravity_b": projected_gravity_b,
     "hand_goal_torso": hand_goal_torso, "goal_joint_error": goal_joint_error,

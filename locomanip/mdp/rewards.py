@@ -195,7 +195,14 @@ def feet_swing_height(env, height_m: float = 0.08, tracker: str = "feet") -> tor
     return ((z - height_m).square() * swing).sum(-1)
 
 
-REWARDS.update({"gait_contact": gait_contact, "feet_swing_height": feet_swing_height})
+def track_base_height(env, std: float = 0.05, command: str = "height") -> torch.Tensor:
+    """exp(-(h* - h)^2 / std^2) with h the pelvis height [m] (the squat extension)."""
+    h = env.state.root_pos_w[:, 2]
+    return torch.exp(-(env.task.command(command).height_m - h).square() / std**2)
+
+
+REWARDS.update({"gait_contact": gait_contact, "feet_swing_height": feet_swing_height,
+                "track_base_height": track_base_height})  # fmt: skip
 
 # the delta-command stage's terms (locomanip/mdp/delta.py)
 from locomanip.mdp import delta as _delta  # noqa: E402

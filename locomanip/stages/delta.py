@@ -61,12 +61,14 @@ class Config(StageConfig):
 LOWER_KEYS = {"joint_pos_rel": "lower_joint_pos_rel", "joint_vel": "lower_joint_vel",
               "base_ang_vel_b": "base_ang_vel_b", "projected_gravity_b": "projected_gravity_b",
               "last_action": "lower_last_action", "velocity_command": "velocity_command",
-              "force_command": "force_command", "force_sign": "force_sign"}  # fmt: skip
+              "force_command": "force_command", "force_sign": "force_sign",
+              "gait_phase": "gait_phase", "height_command": "height_command"}  # fmt: skip
 UPPER_KEYS = {"joint_pos_rel": "upper_joint_pos_rel", "joint_vel": "upper_joint_vel",
               "last_action": "upper_last_action", "hand_goal_torso": "upper_hand_goal_torso"}  # fmt: skip
 
 
-def _trained_action_scale(ref: str, what: str) -> float:
+def _trained_stage(ref: str, what: str):
+    """The stage config a frozen policy was trained with."""
     from omegaconf import OmegaConf
 
     from locomanip.rl import checkpoint as ckpt_io
@@ -75,7 +77,11 @@ def _trained_action_scale(ref: str, what: str) -> float:
         ckpt = ckpt_io.load(ref)
     except ckpt_io.CheckpointError as e:
         raise ckpt_io.CheckpointError(f"stage.{what}={ref!r}: {e}") from None
-    return float(OmegaConf.create(ckpt["config_yaml"]).stage.action_scale)
+    return OmegaConf.create(ckpt["config_yaml"]).stage
+
+
+def _trained_action_scale(ref: str, what: str) -> float:
+    return float(_trained_stage(ref, what).action_scale)
 
 
 def build(cfg: Config):
@@ -126,6 +132,17 @@ def build(cfg: Config):
         "hand_goal": HandGoalCommand(cfg.workspace, cfg.goal_period_s),
         "delta": D.DeltaTargetCommand(t.height_m, t.angle_rad, t.period_s),
     }
+    # the frozen lower policy's own extensions (gait clock, height command), as it was trained
+    lower_stage = _trained_stage(cfg.lower_policy, "lower_policy")
+    gait, height = lower_stage.get("gait"), lower_stage.get("height")
+    if gait is not None and gait.enabled:
+        events["gait"] = ev.GaitClock(gait.period_s, gait.offset, gait.stance)
+        observations.terms["gait_phase"] = (O["gait_phase"], {})
+    if height is not None and height.enabled:
+        from locomanip.mdp.commands import HeightCommand
+
+        commands["height"] = HeightCommand(tuple(height.range_m), height.period_s)
+        observations.terms["height_command"] = (O["height_command"], {})
     # the frozen policies' own action scales, as they were trained
     scale = [_trained_action_scale(cfg.lower_policy, "lower_policy")] * 15 + \
         [_trained_action_scale(cfg.upper_policy, "upper_policy")] * 14

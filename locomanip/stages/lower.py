@@ -54,6 +54,13 @@ class GaitConfig:
 
 
 @dataclass
+class HeightConfig:
+    enabled: bool = False
+    range_m: tuple[float, float] = (0.68, 0.78)  # pelvis height; 0.78 m stands, 0.68 m is 10 cm lower
+    period_s: float = 10.0
+
+
+@dataclass
 class LowerRandomizationConfig(RandomizationConfig):
     """Table III, lower-body column (friction, hand mass, initial joints and hand pushes as the
     upper column, plus the floating-base terms)."""
@@ -91,6 +98,9 @@ class Config(StageConfig):
     # Ours (off = the paper): a gait clock the policy observes (add gait_phase to policy_obs and
     # critic_obs) and the gait_contact / feet_swing_height rewards read (experiment=lower_gait).
     gait: GaitConfig = field(default_factory=lambda: GaitConfig())
+    # Ours (off = the paper): a pelvis-height command h* for the squat scenario; add
+    # height_command to the observation groups and a track_base_height reward to use it.
+    height: HeightConfig = field(default_factory=lambda: HeightConfig())
     workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
     velocity: VelocityConfig = field(default_factory=VelocityConfig)
     force: ForceConfig = field(default_factory=ForceConfig)
@@ -124,6 +134,7 @@ def build(cfg: Config):
         "last_action": (O["last_action"], lo), "velocity_command": (O["velocity_command"], {}),
         "base_lin_vel_b": (O["base_lin_vel_b"], {}),  # privileged (critic)
         **({"gait_phase": (O["gait_phase"], {})} if cfg.gait.enabled else {}),
+        **({"height_command": (O["height_command"], {})} if cfg.height.enabled else {}),
         # the frozen upper policy's own inputs
         "upper_joint_pos_rel": (O["joint_pos_rel"], up), "upper_joint_vel": (O["joint_vel"], up),
         "upper_last_action": (O["last_action"], up), "hand_goal_torso": (O["hand_goal_torso"], {}),
@@ -145,6 +156,10 @@ def build(cfg: Config):
         "velocity": VelocityCommand(tuple(v.lin_vel_x), tuple(v.ang_vel_z), v.period_s, v.rest_prob),
         "hand_goal": HandGoalCommand(cfg.workspace, cfg.goal_period_s),
     }
+    if cfg.height.enabled:
+        from locomanip.mdp.commands import HeightCommand
+
+        commands["height"] = HeightCommand(tuple(cfg.height.range_m), cfg.height.period_s)
     scale = [cfg.action_scale] * 15 + [cfg.upper_action_scale] * 14
     return ManagerTask(
         name="lower", variant="floating", action_joints=g1.JOINT_NAMES, action_scale=scale,

@@ -42,9 +42,17 @@ def test_letter_paths_are_20_by_10_cm():
         assert p[:, 1].max() - p[:, 1].min() == pytest.approx(0.1, abs=1e-9)
 
 
-def test_unbuilt_scenario_says_so():
-    with pytest.raises(NotImplementedError, match="not built yet"):
-        scenario.main(["squat"])
+def test_squat_needs_a_lower_policy_with_a_height_command(tmp_path, tiny_delta):
+    with pytest.raises(ValueError, match="experiment=lower_squat"):
+        scenario.main(["squat", f"delta={tiny_delta}", "duration_s=1", f"out={tmp_path}"])
+
+
+def test_squat_scenario_with_the_height_extension(tmp_path):
+    # experiment=lower_squat sets 15000 iterations: a smoke run must name its own
+    squat_lower = train(smoke_cfg(tmp_path / "lower", "experiment=lower_squat", "iterations=3", stage="lower"))
+    delta = train(smoke_cfg(tmp_path / "delta", f"stage.lower_policy={squat_lower}", stage="delta"))
+    r = scenario.main(["squat", f"delta={delta}", "duration_s=2", f"out={tmp_path / 'out'}"])
+    assert {"torso_drop_m", "hand_height_error_m", "fell"} <= set(r["with_delta"])
 
 
 @pytest.mark.parametrize("name", ["cart_push", "cart_pull"])

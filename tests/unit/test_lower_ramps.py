@@ -116,3 +116,14 @@ def test_gait_clock_and_its_rewards_against_hand_computations():
     torch.testing.assert_close(R.gait_contact(fake), torch.tensor([2.0, 1.0]))
     # only swinging feet count: env 0's right foot at 0.10 m against 0.08 m; env 1 has none
     torch.testing.assert_close(R.feet_swing_height(fake, height_m=0.08), torch.tensor([0.02**2, 0.0]))
+
+
+def test_height_command_and_its_reward():
+    from types import SimpleNamespace
+
+    from locomanip.mdp import rewards as R
+
+    cmd = SimpleNamespace(height_m=torch.tensor([0.78, 0.68]))
+    env = SimpleNamespace(task=SimpleNamespace(command=lambda name: cmd),
+                          state=SimpleNamespace(root_pos_w=torch.tensor([[0.0, 0.0, 0.78], [0.0, 0.0, 0.78]])))
+    torch.testing.assert_close(R.track_base_height(env, std=0.05), torch.tensor([1.0, float(torch.exp(torch.tensor(-4.0)))]))
