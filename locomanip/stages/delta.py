@@ -180,18 +180,12 @@ def transforms(cfg, base_env) -> list:
     from omegaconf import OmegaConf
     from torchrl.data import Unbounded
 
-    from locomanip.mdp.force import LowerForceRule
     from locomanip.rl import checkpoint as ckpt_io
-    from locomanip.transforms import DeltaGoal, ForceCommand, HeadingGoalToTorso
+    from locomanip.stages.lower import force_command
+    from locomanip.transforms import DeltaGoal, HeadingGoalToTorso
 
     st = cfg.stage
-    out = []
-    if st.force.enabled:
-        f = st.force
-        rule = LowerForceRule(base_env, eps_lin=f.eps_lin, eps_ang=f.eps_ang, eps_dis_m=f.eps_dis_m,
-                              step_n=f.step_n, cap_n=f.cap_n, sampling=f.sampling, curriculum=f.curriculum)  # fmt: skip
-        cycle = base_env.task.command("velocity").period_steps
-        out.append(ForceCommand(rule, base_env.num_envs, cycle, f.f_max_init_n, seed=cfg.seed + 7919))
+    out = [force_command(cfg, base_env)] if st.force.enabled else []
     spec = base_env.observation_spec.clone()
     for t in out:  # the force command's observations, as the frozen lower policy sees them
         spec = t.transform_observation_spec(spec)

@@ -177,21 +177,27 @@ UPPER_KEYS = {"joint_pos_rel": "upper_joint_pos_rel", "joint_vel": "upper_joint_
               "last_action": "upper_last_action", "hand_goal_torso": "hand_goal_torso"}  # fmt: skip
 
 
+def force_command(cfg, base_env):
+    """The ``ForceCommand`` transform of ``cfg.stage.force`` on the stage's velocity cycle
+    (the lower stage's, and the delta stage's for its frozen lower policy)."""
+    from locomanip.mdp.force import LowerForceRule
+    from locomanip.transforms import ForceCommand
+
+    f = cfg.stage.force
+    rule = LowerForceRule(base_env, eps_lin=f.eps_lin, eps_ang=f.eps_ang, eps_dis_m=f.eps_dis_m,
+                          step_n=f.step_n, cap_n=f.cap_n, sampling=f.sampling, curriculum=f.curriculum)  # fmt: skip
+    cycle = base_env.task.command("velocity").period_steps
+    return ForceCommand(rule, base_env.num_envs, cycle, f.f_max_init_n, seed=cfg.seed + 7919)
+
+
 def transforms(cfg, base_env) -> list:
     """Innermost first: the force command (its wrench and observation), then the frozen upper
     policy filling the arm joints 15..28 of the action."""
-    from locomanip.mdp.force import LowerForceRule
     from locomanip.rl.policy import check_obs_dims, load_actor
-    from locomanip.transforms import ForceCommand, FrozenPolicyAction
+    from locomanip.transforms import FrozenPolicyAction
 
     st = cfg.stage
-    out = []
-    if st.force.enabled:
-        f = st.force
-        rule = LowerForceRule(base_env, eps_lin=f.eps_lin, eps_ang=f.eps_ang, eps_dis_m=f.eps_dis_m,
-                              step_n=f.step_n, cap_n=f.cap_n, sampling=f.sampling, curriculum=f.curriculum)  # fmt: skip
-        cycle = base_env.task.command("velocity").period_steps
-        out.append(ForceCommand(rule, base_env.num_envs, cycle, f.f_max_init_n, seed=cfg.seed + 7919))
+    out = [force_command(cfg, base_env)] if st.force.enabled else []
     actor = load_actor(st.upper_policy)
     unknown = [k for k in actor.obs_keys if k not in UPPER_KEYS]
     if unknown:
