@@ -77,14 +77,7 @@ def grasp(model: mujoco.MjModel, data: mujoco.MjData) -> None:
         eq = model.equality(name).id
         b1 = model.eq_obj1id[eq]
         # relpose: body2 (cart) frame expressed in body1 (palm body) frame, as MuJoCo's weld data
-        p1, q1 = data.xpos[b1], data.xquat[b1]
-        p2, q2 = data.xpos[body], data.xquat[body]
-        q1inv = np.zeros(4)
-        mujoco.mju_negQuat(q1inv, q1)
-        rel_p = np.zeros(3)
-        mujoco.mju_rotVecQuat(rel_p, p2 - p1, q1inv)
-        rel_q = np.zeros(4)
-        mujoco.mju_mulQuat(rel_q, q1inv, q2)
+        rel_p, rel_q = _relpose(data.xpos[b1], data.xquat[b1], data.xpos[body], data.xquat[body])
         model.eq_data[eq, 0:3] = 0.0  # anchor at body2's origin
         model.eq_data[eq, 3:6] = rel_p
         model.eq_data[eq, 6:10] = rel_q
