@@ -38,9 +38,14 @@ OBS_MEANING = {
     "force_command": ("N", "f*, the force to exert"),
     "force_sign": ("1", "+1 push, -1 pull"),
     "height_command": ("m", "h*, the commanded pelvis height above the floor (squat extension)"),
+    "delta_last_action": ("m, rad / action_scale", "the delta policy's previous a^h: per hand (height, roll, pitch), left then right"),
+    "delta_target": ("m, rad", "G^h: per hand (height above the floor, roll, pitch), world frame, left then right"),
     "gait_phase": ("1", "sin, cos of 2 pi phi: the gait clock, phi = (t / gait_period_s) mod 1 from the start"),
 }
-POLICY_JOINTS = {"upper": g1.UPPER_JOINTS, "lower": g1.LOWER_JOINTS, "whole_body": g1.JOINT_NAMES}
+# the joints a policy drives; the delta policy drives none: its 29 are those it observes, and its
+# action is a^h (metres and radians once scaled), not joint targets
+POLICY_JOINTS = {"upper": g1.UPPER_JOINTS, "lower": g1.LOWER_JOINTS, "whole_body": g1.JOINT_NAMES,
+                 "delta": g1.JOINT_NAMES}
 
 
 class _Deterministic(torch.nn.Module):
@@ -72,6 +77,9 @@ def metadata(ckpt: dict) -> dict:
         "rate_hz": RATE_HZ, "opset": OPSET,
         "orientation_encoding": saved.stage.get("orientation_encoding"),
         "gait_period_s": float(saved.stage.gait.period_s) if saved.stage.get("gait") and saved.stage.gait.enabled else None,
+        "action_meaning": ("per hand (height m, roll rad, pitch rad) offsets of the world-frame goal, left then right;"
+                           " G^u = F(G^u_ref, action_scale * action)") if stage == "delta"
+                          else "q_des = default_joint_pos_rad + action_scale * action",
     }  # fmt: skip
 
 

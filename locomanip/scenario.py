@@ -63,7 +63,11 @@ def _env(stage_ref: str, overrides: list[str]):
     return cfg, ckpt, make_training_env
 
 
-def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: bool, payload=None, squat=False) -> dict:
+def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: bool, payload=None, squat=False,
+                    hold_goal: bool = False) -> dict:  # fmt: skip
+    """One episode of the delta stage's loop. ``hold_goal``: G^u_ref's x, y and yaw are the hands'
+    default-pose values and never resampled (as ``deploy sim2sim`` commands them)."""
+    from locomanip.mdp.math import quat_rotate_inv
     from locomanip.rl.policy import load_actor
     from locomanip.transforms import POLICY_OBS_KEY
 
@@ -82,8 +86,14 @@ def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: boo
         raise ValueError("scenario squat: the delta checkpoint's lower policy has no height command; "
                          "train the lower stage with experiment=lower_squat (stage.height.enabled=true)")  # fmt: skip
     td = env.reset()
+    if hold_goal:
+        from locomanip.mdp.goals import HandGoals
+
+        goal, s = base.task.command("hand_goal"), base.state
+        goal.set_fixed_goals(HandGoals(goal.joint_pos.clone(), s.hand_pos_torso().clone(), s.hand_quat_torso().clone()))
+        td = env.reset()  # observations (G^u_ref) from the held goal
     steps = round(duration_s / base.step_dt_s)
-    tr = {"t": [], "torso_z": [], "hand_z": [], "v_x": []}
+    tr = {"t": [], "torso_z": [], "hand_z": [], "v_x": [], "v_err": []}
     fell = False
     with torch.no_grad():
         for k in range(steps):
@@ -104,6 +114,8 @@ def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: boo
             tr["torso_z"].append(float(s.torso_pos_w[0, 2]))
             tr["hand_z"].append(s.hand_pos_w()[0, :, 2].tolist())
             tr["v_x"].append(float(s.root_lin_vel_w[0, 0]))
+            v_b = quat_rotate_inv(s.root_quat_w, s.root_lin_vel_w)[0]
+            tr["v_err"].append(float(torch.hypot(vx - v_b[0], v_b[1])))
             if bool(td["terminated"][0]):
                 fell = True
                 break

@@ -1,7 +1,8 @@
 """``python -m locomanip.deploy sim2sim scenario=walk ...`` (see ``sim2sim.py``) and
-``python -m locomanip.deploy bench [lower=<ref>] [upper=<ref>] [ticks=2000]``: the per-tick
-latency of the controller chain (observation building, both ONNX policies, the targets), as
-p50 / p99 in ms against the 20 ms budget of 50 Hz."""
+``python -m locomanip.deploy bench [lower=<ref>] [upper=<ref>] [delta=<ref>] [ticks=2000]``: the
+per-tick latency of the controller chain (observation building, the ONNX policies, with
+``delta`` the goal composition F and the heading -> torso conversion, the targets), as p50 /
+p99 in ms against the 20 ms budget of 50 Hz."""
 
 from __future__ import annotations
 
@@ -18,15 +19,15 @@ def bench(args: dict) -> dict:
     from locomanip.deploy.controller import Commands, Controller, RobotState
     from locomanip.export import export
 
-    unknown = set(args) - {"lower", "upper", "ticks", "out"}
+    unknown = set(args) - {"lower", "upper", "delta", "ticks", "out"}
     if unknown:
-        raise ValueError(f"deploy bench: unknown keys {sorted(unknown)}; allowed: lower, upper, ticks, out")
+        raise ValueError(f"deploy bench: unknown keys {sorted(unknown)}; allowed: lower, upper, delta, ticks, out")
     tmp = Path(args.get("out", "exported"))
     paths = {}
-    for name in ("lower", "upper"):
-        ref = args.get(name, f"pretrained:{name}")
-        paths[name] = ref if str(ref).endswith(".onnx") else str(export(ref, tmp)[0])
-    c = Controller(lower=paths["lower"], upper=paths["upper"])
+    for name in ("lower", "upper", "delta"):
+        ref = args.get(name, None if name == "delta" else f"pretrained:{name}")
+        paths[name] = None if ref is None else ref if str(ref).endswith(".onnx") else str(export(ref, tmp)[0])
+    c = Controller(lower=paths["lower"], upper=paths["upper"], delta=paths["delta"])
     rng = np.random.default_rng(0)
     n = len(c.joint_names)
     ticks = int(args.get("ticks", 2000))
@@ -34,7 +35,8 @@ def bench(args: dict) -> dict:
     for k in range(ticks + 100):
         q = rng.normal(0, 0.1, n).astype(np.float32)
         state = RobotState(q, rng.normal(0, 0.5, n).astype(np.float32), np.array([1, 0, 0, 0], np.float32),
-                           rng.normal(0, 0.2, 3).astype(np.float32))  # fmt: skip
+                           rng.normal(0, 0.2, 3).astype(np.float32), torso_pos_w=np.array([0, 0, 1.05], np.float32),
+                           torso_quat_w=np.array([1, 0, 0, 0], np.float32))  # fmt: skip
         cmd = Commands(lin_vel_x=0.5, ang_vel_z=0.1, force_n=20.0)
         t0 = time.perf_counter()
         c.step(state, cmd)
@@ -43,8 +45,9 @@ def bench(args: dict) -> dict:
     t = np.asarray(times)
     result = {"ticks": ticks, "p50_ms": float(np.percentile(t, 50)), "p99_ms": float(np.percentile(t, 99)),
               "max_ms": float(t.max()), "budget_ms": 1e3 / c.rate_hz, "cpu": platform.processor() or platform.machine(),
-              "lower": paths["lower"], "upper": paths["upper"]}  # fmt: skip
-    print(f"controller tick (obs + upper + lower ONNX + targets) over {ticks} ticks: p50 {result['p50_ms']:.3f} ms, "
+              "lower": paths["lower"], "upper": paths["upper"], "delta": paths["delta"]}  # fmt: skip
+    chain = "delta + F + upper + lower" if paths["delta"] else "upper + lower"
+    print(f"controller tick (obs + {chain} ONNX + targets) over {ticks} ticks: p50 {result['p50_ms']:.3f} ms, "
           f"p99 {result['p99_ms']:.3f} ms, max {result['max_ms']:.3f} ms (budget {result['budget_ms']:.0f} ms)")  # fmt: skip
     print(json.dumps(result))
     return result

@@ -2,8 +2,14 @@
 
 Each tick reads a ``RobotState`` and the user's ``Commands`` and returns a ``JointCommand``
 (targets and gains for every joint; the robot's joint PD law tau = Kp (q_des - q) - Kd dq).
-The delta policy's goal composition F needs the delta-command stage (not exported yet), so
-``Controller`` runs the upper and lower policies and refuses a delta policy with a clear error.
+
+Without a delta policy the user gives the upper policy's hand goals in the torso frame
+(``Commands.hand_goal_pos_torso`` / ``hand_goal_quat_torso``). With one, the user gives the
+baseline goal in the heading frame (``hand_ref_heading``: x, y, yaw) and the world-frame
+targets G^h (``hand_target_w``: height above the floor, roll, pitch); each tick the delta
+policy's offsets are composed in (F, ``deploy/goals.py``) and the result is moved into the
+torso frame with the torso's pose, which the robot's state estimate provides
+(``RobotState.torso_pos_w`` / ``torso_quat_w``), exactly as in the delta stage's training.
 """
 
 from __future__ import annotations
@@ -26,6 +32,9 @@ class RobotState:
     imu_gyro: np.ndarray  # [3] rad/s, IMU frame
     hand_pos_torso: np.ndarray | None = None  # [2, 3] m (policies that observe their hands)
     hand_quat_torso: np.ndarray | None = None  # [2, 4]
+    # the delta chain: the torso's world pose (a state estimate; z = height above the floor)
+    torso_pos_w: np.ndarray | None = None  # [3] m
+    torso_quat_w: np.ndarray | None = None  # [4] (w, x, y, z), torso frame -> world
 
 
 def _default_goal_pos():
@@ -34,6 +43,14 @@ def _default_goal_pos():
 
 def _default_goal_quat():
     return np.array([[1.0, 0.0, 0.0, 0.0]] * 2, dtype=np.float32)
+
+
+def _default_ref():
+    return np.array([[0.3, 0.2, 0.0], [0.3, -0.2, 0.0]], dtype=np.float32)
+
+
+def _default_target():
+    return np.array([[0.9, 0.0, 0.0]] * 2, dtype=np.float32)
 
 
 @dataclass
@@ -45,6 +62,10 @@ class Commands:
     height_m: float = 0.78  # h*, pelvis height (only policies trained with the squat extension)
     hand_goal_pos_torso: np.ndarray = field(default_factory=_default_goal_pos)  # [2, 3] m, left then right
     hand_goal_quat_torso: np.ndarray = field(default_factory=_default_goal_quat)  # [2, 4]
+    # with a delta policy (left hand, then right): G^u_ref's x, y [m] in the heading frame and
+    # yaw [rad]; G^h = (d*_z [m] above the floor, roll*, pitch* [rad], world frame)
+    hand_ref_heading: np.ndarray = field(default_factory=_default_ref)  # [2, 3]
+    hand_target_w: np.ndarray = field(default_factory=_default_target)  # [2, 3]
 
 
 @dataclass
@@ -62,20 +83,25 @@ class Controller:
 
     def __init__(self, lower: str | OnnxPolicy, upper: str | OnnxPolicy, delta: str | OnnxPolicy | None = None,
                  joint_names: list[str] | None = None) -> None:  # fmt: skip
-        if delta is not None:
-            raise NotImplementedError("Controller: the delta policy's goal composition needs the delta-command "
-                                      "stage's export; run the upper and lower policies (delta=None)")  # fmt: skip
-        self.lower = lower if isinstance(lower, OnnxPolicy) else OnnxPolicy(lower)
-        self.upper = upper if isinstance(upper, OnnxPolicy) else OnnxPolicy(upper)
-        for p, want in ((self.lower, "lower"), (self.upper, "upper")):
-            if p.stage != want:
+        def load(p):
+            return p if isinstance(p, OnnxPolicy) or p is None else OnnxPolicy(p)
+
+        self.lower, self.upper, self.delta = load(lower), load(upper), load(delta)
+        for p, want in ((self.lower, "lower"), (self.upper, "upper"), (self.delta, "delta")):
+            if p is not None and p.stage != want:
                 raise ValueError(f"Controller: {p.path} is a {p.stage!r} policy, expected {want!r}")
         self.joint_names = list(joint_names or (self.lower.joint_names + self.upper.joint_names))
         missing = [j for j in self.lower.joint_names + self.upper.joint_names if j not in self.joint_names]
         if missing:
             raise ValueError(f"Controller: joints {missing} are not in joint_names")
         self.policies = (self.upper, self.lower)
-        self.index = {p.stage: np.array([self.joint_names.index(j) for j in p.joint_names]) for p in self.policies}
+        if self.delta is not None:
+            missing = [j for j in self.delta.joint_names if j not in self.joint_names]
+            if missing:
+                raise ValueError(f"Controller: the delta policy observes joints {missing} that are not in joint_names")
+        # the delta policy's "last_action" is the frozen policies' previous outputs, in its joint order
+        self.index = {p.stage: np.array([self.joint_names.index(j) for j in p.joint_names])
+                      for p in (*self.policies, self.delta) if p is not None}  # fmt: skip
         self.rate_hz = float(self.lower.meta["rate_hz"])
         n = len(self.joint_names)
         self.kp, self.kd, self.effort_limit = np.zeros(n), np.zeros(n), np.zeros(n)
@@ -86,16 +112,46 @@ class Controller:
         self.reset()
 
     def reset(self) -> None:
-        self.last_action = {p.stage: np.zeros(p.act_dim, dtype=np.float32) for p in self.policies}
+        self.last_action = {p.stage: np.zeros(p.act_dim, dtype=np.float32)
+                            for p in (*self.policies, self.delta) if p is not None}  # fmt: skip
         self.last_obs: dict[str, np.ndarray] = {}
         self.ticks = 0  # the controller's clock (a gait phase), as training's from a reset
 
     def observation(self, stage: str, state: RobotState, cmd: Commands) -> np.ndarray:
-        p = self.upper if stage == "upper" else self.lower
-        return obs_builder.build(p, state, cmd, self.last_action[stage], self.index[stage], self.ticks / self.rate_hz)
+        p = {"upper": self.upper, "lower": self.lower, "delta": self.delta}[stage]
+        if p is None:
+            raise ValueError(f"Controller: no {stage} policy loaded")
+        t = self.ticks / self.rate_hz
+        if stage != "delta":
+            return obs_builder.build(p, state, cmd, self.last_action[stage], self.index[stage], t)
+        joints = np.zeros(len(self.joint_names), dtype=np.float32)  # every joint's previous action
+        for q in self.policies:
+            joints[self.index[q.stage]] = self.last_action[q.stage]
+        return obs_builder.build(p, state, cmd, joints[self.index["delta"]], self.index["delta"], t,
+                                 delta_last_action=self.last_action["delta"])  # fmt: skip
+
+    def compose_goal(self, state: RobotState, cmd: Commands, delta_action: np.ndarray) -> Commands:
+        """The upper policy's torso-frame goals: F(G^u_ref, scale * a^h), then heading -> torso."""
+        from dataclasses import replace
+
+        from locomanip.deploy import goals
+
+        if state.torso_pos_w is None or state.torso_quat_w is None:
+            raise ValueError("Controller: with a delta policy, RobotState.torso_pos_w and torso_quat_w are required")
+        ref_xy_yaw, target = np.asarray(cmd.hand_ref_heading, np.float32), np.asarray(cmd.hand_target_w, np.float32)
+        ref = np.concatenate([ref_xy_yaw[:, :2], target, ref_xy_yaw[:, 2:]], -1)  # [2, (x, y, z, roll, pitch, yaw)]
+        goal = goals.compose(ref, np.float32(self.delta.action_scale) * delta_action)
+        pos, quat = goals.heading_to_torso(goal, state.torso_pos_w, state.torso_quat_w)
+        return replace(cmd, hand_goal_pos_torso=pos, hand_goal_quat_torso=quat)
 
     def step(self, state: RobotState, cmd: Commands) -> JointCommand:
         q_des = self.default.copy()
+        if self.delta is not None:
+            o = self.observation("delta", state, cmd)
+            self.last_obs["delta"] = o
+            a = np.clip(self.delta(o), -self.delta.action_clip, self.delta.action_clip).astype(np.float32)
+            self.last_action["delta"] = a
+            cmd = self.compose_goal(state, cmd, a)
         for p in self.policies:
             o = self.observation(p.stage, state, cmd)
             self.last_obs[p.stage] = o

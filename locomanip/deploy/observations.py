@@ -45,11 +45,14 @@ def encode(quat: np.ndarray, encoding: str | None) -> np.ndarray:
     return (euler_xyz(quat) if encoding == "euler" else rot6d(quat)).reshape(-1)
 
 
-def build(policy, state, cmd, last_action: np.ndarray, joint_index: np.ndarray, time_s: float = 0.0) -> np.ndarray:
+def build(policy, state, cmd, last_action: np.ndarray, joint_index: np.ndarray, time_s: float = 0.0,
+          delta_last_action: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
     """The input vector of ``policy`` (an ``OnnxPolicy``): ``state`` a ``RobotState``, ``cmd``
     the ``Commands`` (hand goals already composed with the delta policy's offsets),
     ``joint_index`` the positions of the policy's joints in ``state``'s arrays, ``time_s`` the
-    controller's clock (a gait phase starts at 0 when the controller is reset)."""
+    controller's clock (a gait phase starts at 0 when the controller is reset). For the delta
+    policy ``last_action`` is every joint's previous action (the frozen policies' outputs) and
+    ``delta_last_action`` its own previous a^h."""
     q = np.asarray(state.joint_pos, dtype=np.float32)[joint_index]
     dq = np.asarray(state.joint_vel, dtype=np.float32)[joint_index]
     enc = policy.meta.get("orientation_encoding")
@@ -80,6 +83,10 @@ def build(policy, state, cmd, last_action: np.ndarray, joint_index: np.ndarray, 
         elif k == "hand_goal_torso":
             v = np.concatenate([np.asarray(cmd.hand_goal_pos_torso, np.float32).reshape(-1),
                                 encode(cmd.hand_goal_quat_torso, enc)])  # fmt: skip
+        elif k == "delta_last_action":
+            v = delta_last_action
+        elif k == "delta_target":
+            v = np.asarray(cmd.hand_target_w, np.float32).reshape(-1)
         elif k == "hand_pose_torso":
             v = np.concatenate([np.asarray(state.hand_pos_torso, np.float32).reshape(-1),
                                 encode(state.hand_quat_torso, enc)])  # fmt: skip

@@ -1,7 +1,7 @@
 """Sim-to-sim: the deploy controller against a MuJoCo model that differs from training.
 
     python -m locomanip.deploy sim2sim scenario=walk|stand [lower=<ref>] [upper=<ref>]
-                                       [duration_s=20] [out=<dir>] [train_side=true]
+                                       [delta=<ref>] [duration_s=20] [out=<dir>] [train_side=true]
 
 What differs from training: the physics runs at dt 2 ms with 10 substeps per 50 Hz tick (training:
 5 ms x 4), the PD gains and effort limits are the ones the controller commands each tick, there is
@@ -9,6 +9,12 @@ no randomisation, and the controller reads only what a robot provides (joint enc
 quaternion and gyro). ``lower`` / ``upper`` are checkpoints (exported here first) or ``.onnx``
 files. ``train_side=true`` (default) also runs the same commands in the training env with the
 torch policies, so each number has its training-side value beside it.
+
+``delta=<ref>`` runs the whole delta -> upper -> lower chain: the hands' world-frame targets are
+0.9 m high with zero roll and pitch (as ``python -m locomanip.scenario walk``), G^u_ref's x, y
+and yaw their default-pose values; the lower policy defaults to the one the delta checkpoint
+was trained with, and the training side is the delta stage's loop with the same commands. The
+torso's world pose the controller needs comes from the simulator (a robot's state estimate).
 
 Writes ``sim2sim.json`` (``duration_s``, ``fell``, ``lin_vel_error_mps`` and, for ``walk``,
 ``hand_height_oscillation_m``; ``training_side`` the same from the training env), a Rerun trace
@@ -55,6 +61,9 @@ def _sim_model(model: mujoco.MjModel) -> mujoco.MjModel:
     return m
 
 
+HAND_TARGET_W = (0.9, 0.0, 0.0)  # delta chain: d*_z [m], roll*, pitch* [rad], both hands
+
+
 def run_deploy(controller, scenario: str, duration_s: float) -> tuple[dict, dict]:
     """The controller in a 2 ms x 10 MuJoCo; returns (summary, traces)."""
     from locomanip.deploy.controller import Commands, RobotState
@@ -77,6 +86,12 @@ def run_deploy(controller, scenario: str, duration_s: float) -> tuple[dict, dict
     cmd = Commands(lin_vel_x=SCENARIOS[scenario][0], ang_vel_z=SCENARIOS[scenario][1],
                    hand_goal_pos_torso=np.stack([sensor("left_hand_pos_torso"), sensor("right_hand_pos_torso")]),
                    hand_goal_quat_torso=np.stack([sensor("left_hand_quat_torso"), sensor("right_hand_quat_torso")]))  # fmt: skip
+    if controller.delta is not None:
+        from locomanip.deploy.goals import yaw_of
+
+        cmd.hand_ref_heading = np.concatenate([cmd.hand_goal_pos_torso[:, :2],
+                                               yaw_of(cmd.hand_goal_quat_torso)[:, None]], -1).astype(np.float32)  # fmt: skip
+        cmd.hand_target_w = np.array([HAND_TARGET_W] * 2, dtype=np.float32)
     controller.reset()
     ticks = round(duration_s * controller.rate_hz)
     tr = {k: [] for k in ("t", "torso_z", "hand_z", "v_x", "v_err", "tick_ms")}
@@ -84,7 +99,9 @@ def run_deploy(controller, scenario: str, duration_s: float) -> tuple[dict, dict
     for k in range(ticks):
         state = RobotState(joint_pos=data.qpos[qadr].astype(np.float32), joint_vel=data.qvel[dadr].astype(np.float32),
                            imu_quat_wxyz=sensor("imu_quat_w").astype(np.float32),
-                           imu_gyro=sensor("imu_ang_vel").astype(np.float32))  # fmt: skip
+                           imu_gyro=sensor("imu_ang_vel").astype(np.float32),
+                           torso_pos_w=sensor("torso_pos_w").astype(np.float32),
+                           torso_quat_w=sensor("torso_quat_w").astype(np.float32))  # fmt: skip
         t0 = time.perf_counter()
         jc = controller.step(state, cmd)
         tr["tick_ms"].append((time.perf_counter() - t0) * 1e3)
@@ -164,6 +181,17 @@ def run_training_side(lower_ckpt: str, upper_ref: str, scenario: str, duration_s
                     fell_at if fell_at is not None else duration_s, scenario)  # fmt: skip
 
 
+def run_training_side_delta(delta_ref: str, scenario: str, duration_s: float) -> dict:
+    """The delta stage's loop with the commands of ``run_deploy`` (torch policies, 5 ms x 4)."""
+    from locomanip.scenario import _run_delta_loop
+
+    if HAND_TARGET_W != (0.9, 0.0, 0.0):  # _run_delta_loop's targets
+        raise AssertionError("HAND_TARGET_W and the scenario loop disagree")
+    r = _run_delta_loop(delta_ref, SCENARIOS[scenario][0], duration_s, True, hold_goal=True)
+    tr = r["trace"]
+    return _summary(tr["t"], tr["v_err"], tr["hand_z"], r["fell"], r["duration_s"], scenario)
+
+
 def _plot(arr: dict, path: Path, scenario: str) -> None:
     import matplotlib
 
@@ -191,7 +219,7 @@ def main(args: dict) -> Path:
     from locomanip.deploy.controller import Controller
     from locomanip.log.rerun_log import RerunTrace
 
-    allowed = {"scenario", "lower", "upper", "duration_s", "out", "train_side"}
+    allowed = {"scenario", "lower", "upper", "delta", "duration_s", "out", "train_side"}
     unknown = set(args) - allowed
     if unknown:
         raise ValueError(f"sim2sim: unknown keys {sorted(unknown)}; allowed: {sorted(allowed)}")
@@ -199,24 +227,36 @@ def main(args: dict) -> Path:
     if scenario not in SCENARIOS:
         raise ValueError(f"sim2sim: scenario={scenario!r}; allowed: {sorted(SCENARIOS)} "
                          "(cart_push needs the cart of the delta-command stage)")  # fmt: skip
+    delta = args.get("delta")
+    if delta is not None and "lower" not in args and not str(delta).endswith(".onnx"):
+        from omegaconf import OmegaConf
+
+        from locomanip.rl import checkpoint as ckpt_io
+
+        args = {**args, "lower": OmegaConf.create(ckpt_io.load(delta)["config_yaml"]).stage.lower_policy}
     lower, upper = args.get("lower", "pretrained:lower"), args.get("upper", "pretrained:upper")
     duration_s = float(args.get("duration_s", 20.0))
     out = Path(args.get("out", f"runs/sim2sim/{scenario}_{time.strftime('%Y-%m-%d_%H-%M-%S')}"))
     out.mkdir(parents=True, exist_ok=True)
     paths = {}
-    for name, ref in (("lower", lower), ("upper", upper)):
-        if str(ref).endswith(".onnx"):
+    for name, ref in (("lower", lower), ("upper", upper), ("delta", delta)):
+        if ref is None:
+            paths[name] = None
+        elif str(ref).endswith(".onnx"):
             paths[name] = ref
         else:
             from locomanip.export import export
 
             paths[name] = str(export(ref, out / "exported")[0])
-    controller = Controller(lower=paths["lower"], upper=paths["upper"])
+    controller = Controller(lower=paths["lower"], upper=paths["upper"], delta=paths["delta"])
     summary, arr = run_deploy(controller, scenario, duration_s)
     result = {"scenario": scenario, "physics": {"dt_s": SIM_DT_S, "substeps": SUBSTEPS}, "lower": str(lower),
-              "upper": str(upper), **summary}  # fmt: skip
-    if str(args.get("train_side", "true")).lower() == "true" and not str(lower).endswith(".onnx"):
-        result["training_side"] = run_training_side(lower, upper, scenario, duration_s)
+              "upper": str(upper), "delta": None if delta is None else str(delta), **summary}  # fmt: skip
+    if str(args.get("train_side", "true")).lower() == "true":
+        if delta is not None and not str(delta).endswith(".onnx"):
+            result["training_side"] = run_training_side_delta(delta, scenario, duration_s)
+        elif delta is None and not str(lower).endswith(".onnx"):
+            result["training_side"] = run_training_side(lower, upper, scenario, duration_s)
     (out / "sim2sim.json").write_text(json.dumps(result, indent=2))
     trace = RerunTrace(out / "sim2sim.rrd", recording=f"sim2sim-{scenario}")
     for i in range(0, len(arr["t"]), 2):

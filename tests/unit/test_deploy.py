@@ -115,12 +115,100 @@ def test_metadata_round_trips_and_is_complete(exported):
         assert all(e["unit"] != "?" and e["frame"] != "?" for e in p.layout)
 
 
-def test_controller_refuses_a_wrong_policy_and_a_delta(exported):
+def test_controller_refuses_a_wrong_policy(exported):
     _, exp = exported
     with pytest.raises(ValueError, match="is a 'upper' policy, expected 'lower'"):
         Controller(lower=exp / "upper.onnx", upper=exp / "upper.onnx")
-    with pytest.raises(NotImplementedError, match="delta"):
+    with pytest.raises(ValueError, match="is a 'lower' policy, expected 'delta'"):
         Controller(lower=exp / "lower.onnx", upper=exp / "upper.onnx", delta=exp / "lower.onnx")
+
+
+class _Amplified:
+    """An exported policy whose outputs are multiplied by ``gain`` (a smoke policy's offsets are
+    tiny); everything else is the policy's."""
+
+    def __init__(self, policy, gain: float) -> None:
+        self.policy, self.gain = policy, gain
+
+    def __getattr__(self, name):
+        return getattr(self.policy, name)
+
+    def __call__(self, obs):
+        return self.policy(obs) * np.float32(self.gain)
+
+
+@pytest.fixture(scope="module")
+def exported_delta(tmp_path_factory):
+    """A smoke-trained delta policy over a smoke-trained lower one, all three exported."""
+    from locomanip.rl.trainer import train
+    from tests.helpers import smoke_lower_policy
+
+    tmp = tmp_path_factory.mktemp("deploy_delta")
+    lower = smoke_lower_policy()
+    run = train(smoke_cfg(tmp / "delta_run", stage="delta"))
+    for ref in (str(run), lower, "pretrained:upper"):
+        export(ref, tmp / "exp")
+    return run, lower, tmp / "exp"
+
+
+def test_delta_chain_golden_trace_matches_training(exported_delta):
+    """The delta -> upper -> lower chain against the delta stage's training env: the delta
+    policy's observation equals training's, and the joint targets the controller sends (after
+    F, the heading -> torso conversion and both frozen policies) equal the actions the env
+    applied in the same state."""
+    from locomanip.config import compose, to_typed
+    from locomanip.envs import make_training_env
+    from locomanip.mdp.math import yaw_of
+    from locomanip.rl.policy import load_actor
+
+    run, lower, exp = exported_delta
+    ctrl = Controller(lower=exp / "lower.onnx", upper=exp / "upper.onnx", delta=exp / "delta.onnx")
+    ctrl.delta = _Amplified(ctrl.delta, 3.0)  # as the env's actions below: large offsets, so F matters
+    cfg = to_typed(compose(["stage=delta", "env.num_envs=4", f"stage.lower_policy={lower}"]))
+    cfg.stage.velocity.period_s = 0.5
+    env = make_training_env(cfg, seed=3)
+    base = env.base_env
+    fc = next(t for t in env.transform.transforms if hasattr(t, "rule"))
+    delta = load_actor(str(run))
+    td = env.reset()
+    checked = 0
+    for step in range(40):
+        # the controller's tick from the state the env is about to act in
+        ticks = []
+        for i in range(env.num_envs):
+            s = base.state
+            state = RobotState(joint_pos=s.joint_pos[i].numpy(), joint_vel=s.joint_vel[i].numpy(),
+                               imu_quat_wxyz=s.sensor("imu_quat_w")[i].numpy(), imu_gyro=s.base_ang_vel_b[i].numpy(),
+                               torso_pos_w=s.torso_pos_w[i].numpy(), torso_quat_w=s.torso_quat_w[i].numpy())  # fmt: skip
+            goal, dc = base.task.command("hand_goal"), base.task.command("delta")
+            cmd = _commands(base, fc, i)
+            cmd.hand_ref_heading = torch.cat((goal.pos[i, :, :2], yaw_of(goal.quat[i])[:, None]), -1).numpy()
+            cmd.hand_target_w = dc.target[i].numpy()
+            ctrl.last_action = {"lower": base.action[i, :15].numpy().copy(), "upper": base.action[i, 15:].numpy().copy(),
+                                "delta": dc.action[i].numpy().copy()}  # fmt: skip
+            np.testing.assert_allclose(ctrl.observation("delta", state, cmd), td["policy_obs"][i].numpy(), atol=2e-6, rtol=0)
+            ticks.append(ctrl.step(state, cmd).q_des)
+        with torch.no_grad():
+            td["action"] = delta.net(td["policy_obs"])[0] * 3.0
+        td = env.step(td)["next"]
+        for i in range(env.num_envs):
+            if td["done"][i]:
+                continue
+            want = base.default_ctrl.numpy().copy()
+            want[:15] += 0.1 * base.action[i, :15].double().numpy()
+            want[15:] += 0.5 * base.action[i, 15:].double().numpy()
+            np.testing.assert_allclose(ticks[i], want, atol=5e-5)
+            checked += 1
+    assert checked > 100
+
+
+def test_delta_controller_needs_the_torso_pose(exported_delta):
+    _, _, exp = exported_delta
+    ctrl = Controller(lower=exp / "lower.onnx", upper=exp / "upper.onnx", delta=exp / "delta.onnx")
+    state = RobotState(joint_pos=np.zeros(29), joint_vel=np.zeros(29), imu_quat_wxyz=np.array([1.0, 0, 0, 0]),
+                       imu_gyro=np.zeros(3))  # fmt: skip
+    with pytest.raises(ValueError, match="torso_pos_w and torso_quat_w are required"):
+        ctrl.step(state, Commands())
 
 
 def test_sim2sim_smoke_run_completes(exported, tmp_path):
@@ -175,3 +263,20 @@ def test_gait_phase_observation_matches_training(tmp_path):
         ctrl.last_action = {"lower": base.action[0, :15].numpy().copy(), "upper": base.action[0, 15:].numpy().copy()}
         o = ctrl.observation("lower", _robot_state(base, 0), _commands(base, fc, 0))
         np.testing.assert_allclose(o[-2:], td["policy_obs"][0, -2:].numpy(), atol=2e-6, rtol=0)
+
+
+def test_sim2sim_runs_the_delta_chain(exported_delta, tmp_path):
+    """``delta=<ref>``: the three-policy chain in the 2 ms x 10 model, the lower policy taken
+    from the delta checkpoint, with the delta stage's loop as the training side."""
+    import json
+
+    from locomanip.deploy.sim2sim import main as sim2sim
+
+    run, lower, _ = exported_delta
+    out = sim2sim({"scenario": "walk", "delta": str(run), "duration_s": "1", "out": str(tmp_path / "s2s")})
+    r = json.loads((out / "sim2sim.json").read_text())
+    assert r["delta"] == str(run) and r["lower"] == lower
+    assert (out / "exported" / "delta.onnx").exists()
+    for k in ("duration_s", "fell", "lin_vel_error_mps", "hand_height_oscillation_m"):
+        assert k in r and k in r["training_side"]
+    assert 0 < r["duration_s"] <= 1.0 and 0 < r["training_side"]["duration_s"] <= 1.0
