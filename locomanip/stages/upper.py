@@ -191,6 +191,9 @@ def evaluate(cfg, ckpt: dict, run_dir) -> dict:
     td = env.reset()
     trace = RerunTrace(run_dir / "eval.rrd", recording=f"eval-{cfg.stage.name}")
     pos_sum, ori_sum = torch.zeros(ev.num_goals, 2), torch.zeros(ev.num_goals, 2)
+    # smoothness while holding the goals: the held-out errors do not see chatter, and a
+    # chattering upper policy shakes the floating robot of the later stages
+    rate_sum, rate_n, speed_sum, prev = 0.0, 0, 0.0, None
     for step in range(settle_steps + measure_steps):
         loc, _ = policy(concat_obs(td, keys))
         td["action"] = loc
@@ -199,6 +202,11 @@ def evaluate(cfg, ckpt: dict, run_dir) -> dict:
             pos_err, ori_err = env.task.command("hand_goal").tracking_errors()
             pos_sum += pos_err
             ori_sum += ori_err
+            a = loc.clamp(-cfg.env.action_clip, cfg.env.action_clip)
+            if prev is not None:
+                rate_sum, rate_n = rate_sum + float((a - prev).abs().mean()), rate_n + 1
+            speed_sum += float(env.state.joint_vel.abs().mean())
+        prev = loc.clamp(-cfg.env.action_clip, cfg.env.action_clip)
         scalars, points = env.task.trace(0)
         trace.log(step, step * step_dt, scalars, points)
     pos, ori = pos_sum / measure_steps, ori_sum / measure_steps  # [goals, hand]
@@ -214,6 +222,9 @@ def evaluate(cfg, ckpt: dict, run_dir) -> dict:
         "left": {"position_error_m": float(pos[:, 0].mean()), "orientation_error_rad": float(ori[:, 0].mean())},
         "right": {"position_error_m": float(pos[:, 1].mean()), "orientation_error_rad": float(ori[:, 1].mean())},
         "position_error_m_median": float(pos.median()),
+        # mean over joints, goals and the measuring window (after settle_s)
+        "action_rate_per_step": rate_sum / max(1, rate_n),
+        "arm_joint_speed_radps": speed_sum / measure_steps,
         "orientation_error_rad_median": float(ori.median()),
         "num_goals": ev.num_goals,
         "goal_seed": ev.seed,
@@ -230,6 +241,7 @@ def summary(r: dict) -> str:
     """The line ``python -m locomanip.eval stage=upper`` prints above ``run dir:``."""
     return (
         f"position error {r['position_error_m']:.4f} m  orientation error {r['orientation_error_rad']:.4f} rad  "
+        f"|a_t - a_t-1| {r.get('action_rate_per_step', float('nan')):.3f}  "
         f"({r['num_goals']} goals; oracle floor {r['oracle_position_error_m']:.4f} m / "
         f"{r['oracle_orientation_error_rad']:.4f} rad; {r['trained_env_steps']:,} env steps, phase {r['schedule_phase']})"
     )

@@ -82,3 +82,34 @@ def test_pretrained_upper_is_shipped_and_tracks_goals(tmp_path):
     r = eval_mod.main(["stage=upper", "checkpoint=pretrained:upper", "eval.num_goals=100", f"run_dir={tmp_path}"])
     assert r["iteration"] == ckpt["iteration"] and r["trained_env_steps"] == ckpt["env_steps"]
     assert r["position_error_m"] < 0.06 and r["orientation_error_rad"] < 0.22  # 100 goals: some slack
+
+
+def test_eval_smoothness_is_the_mean_action_change(upper_run, tmp_path, monkeypatch):
+    """``action_rate_per_step`` is mean |a_t - a_{t-1}| over the measuring window: 0 for a
+    constant action, 2 for one that flips between -1 and +1 every step."""
+    import dataclasses
+
+    import locomanip.rl.policy as policy_mod
+
+    real = policy_mod.load_actor(str(upper_run))
+
+    class Flip(torch.nn.Module):
+        def __init__(self, flip):
+            super().__init__()
+            self.flip, self.k = flip, 0
+
+        def forward(self, obs):
+            self.k += 1
+            sign = (-1.0) ** self.k if self.flip else 1.0
+            a = torch.full((obs.shape[0], 14), sign)
+            return a, torch.ones_like(a)
+
+    args = ["stage=upper", f"checkpoint={upper_run}", "eval.num_goals=4", "eval.settle_s=0.1", "eval.measure_s=0.1"]
+    out = {}
+    for flip in (False, True):
+        actor = dataclasses.replace(real, net=Flip(flip))
+        monkeypatch.setattr(policy_mod, "load_actor", lambda *_a, _x=actor, **_k: _x)
+        out[flip] = eval_mod.main(args + [f"run_dir={tmp_path / str(flip)}"])
+    assert out[False]["action_rate_per_step"] == pytest.approx(0.0, abs=1e-7)
+    assert out[True]["action_rate_per_step"] == pytest.approx(2.0, rel=1e-6)
+    assert out[True]["arm_joint_speed_radps"] > out[False]["arm_joint_speed_radps"]
