@@ -67,17 +67,33 @@ UPPER_KEYS = {"joint_pos_rel": "upper_joint_pos_rel", "joint_vel": "upper_joint_
               "last_action": "upper_last_action", "hand_goal_torso": "upper_hand_goal_torso"}  # fmt: skip
 
 
+_FROZEN: dict[tuple, dict] = {}
+
+
+def _load_frozen(ref: str, what: str) -> dict:
+    """A frozen policy's checkpoint, read once per file version: building the stage needs its
+    config (action scale, gait, height) and its weights, in ``build`` and in ``transforms``.
+    Keyed by path, size and mtime, so a checkpoint rewritten on disk is read again."""
+    from locomanip.rl import checkpoint as ckpt_io
+
+    try:
+        path = ckpt_io.resolve(ref)
+        st = path.stat()
+        key = (str(path.resolve()), st.st_size, st.st_mtime_ns)
+        if key not in _FROZEN:
+            while len(_FROZEN) >= 4:  # a few file versions: the current lower and upper pair
+                _FROZEN.pop(next(iter(_FROZEN)))
+            _FROZEN[key] = ckpt_io.load(ref)
+        return _FROZEN[key]
+    except ckpt_io.CheckpointError as e:
+        raise ckpt_io.CheckpointError(f"stage.{what}={ref!r}: {e}") from None
+
+
 def _trained_stage(ref: str, what: str):
     """The stage config a frozen policy was trained with."""
     from omegaconf import OmegaConf
 
-    from locomanip.rl import checkpoint as ckpt_io
-
-    try:
-        ckpt = ckpt_io.load(ref)
-    except ckpt_io.CheckpointError as e:
-        raise ckpt_io.CheckpointError(f"stage.{what}={ref!r}: {e}") from None
-    return OmegaConf.create(ckpt["config_yaml"]).stage
+    return OmegaConf.create(_load_frozen(ref, what)["config_yaml"]).stage
 
 
 def _trained_action_scale(ref: str, what: str) -> float:
@@ -158,14 +174,10 @@ def build(cfg: Config):
 
 def _frozen(ref: str, keys: dict, spec, action_ids: list[int], what: str):
     """A frozen policy from ``ref`` reading ``keys`` (its names -> the env's) out of ``spec``."""
-    from locomanip.rl import checkpoint as ckpt_io
     from locomanip.rl.policy import check_obs_dims, load_actor
     from locomanip.transforms import FrozenPolicyAction
 
-    try:
-        ckpt = ckpt_io.load(ref)
-    except ckpt_io.CheckpointError as e:
-        raise ckpt_io.CheckpointError(f"stage.{what}={ref!r}: {e}") from None
+    ckpt = _load_frozen(ref, what)
     actor = load_actor(ckpt)
     unknown = [k for k in actor.obs_keys if k not in keys]
     if unknown:
@@ -180,7 +192,6 @@ def transforms(cfg, base_env) -> list:
     from omegaconf import OmegaConf
     from torchrl.data import Unbounded
 
-    from locomanip.rl import checkpoint as ckpt_io
     from locomanip.stages.lower import force_command
     from locomanip.transforms import DeltaGoal, HeadingGoalToTorso
 
@@ -192,7 +203,7 @@ def transforms(cfg, base_env) -> list:
     _, lower_t = _frozen(st.lower_policy, LOWER_KEYS, spec, list(range(15)), "lower_policy")
     # the upper policy reads its goal after HeadingGoalToTorso: check it as the env's goal
     up_spec = spec.clone()
-    upper_ckpt = ckpt_io.load(st.upper_policy)
+    upper_ckpt = _load_frozen(st.upper_policy, "upper_policy")
     encoding = OmegaConf.create(upper_ckpt["config_yaml"]).stage.get("orientation_encoding", "rot6d")
     from locomanip.mdp.observations import ORIENTATION_ENCODINGS
 

@@ -119,3 +119,22 @@ def test_target_sampling_ranges_and_resume_state(delta_env):
     cmd.target.zero_()
     cmd.load_state_dict(state)
     assert torch.equal(cmd.target, t)
+
+
+def test_delta_setup_reads_each_frozen_checkpoint_once(monkeypatch):
+    """Building the delta env needs each frozen policy's config and weights several times;
+    each file is read once (a 2 s torch.load each before)."""
+    from locomanip.config import compose, to_typed
+    from locomanip.envs import make_training_env
+    from locomanip.rl import checkpoint as ckpt_io
+    from locomanip.stages import delta as delta_stage
+    from tests.helpers import smoke_lower_policy
+
+    lower = smoke_lower_policy()
+    getattr(delta_stage, "_FROZEN", {}).clear()
+    reads = []
+    real = ckpt_io.load
+    monkeypatch.setattr(ckpt_io, "load", lambda ref: reads.append(ref) or real(ref))
+    cfg = to_typed(compose(["stage=delta", "env.num_envs=2", f"stage.lower_policy={lower}"]))
+    make_training_env(cfg).close()
+    assert sorted(reads) == sorted([lower, "pretrained:upper"])
