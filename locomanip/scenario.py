@@ -63,40 +63,65 @@ def _env(stage_ref: str, overrides: list[str]):
     return cfg, ckpt, make_training_env
 
 
+class _DeltaEpisode:
+    """One env of the delta stage's loop on the nominal model (``_env``), its trained delta
+    policy, and its force command; ``act`` runs one policy step (a^h = 0 without the delta)."""
+
+    def __init__(self, delta_ref: str, duration_s: float, variant: str | None = None) -> None:
+        from locomanip.rl.policy import load_actor
+
+        cfg, ckpt, make = _env(delta_ref, [])
+        if variant is not None:
+            cfg.stage.model_variant = variant
+        cfg.stage.episode_length_s = duration_s + 1.0
+        self.env = make(cfg, seed=0)
+        self.base = self.env.base_env
+        self.force = next((t for t in self.env.transform.transforms if hasattr(t, "rule")), None)
+        self.actor = load_actor(ckpt)
+        self.steps = round(duration_s / self.base.step_dt_s)
+        self.td = None
+
+    def reset(self):
+        self.td = self.env.reset()
+        return self.td
+
+    def act(self, use_delta: bool) -> bool:
+        """One step; True when the robot fell."""
+        from locomanip.transforms import POLICY_OBS_KEY
+
+        a = self.actor.net(self.td[POLICY_OBS_KEY])[0]
+        self.td["action"] = a if use_delta else torch.zeros_like(a)
+        self.td = self.env.step(self.td)["next"]
+        return bool(self.td["terminated"][0])
+
+
 def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: bool, payload=None, squat=False,
                     hold_goal: bool = False) -> dict:  # fmt: skip
     """One episode of the delta stage's loop. ``hold_goal``: G^u_ref's x, y and yaw are the hands'
     default-pose values and never resampled (as ``deploy sim2sim`` commands them)."""
     from locomanip.mdp.math import quat_rotate_inv
-    from locomanip.rl.policy import load_actor
-    from locomanip.transforms import POLICY_OBS_KEY
 
-    cfg, ckpt, make = _env(delta_ref, [])
-    cfg.stage.episode_length_s = duration_s + 1.0
-    env = make(cfg, seed=0)
-    base = env.base_env
+    ep = _DeltaEpisode(delta_ref, duration_s)
+    env, base, fc = ep.env, ep.base, ep.force
     base.task.command("velocity").fixed = (vx, 0.0)
     base.task.command("delta").fixed = (0.9, 0.0, 0.0)
-    fc = next((t for t in env.transform.transforms if hasattr(t, "rule")), None)
     if fc is not None:
         fc.rule.fixed = (0.0, 1.0)
-    actor = load_actor(ckpt)
     height = base.task.command_manager.terms.get("height") if squat else None
     if squat and height is None:
         raise ValueError("scenario squat: the delta checkpoint's lower policy has no height command; "
                          "train the lower stage with experiment=lower_squat (stage.height.enabled=true)")  # fmt: skip
-    td = env.reset()
+    ep.reset()
     if hold_goal:
         from locomanip.mdp.goals import HandGoals
 
         goal, s = base.task.command("hand_goal"), base.state
         goal.set_fixed_goals(HandGoals(goal.joint_pos.clone(), s.hand_pos_torso().clone(), s.hand_quat_torso().clone()))
-        td = env.reset()  # observations (G^u_ref) from the held goal
-    steps = round(duration_s / base.step_dt_s)
+        ep.reset()  # observations (G^u_ref) from the held goal
     tr = {"t": [], "torso_z": [], "hand_z": [], "v_x": [], "v_err": []}
     fell = False
     with torch.no_grad():
-        for k in range(steps):
+        for k in range(ep.steps):
             t = (k + 1) * base.step_dt_s
             if payload is not None and abs(t - payload["at_s"]) < base.step_dt_s / 2:
                 mass = base.sim.model_field("body_mass")
@@ -106,9 +131,7 @@ def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: boo
                 frac = min(1.0, max(0.0, (t - SQUAT_AT_S) / SQUAT_OVER_S))
                 height.fixed = SQUAT_FROM_M - SQUAT_BY_M * frac
                 height.height_m[:] = height.fixed
-            a = actor.net(td[POLICY_OBS_KEY])[0]
-            td["action"] = a if use_delta else torch.zeros_like(a)
-            td = env.step(td)["next"]
+            fell = ep.act(use_delta)
             s = base.state
             tr["t"].append(t)
             tr["torso_z"].append(float(s.torso_pos_w[0, 2]))
@@ -116,8 +139,7 @@ def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: boo
             tr["v_x"].append(float(s.root_lin_vel_w[0, 0]))
             v_b = quat_rotate_inv(s.root_quat_w, s.root_lin_vel_w)[0]
             tr["v_err"].append(float(torch.hypot(vx - v_b[0], v_b[1])))
-            if bool(td["terminated"][0]):
-                fell = True
+            if fell:
                 break
     env.close()
     arr = {k: np.asarray(v) for k, v in tr.items()}
@@ -281,29 +303,24 @@ def _cart_commands(kind: str, t: float, moving_since: float | None) -> tuple[flo
 
 
 def _run_cart(kind: str, delta_ref: str, duration_s: float, use_delta: bool) -> dict:
-    from locomanip.rl.policy import load_actor
     from locomanip.robot import cart
-    from locomanip.transforms import POLICY_OBS_KEY
 
-    cfg, ckpt, make = _env(delta_ref, [])
-    cfg.stage.model_variant = "cart"
-    cfg.stage.episode_length_s = duration_s + 1.0
-    env = make(cfg, seed=0)
-    base = env.base_env
+    ep = _DeltaEpisode(delta_ref, duration_s, variant="cart")
+    env, base, fc = ep.env, ep.base, ep.force
+    if fc is None:
+        raise ValueError(f"scenario {kind}: the delta checkpoint {delta_ref!r} was trained with stage.force.enabled=false; "
+                         "the cart scenarios command the lower policy's force")  # fmt: skip
     vel, tgt = base.task.command("velocity"), base.task.command("delta")
     tgt.fixed = (cart.BAR_HEIGHT_M, 0.0, 0.0)
-    fc = next(t for t in env.transform.transforms if hasattr(t, "rule"))
     fc.apply_wrench = False  # the force on the robot comes from the cart through its hands
-    actor = load_actor(ckpt)
     m = base.model
     jx, dx = m.joint("cart_x").qposadr[0], m.joint("cart_x").dofadr[0]
     sign = CART[kind]["sign"]
-    td = env.reset()
-    steps = round(duration_s / base.step_dt_s)
+    ep.reset()
     tr = {k: [] for k in ("t", "torso_z", "hand_z", "v_x", "cart_x", "cart_v", "hand_force", "cmd_v", "cmd_f")}
     fell, grasped, moving_since, x0, grip_offset = False, False, None, None, None
     with torch.no_grad():
-        for k in range(steps):
+        for k in range(ep.steps):
             t = k * base.step_dt_s
             if not grasped and t >= GRASP_S:
                 hand_z = float(base.state.hand_pos_w()[0, :, 2].mean())
@@ -317,9 +334,7 @@ def _run_cart(kind: str, delta_ref: str, duration_s: float, use_delta: bool) -> 
             vel.lin_vel_x[:], vel.ang_vel_z[:] = v_cmd, 0.0
             fc.rule.fixed = (f_cmd, sign)
             fc.force[:], fc.rule.sign[:] = f_cmd, sign
-            a = actor.net(td[POLICY_OBS_KEY])[0]
-            td["action"] = a if use_delta else torch.zeros_like(a)
-            td = env.step(td)["next"]
+            fell = ep.act(use_delta)
             s = base.state
             acc = float(base.sim.field("qacc")[0, dx])
             qv = float(base.sim.field("qvel")[0, dx])
@@ -334,8 +349,7 @@ def _run_cart(kind: str, delta_ref: str, duration_s: float, use_delta: bool) -> 
             tr["hand_force"].append(push if grasped else 0.0)
             tr["cmd_v"].append(v_cmd)
             tr["cmd_f"].append(f_cmd)
-            if bool(td["terminated"][0]):
-                fell = True
+            if fell:
                 break
     env.close()
     arr = {k: np.asarray(v) for k, v in tr.items()}
