@@ -140,3 +140,33 @@ def test_wrench_reaches_the_body(pair):
     assert torch.equal(x[[0, 3], bid, :3], force)
     assert float(x[[1, 2], bid].abs().max()) == 0.0
     b.reset()
+
+
+# fields an env writes or that are the simulation's state: a partial forward leaves them alone
+_INPUTS_AND_STATE = {"qpos", "qvel", "act", "ctrl", "xfrc_applied", "qfrc_applied", "mocap_pos", "mocap_quat",
+                     "eq_active", "time"}
+
+
+@pytest.mark.parametrize("stage", ["lower", "whole_body"])
+def test_every_field_the_envs_read_survives_a_partial_forward(stage, monkeypatch):
+    """A partial reset runs mujoco-warp's forward on every world and restores the fields in
+    ``_DERIVED`` for the others. A term reading a derived field not in that list would see,
+    on this backend only, values of the other envs' next state: fail here instead."""
+    from locomanip.config import compose, to_typed
+    from locomanip.envs import make_training_env
+    from locomanip.sim import warp_sim
+
+    read = set()
+    real = WarpSim.field
+    monkeypatch.setattr(WarpSim, "field", lambda self, name: read.add(name) or real(self, name))
+    cfg = to_typed(compose([f"stage={stage}", "env.num_envs=2", "env.backend=warp"]))
+    env = make_training_env(cfg, seed=0)
+    td = env.reset()
+    for k in range(6):
+        td["action"] = torch.zeros(env.action_spec.shape)
+        _, td = env.step_and_maybe_reset(td)
+        if k == 2:
+            env.base_env.reset_envs(torch.tensor([0]))  # a partial reset, as after a fall
+    env.close()
+    unlisted = read - set(warp_sim._DERIVED) - _INPUTS_AND_STATE
+    assert not unlisted, f"add {sorted(unlisted)} to warp_sim._DERIVED"
