@@ -47,6 +47,7 @@ class ForceCommand(Transform):
         if cycle_steps < 1:
             raise ValueError(f"force command cycle_steps={cycle_steps} must be >= 1")
         self.rule, self.cycle_steps, self.obs_key = rule, cycle_steps, obs_key
+        self.f_max_init_n = float(f_max_init_n)
         self.register_buffer("force", torch.zeros(num_envs))
         self.register_buffer("f_max", torch.full((num_envs,), float(f_max_init_n)))
         self.register_buffer("cycle_step", torch.zeros(num_envs, dtype=torch.long))
@@ -62,6 +63,11 @@ class ForceCommand(Transform):
         self.gen.set_state(state["gen"])
         if state.get("rule") and hasattr(self.rule, "load_state_dict"):
             self.rule.load_state_dict(state["rule"])
+        # (called after the buffers are loaded) without the curriculum f_max is the config's
+        # constant, not state: a curriculum run branched into ablation=no_curriculum samples
+        # from U(0, 50 N) from its first step, not from its checkpoint's f_max
+        if not getattr(self.rule, "curriculum", True):
+            self.f_max.fill_(self.f_max_init_n)
 
     def _new_cycle(self, ids: torch.Tensor) -> None:
         if ids.numel():

@@ -56,3 +56,16 @@ def test_lower_ablation_configs_change_only_the_force_command():
     ns = to_typed(compose(["stage=lower", "ablation=no_force_sampling"])).stage.force
     assert (nc.curriculum, nc.sampling, nc.f_max_init_n) == (False, "uniform", 50.0)
     assert (ns.curriculum, ns.sampling, ns.f_max_init_n) == (True, "max", base.f_max_init_n)
+
+
+def test_a_curriculum_run_resumed_as_no_curriculum_samples_up_to_50_n(tmp_path):
+    """Branching the ablation off a checkpoint (the contrast at a common budget): without the
+    curriculum f_max is the config's 50 N, not the checkpoint's curriculum value."""
+    part = train(smoke_cfg(tmp_path / "part", "iterations=2", *MOVING, stage="lower"))
+    from locomanip.rl import checkpoint as ckpt_io
+
+    assert ckpt_io.load(str(part))["curriculum_fmax_n"] < 50.0
+    branch = train(smoke_cfg(tmp_path / "part", "iterations=3", f"resume={part}", "ablation=no_curriculum",
+                             *MOVING, stage="lower"))  # fmt: skip
+    last = metrics_without_timing(branch)[-1]
+    assert last["force/f_max_mean_n"] == last["force/f_max_min_n"] == 50.0
