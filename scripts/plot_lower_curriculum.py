@@ -1,10 +1,12 @@
 """The paper's lower-body ablation figure ("curriculum reward" over iterations) redrawn from
-runs' metrics.jsonl: the mean f_max of the force curriculum (the quantity the curriculum
-rewards) and the share of command cycles meeting C, per run.
+runs' metrics.jsonl, over env steps: the mean f_max of the force curriculum (the quantity the
+curriculum rewards), the share of command cycles meeting C, and what the paper says the
+curriculum protects, locomotion (episode length, velocity-tracking reward, falls), per run.
 
-    python scripts/plot_lower_curriculum.py out.png runs/lower/<run> [runs/lower/<run> ...]
+    python scripts/plot_lower_curriculum.py out.png runs/lower/<run> [runs/lower/<run> ...] [from_steps=N]
 
-Each run is labelled by its folder name and its ablation (from config.yaml).
+Each run is labelled by its folder name and its ablation (from config.yaml); ``from_steps``
+starts the x axis there (a branch's common start).
 """
 
 import json
@@ -17,10 +19,16 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 
-def series(run: Path):
+PANELS = (("force/f_max_mean_n", "mean f_max [N]"), ("curriculum/share_all", "cycles meeting C"),
+          ("episode_length_mean", "episode length [steps]"), ("reward/track_lin_vel_xy", "lin track [1/s]"),
+          ("termination/fell", "falls / iteration"))  # fmt: skip
+
+
+def series(run: Path, from_steps: int = 0):
     rows = [json.loads(x) for x in (run / "metrics.jsonl").read_text().splitlines() if x.strip()]
-    it = [r["iteration"] for r in rows]
-    return it, [r.get("force/f_max_mean_n", 0.0) for r in rows], [r.get("curriculum/share_all", 0.0) for r in rows]
+    rows = [r for r in rows if r["env_steps"] >= from_steps]
+    steps = [r["env_steps"] / 1e6 for r in rows]
+    return steps, {k: [r.get(k, float("nan")) for r in rows] for k, _ in PANELS}
 
 
 def ablation(run: Path) -> str:
@@ -32,16 +40,20 @@ def ablation(run: Path) -> str:
 
 
 def main(out: str, runs: list[str]) -> None:
-    fig, ax = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    from_steps = 0
+    for a in [a for a in runs if a.startswith("from_steps=")]:
+        from_steps = int(a.split("=", 1)[1])
+        runs.remove(a)
+    fig, ax = plt.subplots(len(PANELS), 1, figsize=(7, 2 * len(PANELS)), sharex=True)
     for r in map(Path, runs):
-        it, fmax, share = series(r)
+        steps, ys = series(r, from_steps)
         label = f"{r.name} ({ablation(r)})"
-        ax[0].plot(it, fmax, label=label)
-        ax[1].plot(it, share, label=label)
-    ax[0].set_ylabel("mean f_max [N]")
+        for a, (k, _) in zip(ax, PANELS):
+            a.plot(steps, ys[k], label=label, lw=1)
+    for a, (_, name) in zip(ax, PANELS):
+        a.set_ylabel(name, fontsize=8)
     ax[0].axhline(50, color="gray", ls=":")
-    ax[1].set_ylabel("cycles meeting C")
-    ax[1].set_xlabel("iteration")
+    ax[-1].set_xlabel("env steps [M]")
     ax[0].legend(fontsize=8)
     fig.suptitle("force curriculum (paper: lower-body ablation)")
     fig.tight_layout()
