@@ -1,6 +1,6 @@
 """Sim-to-sim: the deploy controller against a MuJoCo model that differs from training.
 
-    python -m locomanip.deploy sim2sim scenario=walk|stand [lower=<ref>] [upper=<ref>]
+    python -m locomanip.deploy sim2sim scenario=walk|stand|cart_push|cart_pull [lower=<ref>] [upper=<ref>]
                                        [delta=<ref>] [duration_s=20] [out=<dir>] [train_side=true]
 
 What differs from training: the physics runs at dt 2 ms with 10 substeps per 50 Hz tick (training:
@@ -15,6 +15,11 @@ torch policies, so each number has its training-side value beside it.
 and yaw their default-pose values; the lower policy defaults to the one the delta checkpoint
 was trained with, and the training side is the delta stage's loop with the same commands. The
 torso's world pose the controller needs comes from the simulator (a robot's state estimate).
+
+``cart_push`` / ``cart_pull`` (need ``delta``): the ``cart`` model variant at 2 ms x 10, the
+palms welded to the cart at 2 s, the commands of ``python -m locomanip.scenario cart_push``
+(the paper's control-signal figure) and its numbers (cart displacement, speed, hand force,
+hand-height error, falls), with that scenario's delta run as the training side.
 
 Writes ``sim2sim.json`` (``duration_s``, ``fell``, ``lin_vel_error_mps`` and, for ``walk``,
 ``hand_height_oscillation_m``; ``training_side`` the same from the training env), a Rerun trace
@@ -32,6 +37,7 @@ import mujoco
 import numpy as np
 
 SCENARIOS = {"walk": (0.7, 0.0), "stand": (0.0, 0.0)}  # (v*_x m/s, w*_z rad/s)
+CART_SCENARIOS = ("cart_push", "cart_pull")  # commands of locomanip.scenario's cart loop
 SIM_DT_S, SUBSTEPS = 0.002, 10
 TRANSIENT_S = 2.0  # start transient left out of the oscillation and error statistics
 MIN_PELVIS_Z_M, MAX_TILT_COS = 0.4, 0.5  # the training fall rule
@@ -64,74 +70,167 @@ def _sim_model(model: mujoco.MjModel) -> mujoco.MjModel:
 HAND_TARGET_W = (0.9, 0.0, 0.0)  # delta chain: d*_z [m], roll*, pitch* [rad], both hands
 
 
+class _Robot:
+    """The 2 ms x 10 MuJoCo robot the controller drives: what it reads (a ``RobotState``:
+    encoders, IMU sensors, the torso pose a state estimate gives) and how a ``JointCommand``
+    reaches the actuators (PD gains and limits written every tick)."""
+
+    def __init__(self, controller, variant: str = "floating") -> None:
+        from locomanip.robot.model import build_model
+
+        self.model = model = _sim_model(build_model(variant)[0])
+        self.data = data = mujoco.MjData(model)
+        mujoco.mj_resetDataKeyframe(model, data, 0)
+        mujoco.mj_forward(model, data)
+        actuated = [model.joint(model.actuator_trnid[i, 0]).name for i in range(model.nu)]
+        self.act = np.array([actuated.index(j) for j in controller.joint_names])
+        self.qadr = np.array([model.jnt_qposadr[model.joint(j).id] for j in controller.joint_names])
+        self.dadr = np.array([model.jnt_dofadr[model.joint(j).id] for j in controller.joint_names])
+        # the free joint comes first in every variant (the cart's joints are added after it)
+        self.root_q, self.root_v = model.jnt_qposadr[0], model.jnt_dofadr[0]
+
+    def sensor(self, name):
+        s = self.model.sensor(name)
+        return self.data.sensordata[s.adr[0] : s.adr[0] + s.dim[0]].copy()
+
+    def state(self):
+        from locomanip.deploy.controller import RobotState
+
+        f32 = np.float32
+        return RobotState(joint_pos=self.data.qpos[self.qadr].astype(f32), joint_vel=self.data.qvel[self.dadr].astype(f32),
+                          imu_quat_wxyz=self.sensor("imu_quat_w").astype(f32), imu_gyro=self.sensor("imu_ang_vel").astype(f32),
+                          torso_pos_w=self.sensor("torso_pos_w").astype(f32),
+                          torso_quat_w=self.sensor("torso_quat_w").astype(f32))  # fmt: skip
+
+    def apply(self, jc) -> None:
+        m, a = self.model, self.act
+        m.actuator_gainprm[a, 0] = jc.kp
+        m.actuator_biasprm[a, 1] = -jc.kp
+        m.actuator_biasprm[a, 2] = -jc.kd
+        m.actuator_forcerange[a, 0] = -jc.effort_limit
+        m.actuator_forcerange[a, 1] = jc.effort_limit
+        self.data.ctrl[a] = jc.q_des
+        mujoco.mj_step(m, self.data, nstep=SUBSTEPS)
+
+    def base(self):
+        """(base-frame linear velocity [3], whether the fall rule holds)."""
+        d = self.data
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, d.qpos[self.root_q + 3 : self.root_q + 7])
+        rot = rot.reshape(3, 3)
+        v_b = rot.T @ d.qvel[self.root_v : self.root_v + 3]
+        return v_b, bool(d.qpos[self.root_q + 2] < MIN_PELVIS_Z_M or rot[2, 2] < MAX_TILT_COS)
+
+    def hold_commands(self, controller, vx: float, wz: float, hand_height_m: float = HAND_TARGET_W[0]):
+        """Commands that hold the hands at their default-pose pose (torso frame), or with a
+        delta policy at ``hand_height_m`` with zero roll and pitch (x, y, yaw as at the start)."""
+        from locomanip.deploy.controller import Commands
+
+        s = self.sensor
+        cmd = Commands(lin_vel_x=vx, ang_vel_z=wz,
+                       hand_goal_pos_torso=np.stack([s("left_hand_pos_torso"), s("right_hand_pos_torso")]),
+                       hand_goal_quat_torso=np.stack([s("left_hand_quat_torso"), s("right_hand_quat_torso")]))  # fmt: skip
+        if controller.delta is not None:
+            from locomanip.deploy.goals import yaw_of
+
+            cmd.hand_ref_heading = np.concatenate([cmd.hand_goal_pos_torso[:, :2],
+                                                   yaw_of(cmd.hand_goal_quat_torso)[:, None]], -1).astype(np.float32)  # fmt: skip
+            cmd.hand_target_w = np.array([(hand_height_m, 0.0, 0.0)] * 2, dtype=np.float32)
+        return cmd
+
+
+def _tick_stats(summary: dict, tick_ms) -> dict:
+    summary["tick_ms_p50"] = float(np.percentile(tick_ms, 50))
+    summary["tick_ms_p99"] = float(np.percentile(tick_ms, 99))
+    return summary
+
+
 def run_deploy(controller, scenario: str, duration_s: float) -> tuple[dict, dict]:
     """The controller in a 2 ms x 10 MuJoCo; returns (summary, traces)."""
-    from locomanip.deploy.controller import Commands, RobotState
-    from locomanip.robot.model import build_model
-
-    model = _sim_model(build_model("floating")[0])
-    data = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, data, 0)
-    mujoco.mj_forward(model, data)
-    actuated = [model.joint(model.actuator_trnid[i, 0]).name for i in range(model.nu)]
-    act_of_joint = np.array([actuated.index(j) for j in controller.joint_names])
-    qadr = np.array([model.jnt_qposadr[model.joint(j).id] for j in controller.joint_names])
-    dadr = np.array([model.jnt_dofadr[model.joint(j).id] for j in controller.joint_names])
-
-    def sensor(name):
-        s = model.sensor(name)
-        return data.sensordata[s.adr[0] : s.adr[0] + s.dim[0]].copy()
-
-    # hands held at their default-pose pose in the torso frame (reachable by construction)
-    cmd = Commands(lin_vel_x=SCENARIOS[scenario][0], ang_vel_z=SCENARIOS[scenario][1],
-                   hand_goal_pos_torso=np.stack([sensor("left_hand_pos_torso"), sensor("right_hand_pos_torso")]),
-                   hand_goal_quat_torso=np.stack([sensor("left_hand_quat_torso"), sensor("right_hand_quat_torso")]))  # fmt: skip
-    if controller.delta is not None:
-        from locomanip.deploy.goals import yaw_of
-
-        cmd.hand_ref_heading = np.concatenate([cmd.hand_goal_pos_torso[:, :2],
-                                               yaw_of(cmd.hand_goal_quat_torso)[:, None]], -1).astype(np.float32)  # fmt: skip
-        cmd.hand_target_w = np.array([HAND_TARGET_W] * 2, dtype=np.float32)
+    robot = _Robot(controller)
+    cmd = robot.hold_commands(controller, *SCENARIOS[scenario])
     controller.reset()
     ticks = round(duration_s * controller.rate_hz)
     tr = {k: [] for k in ("t", "torso_z", "hand_z", "v_x", "v_err", "tick_ms")}
     fell_at = None
     for k in range(ticks):
-        state = RobotState(joint_pos=data.qpos[qadr].astype(np.float32), joint_vel=data.qvel[dadr].astype(np.float32),
-                           imu_quat_wxyz=sensor("imu_quat_w").astype(np.float32),
-                           imu_gyro=sensor("imu_ang_vel").astype(np.float32),
-                           torso_pos_w=sensor("torso_pos_w").astype(np.float32),
-                           torso_quat_w=sensor("torso_quat_w").astype(np.float32))  # fmt: skip
+        state = robot.state()
         t0 = time.perf_counter()
         jc = controller.step(state, cmd)
         tr["tick_ms"].append((time.perf_counter() - t0) * 1e3)
-        # the commanded PD law: gains and limits from the controller, every tick
-        model.actuator_gainprm[act_of_joint, 0] = jc.kp
-        model.actuator_biasprm[act_of_joint, 1] = -jc.kp
-        model.actuator_biasprm[act_of_joint, 2] = -jc.kd
-        model.actuator_forcerange[act_of_joint, 0] = -jc.effort_limit
-        model.actuator_forcerange[act_of_joint, 1] = jc.effort_limit
-        data.ctrl[act_of_joint] = jc.q_des
-        mujoco.mj_step(model, data, nstep=SUBSTEPS)
-        quat = data.qpos[3:7]
-        rot = np.zeros(9)
-        mujoco.mju_quat2Mat(rot, quat)
-        v_b = rot.reshape(3, 3).T @ data.qvel[0:3]
+        robot.apply(jc)
+        v_b, fell = robot.base()
         tr["t"].append((k + 1) / controller.rate_hz)
-        tr["torso_z"].append(float(sensor("torso_pos_w")[2]))
-        tr["hand_z"].append([float(sensor("left_hand_pos_w")[2]), float(sensor("right_hand_pos_w")[2])])
+        tr["torso_z"].append(float(robot.sensor("torso_pos_w")[2]))
+        tr["hand_z"].append([float(robot.sensor("left_hand_pos_w")[2]), float(robot.sensor("right_hand_pos_w")[2])])
         tr["v_x"].append(float(v_b[0]))
         tr["v_err"].append(float(np.hypot(cmd.lin_vel_x - v_b[0], v_b[1])))
-        up_z = rot.reshape(3, 3)[2, 2]
-        if data.qpos[2] < MIN_PELVIS_Z_M or up_z < MAX_TILT_COS:
+        if fell:
             fell_at = (k + 1) / controller.rate_hz
             break
     arr = {k: np.asarray(v) for k, v in tr.items()}
     summary = _summary(arr["t"], arr["v_err"], arr["hand_z"], fell_at is not None,
                        fell_at if fell_at is not None else duration_s, scenario)  # fmt: skip
-    summary["tick_ms_p50"] = float(np.percentile(arr["tick_ms"], 50))
-    summary["tick_ms_p99"] = float(np.percentile(arr["tick_ms"], 99))
-    return summary, arr
+    return _tick_stats(summary, arr["tick_ms"]), arr
+
+
+def run_deploy_cart(controller, kind: str, duration_s: float) -> tuple[dict, dict]:
+    """``cart_push`` / ``cart_pull`` with the controller: the ``cart`` model variant at 2 ms x
+    10, the palms welded to the cart at the training-side scenario's grasp time, its commands
+    (``locomanip.scenario._cart_commands``), the force on the robot from the cart only."""
+    from locomanip import scenario as sc
+    from locomanip.robot import cart
+
+    if controller.delta is None:
+        raise ValueError(f"sim2sim {kind}: needs delta=<ref> (the hands hold the bar at {cart.BAR_HEIGHT_M} m "
+                         "in the world frame, as the training-side scenario)")  # fmt: skip
+    robot = _Robot(controller, "cart")
+    m, d = robot.model, robot.data
+    jx, dx = m.joint("cart_x").qposadr[0], m.joint("cart_x").dofadr[0]
+    cmd = robot.hold_commands(controller, 0.0, 0.0, cart.BAR_HEIGHT_M)
+    cmd.force_sign = sc.CART[kind]["sign"]
+    controller.reset()
+    ticks = round(duration_s * controller.rate_hz)
+    tr = {k: [] for k in ("t", "torso_z", "hand_z", "v_x", "cart_x", "cart_v", "hand_force", "tick_ms")}
+    fell, grasped, moving_since, x0, qv = False, False, None, None, 0.0
+    for k in range(ticks):
+        t = k / controller.rate_hz
+        if not grasped and t >= sc.GRASP_S:
+            cart.grasp(m, d)
+            grasped, x0 = True, float(d.qpos[jx])
+        if grasped and moving_since is None and t >= sc.REST_S and (abs(qv) > sc.MOVE_SPEED_MPS or t >= sc.RAMP_END_S):
+            moving_since = t
+        cmd.lin_vel_x, cmd.force_n = sc._cart_commands(kind, t, moving_since)
+        state = robot.state()
+        t0 = time.perf_counter()
+        jc = controller.step(state, cmd)
+        tr["tick_ms"].append((time.perf_counter() - t0) * 1e3)
+        robot.apply(jc)
+        _, fell = robot.base()
+        qv, acc = float(d.qvel[dx]), float(d.qacc[dx])
+        # the hands' net horizontal push on the cart: its m a plus what resists the motion
+        push = cart.MASS_KG * acc + cart.BEARING_DAMPING * qv + (cart.RESISTANCE_N * np.sign(qv) if abs(qv) > 1e-3 else 0.0)
+        tr["t"].append(t + 1 / controller.rate_hz)
+        tr["torso_z"].append(float(robot.sensor("torso_pos_w")[2]))
+        tr["hand_z"].append([float(robot.sensor("left_hand_pos_w")[2]), float(robot.sensor("right_hand_pos_w")[2])])
+        tr["v_x"].append(float(robot.base()[0][0]))
+        tr["cart_x"].append(float(d.qpos[jx]))
+        tr["cart_v"].append(qv)
+        tr["hand_force"].append(push if grasped else 0.0)
+        if fell:
+            break
+    arr = {k: np.asarray(v) for k, v in tr.items()}
+    t = arr["t"]
+    drive = (t >= (moving_since or 1e9)) & (t < (moving_since or 1e9) + sc.DRIVE_S)
+    held = t >= sc.GRASP_S
+    summary = {"duration_s": float(t[-1]) if t.size else 0.0, "fell": bool(fell),
+               "cart_displacement_m": float(arr["cart_x"][-1] - x0) if x0 is not None else 0.0,
+               "cart_displacement_10s_m": float(arr["cart_x"][drive][-1] - x0) if drive.any() else 0.0,
+               "cart_speed_mps": float(arr["cart_v"][drive].mean()) if drive.any() else 0.0,
+               "hand_force_n": float(arr["hand_force"][drive].mean()) if drive.any() else float("nan"),
+               "hand_height_error_m": float(np.abs(arr["hand_z"][held].mean(1) - cart.BAR_HEIGHT_M).mean()) if held.any() else float("nan"),
+               "velocity_command_at_s": moving_since, "grasped": grasped}  # fmt: skip
+    return _tick_stats(summary, arr["tick_ms"]), arr
 
 
 def run_training_side(lower_ckpt: str, upper_ref: str, scenario: str, duration_s: float) -> dict:
@@ -205,7 +304,10 @@ def _plot(arr: dict, path: Path, scenario: str) -> None:
     ax[0].set_ylabel("height, world [m]")
     ax[0].legend(loc="lower right")
     ax[1].plot(arr["t"], arr["v_x"], "k", label="v_x")
-    ax[1].axhline(SCENARIOS[scenario][0], color="g", ls="--", label="v*_x")
+    if scenario in SCENARIOS:
+        ax[1].axhline(SCENARIOS[scenario][0], color="g", ls="--", label="v*_x")
+    else:
+        ax[1].plot(arr["t"], arr["cart_v"], "m", label="cart v_x")
     ax[1].set_ylabel("[m/s]")
     ax[1].set_xlabel("time [s]")
     ax[1].legend(loc="lower right")
@@ -224,10 +326,12 @@ def main(args: dict) -> Path:
     if unknown:
         raise ValueError(f"sim2sim: unknown keys {sorted(unknown)}; allowed: {sorted(allowed)}")
     scenario = args.get("scenario", "walk")
-    if scenario not in SCENARIOS:
-        raise ValueError(f"sim2sim: scenario={scenario!r}; allowed: {sorted(SCENARIOS)} "
-                         "(cart_push needs the cart of the delta-command stage)")  # fmt: skip
+    if scenario not in SCENARIOS and scenario not in CART_SCENARIOS:
+        raise ValueError(f"sim2sim: scenario={scenario!r}; allowed: {sorted(SCENARIOS) + list(CART_SCENARIOS)}")
     delta = args.get("delta")
+    if scenario in CART_SCENARIOS and delta is None:
+        raise ValueError(f"sim2sim: scenario={scenario} needs delta=<ref> (the hands hold the cart's bar in "
+                         "the world frame, as in the training-side scenario)")  # fmt: skip
     if delta is not None and "lower" not in args and not str(delta).endswith(".onnx"):
         from omegaconf import OmegaConf
 
@@ -249,25 +353,35 @@ def main(args: dict) -> Path:
 
             paths[name] = str(export(ref, out / "exported")[0])
     controller = Controller(lower=paths["lower"], upper=paths["upper"], delta=paths["delta"])
-    summary, arr = run_deploy(controller, scenario, duration_s)
+    cart = scenario in CART_SCENARIOS
+    summary, arr = (run_deploy_cart if cart else run_deploy)(controller, scenario, duration_s)
     result = {"scenario": scenario, "physics": {"dt_s": SIM_DT_S, "substeps": SUBSTEPS}, "lower": str(lower),
               "upper": str(upper), "delta": None if delta is None else str(delta), **summary}  # fmt: skip
     if str(args.get("train_side", "true")).lower() == "true":
-        if delta is not None and not str(delta).endswith(".onnx"):
+        if cart and not str(delta).endswith(".onnx"):
+            from locomanip.scenario import _run_cart
+
+            side = _run_cart(scenario, delta, duration_s, True)
+            side.pop("trace")
+            result["training_side"] = side
+        elif delta is not None and not str(delta).endswith(".onnx"):
             result["training_side"] = run_training_side_delta(delta, scenario, duration_s)
         elif delta is None and not str(lower).endswith(".onnx"):
             result["training_side"] = run_training_side(lower, upper, scenario, duration_s)
     (out / "sim2sim.json").write_text(json.dumps(result, indent=2))
     trace = RerunTrace(out / "sim2sim.rrd", recording=f"sim2sim-{scenario}")
     for i in range(0, len(arr["t"]), 2):
-        trace.log(i, float(arr["t"][i]), {"torso/height_m": float(arr["torso_z"][i]),
-                                          "hands/left_height_m": float(arr["hand_z"][i, 0]),
-                                          "hands/right_height_m": float(arr["hand_z"][i, 1]),
-                                          "base/v_x_mps": float(arr["v_x"][i]),
-                                          "command/v_x_mps": SCENARIOS[scenario][0]}, {})  # fmt: skip
+        scalars = {"torso/height_m": float(arr["torso_z"][i]), "hands/left_height_m": float(arr["hand_z"][i, 0]),
+                   "hands/right_height_m": float(arr["hand_z"][i, 1]), "base/v_x_mps": float(arr["v_x"][i])}
+        if cart:
+            scalars.update({"cart/x_m": float(arr["cart_x"][i]), "cart/hand_force_n": float(arr["hand_force"][i])})
+        else:
+            scalars["command/v_x_mps"] = SCENARIOS[scenario][0]
+        trace.log(i, float(arr["t"][i]), scalars, {})
     trace.close()
     _plot(arr, out / "sim2sim.png", scenario)
-    keys = ("duration_s", "fell", "lin_vel_error_mps", "hand_height_oscillation_m", "tick_ms_p50", "tick_ms_p99")
+    keys = ("duration_s", "fell", "lin_vel_error_mps", "hand_height_oscillation_m", "cart_displacement_m",
+            "cart_displacement_10s_m", "hand_force_n", "tick_ms_p50", "tick_ms_p99")
     print("sim2sim " + scenario + ": " + ", ".join(f"{k}={result[k]}" for k in keys if k in result))
     if "training_side" in result:
         print("training side: " + ", ".join(f"{k}={v}" for k, v in result["training_side"].items()))

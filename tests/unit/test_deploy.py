@@ -233,8 +233,10 @@ def test_sim2sim_smoke_run_completes(exported, tmp_path):
 def test_sim2sim_rejects_unknown_scenarios():
     from locomanip.deploy.sim2sim import main as sim2sim
 
-    with pytest.raises(ValueError, match=r"scenario='run'; allowed: \['stand', 'walk'\]"):
+    with pytest.raises(ValueError, match=r"scenario='run'; allowed: \['stand', 'walk', 'cart_push', 'cart_pull'\]"):
         sim2sim({"scenario": "run"})
+    with pytest.raises(ValueError, match="scenario=cart_push needs delta=<ref>"):
+        sim2sim({"scenario": "cart_push", "lower": "x.onnx"})
 
 
 def test_gait_phase_observation_matches_training(tmp_path):
@@ -280,3 +282,19 @@ def test_sim2sim_runs_the_delta_chain(exported_delta, tmp_path):
     for k in ("duration_s", "fell", "lin_vel_error_mps", "hand_height_oscillation_m"):
         assert k in r and k in r["training_side"]
     assert 0 < r["duration_s"] <= 1.0 and 0 < r["training_side"]["duration_s"] <= 1.0
+
+
+def test_sim2sim_cart_push_runs_the_chain_on_the_cart(exported_delta, tmp_path):
+    """The cart in the 2 ms x 10 model: the palms are welded at 2 s, and the numbers of the
+    training-side cart scenario come out on both sides."""
+    import json
+
+    from locomanip.deploy.sim2sim import main as sim2sim
+
+    run, _, _ = exported_delta
+    out = sim2sim({"scenario": "cart_push", "delta": str(run), "duration_s": "4", "out": str(tmp_path / "cart")})
+    r = json.loads((out / "sim2sim.json").read_text())
+    for k in ("duration_s", "fell", "cart_displacement_m", "hand_force_n", "hand_height_error_m"):
+        assert k in r and k in r["training_side"]
+    assert r["grasped"] is True and r["duration_s"] > 2.0
+    assert abs(r["hand_height_error_m"]) < 0.5
