@@ -112,6 +112,21 @@ class _Robot:
         self.data.ctrl[a] = jc.q_des
         mujoco.mj_step(m, self.data, nstep=SUBSTEPS)
 
+    def tick(self, controller, cmd, tr: dict, t_s: float):
+        """One 50 Hz tick: the controller on the robot's state, the physics, the common traces
+        (time, torso and hand heights, v_x, tick latency); returns (base velocity, fell)."""
+        state = self.state()
+        t0 = time.perf_counter()
+        jc = controller.step(state, cmd)
+        tr["tick_ms"].append((time.perf_counter() - t0) * 1e3)
+        self.apply(jc)
+        v_b, fell = self.base()
+        tr["t"].append(t_s)
+        tr["torso_z"].append(float(self.sensor("torso_pos_w")[2]))
+        tr["hand_z"].append([float(self.sensor("left_hand_pos_w")[2]), float(self.sensor("right_hand_pos_w")[2])])
+        tr["v_x"].append(float(v_b[0]))
+        return v_b, fell
+
     def base(self):
         """(base-frame linear velocity [3], whether the fall rule holds)."""
         d = self.data
@@ -154,16 +169,7 @@ def run_deploy(controller, scenario: str, duration_s: float) -> tuple[dict, dict
     tr = {k: [] for k in ("t", "torso_z", "hand_z", "v_x", "v_err", "tick_ms")}
     fell_at = None
     for k in range(ticks):
-        state = robot.state()
-        t0 = time.perf_counter()
-        jc = controller.step(state, cmd)
-        tr["tick_ms"].append((time.perf_counter() - t0) * 1e3)
-        robot.apply(jc)
-        v_b, fell = robot.base()
-        tr["t"].append((k + 1) / controller.rate_hz)
-        tr["torso_z"].append(float(robot.sensor("torso_pos_w")[2]))
-        tr["hand_z"].append([float(robot.sensor("left_hand_pos_w")[2]), float(robot.sensor("right_hand_pos_w")[2])])
-        tr["v_x"].append(float(v_b[0]))
+        v_b, fell = robot.tick(controller, cmd, tr, (k + 1) / controller.rate_hz)
         tr["v_err"].append(float(np.hypot(cmd.lin_vel_x - v_b[0], v_b[1])))
         if fell:
             fell_at = (k + 1) / controller.rate_hz
@@ -201,19 +207,10 @@ def run_deploy_cart(controller, kind: str, duration_s: float) -> tuple[dict, dic
         if grasped and moving_since is None and t >= sc.REST_S and (abs(qv) > sc.MOVE_SPEED_MPS or t >= sc.RAMP_END_S):
             moving_since = t
         cmd.lin_vel_x, cmd.force_n = sc._cart_commands(kind, t, moving_since)
-        state = robot.state()
-        t0 = time.perf_counter()
-        jc = controller.step(state, cmd)
-        tr["tick_ms"].append((time.perf_counter() - t0) * 1e3)
-        robot.apply(jc)
-        _, fell = robot.base()
+        _, fell = robot.tick(controller, cmd, tr, t + 1 / controller.rate_hz)
         qv, acc = float(d.qvel[dx]), float(d.qacc[dx])
         # the hands' net horizontal push on the cart: its m a plus what resists the motion
         push = cart.MASS_KG * acc + cart.BEARING_DAMPING * qv + (cart.RESISTANCE_N * np.sign(qv) if abs(qv) > 1e-3 else 0.0)
-        tr["t"].append(t + 1 / controller.rate_hz)
-        tr["torso_z"].append(float(robot.sensor("torso_pos_w")[2]))
-        tr["hand_z"].append([float(robot.sensor("left_hand_pos_w")[2]), float(robot.sensor("right_hand_pos_w")[2])])
-        tr["v_x"].append(float(robot.base()[0][0]))
         tr["cart_x"].append(float(d.qpos[jx]))
         tr["cart_v"].append(qv)
         tr["hand_force"].append(push if grasped else 0.0)
