@@ -152,12 +152,37 @@ class Trainer:
         self.ppo.load_state_dict(ckpt["ppo"])
         ckpt["env"]["task"] = upgrade_state(self.cfg.stage.name, ckpt["env"]["task"])  # older layouts
         self.env.set_env_state(ckpt["env"])
+        self.resume_changes = self._apply_changed_rewards(ckpt)
         self.env.transform.load_state_dict(ckpt["env"].get("transforms", {}))
         self.window = {k: deque(v, maxlen=EPISODE_WINDOW) for k, v in ckpt["window"].items()}
         _set_rng_state(ckpt["rng"])
         self.env_steps = ckpt["env_steps"]
         self.start_iteration = ckpt["iteration"] + 1
         self.wandb_id = ckpt.get("wandb_id")
+
+    def _apply_changed_rewards(self, ckpt: dict) -> list[str]:
+        """The checkpoint restores each reward term's running weight and parameters (curricula
+        move them); a term whose weight or parameter this resume's config changes from the
+        checkpoint's config takes the new value instead, so ``resume=... stage.rewards.X.weight=W``
+        does what it says. Returns one line per change (written to train.log)."""
+        saved = OmegaConf.create(ckpt["config_yaml"]).stage.get("rewards") or {}
+        terms = self.env.base_env.task.reward_manager.terms
+        changes = []
+        for name, new in (self.cfg.stage.rewards or {}).items():
+            if name not in terms:
+                continue
+            old = saved.get(name)
+            if old is not None and not hasattr(old, "get"):  # a bare weight (older config layouts)
+                old = {"weight": old, "params": {}}
+            if old is None or float(old.get("weight", float("nan"))) != float(new.weight):
+                changes.append(f"{name}.weight {terms[name].weight} -> {new.weight}")
+                terms[name].weight = float(new.weight)
+            old_params = (old.get("params") or {}) if old is not None else {}
+            for p, v in (new.params or {}).items():
+                if p not in old_params or old_params[p] != v:
+                    changes.append(f"{name}.params.{p} {terms[name].params.get(p)} -> {v}")
+                    terms[name].params[p] = v
+        return changes
 
     def save(self, iteration: int) -> None:
         state = self.checkpoint(iteration)
@@ -202,6 +227,8 @@ class Trainer:
             f"{self.total}: stage={cfg.stage.name} ablation={cfg.ablation} seed={cfg.seed} "
             f"num_envs={self.env.num_envs}\n"
         )
+        for line in getattr(self, "resume_changes", []):
+            log_file.write(f"resume: reward {line} (this run's config; the checkpoint had the old value)\n")
         progress = Progress(
             self.total, self.start_iteration, cfg.logger.progress, cfg.logger.print_every, log_file
         )

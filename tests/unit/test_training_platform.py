@@ -106,3 +106,19 @@ def test_training_without_entropy_bonus(tmp_path):
     run = train(smoke_cfg(tmp_path, "iterations=1", "algo.entropy_coef=0.0"))
     row = metrics_without_timing(run)[0]
     assert row["loss_entropy"] == 0.0 and math.isfinite(row["loss_policy"])
+
+
+def test_resume_with_a_changed_reward_weight_uses_it(tmp_path):
+    """A reward term's weight is checkpoint state (curricula move it), but a weight the
+    resume's config changes wins: ``resume=... stage.rewards.collision.weight=-3`` trains with
+    -3 and says so in train.log; unchanged terms keep the checkpoint's running values."""
+    part = train(smoke_cfg(tmp_path / "part", "iterations=2", stage="upper"))
+    before = ckpt_io.load(str(part))["env"]["task"]["rewards"]
+    train(smoke_cfg(tmp_path / "part", "iterations=3", f"resume={part}", "stage.rewards.collision.weight=-3.0",
+                    stage="upper"))  # fmt: skip
+    after = ckpt_io.load(str(part))["env"]["task"]["rewards"]
+    full = ckpt_io.load(str(train(smoke_cfg(tmp_path / "full", "iterations=3", stage="upper"))))["env"]["task"]["rewards"]
+    assert before["collision"]["weight"] == -1.0 and after["collision"]["weight"] == -3.0
+    # the others go on from the checkpoint as in an uninterrupted run (the weight curricula)
+    assert {k: v for k, v in after.items() if k != "collision"} == {k: v for k, v in full.items() if k != "collision"}
+    assert "resume: reward collision.weight -1.0 -> -3.0" in (part / "train.log").read_text()
