@@ -1,7 +1,8 @@
 # @package _global_
 # lower_recipe plus a gait clock (ours; unitree_rl_gym's G1 recipe): the policy observes the
 # phase, gait_contact rewards feet whose contact matches it, feet_swing_height asks swinging
-# feet for 8 cm. Measured against lower_recipe in docs/results.md.
+# feet for 8 cm. Measured against lower_recipe in docs/results.md. The reference run:
+# resume=runs/lower/gait_smooth_arms.
 defaults:
   - lower_recipe
 stage:
