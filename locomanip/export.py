@@ -105,6 +105,13 @@ def export(ref: str, out: str | Path = "exported") -> tuple[Path, Path]:
     return onnx_path, json_path
 
 
+def as_onnx(ref: str | None, out: str | Path) -> str | None:
+    """``ref`` itself if it is an ``.onnx`` file (or None), else the policy exported into ``out``."""
+    if ref is None or str(ref).endswith(".onnx"):
+        return ref
+    return str(export(ref, out)[0])
+
+
 def read_metadata(onnx_path: str | Path) -> dict:
     import onnx
 

@@ -36,6 +36,7 @@ TRANSIENT_S = 2.0
 SCENARIOS = ("walk", "payload", "letters", "cart_push", "cart_pull", "squat")
 NOT_BUILT: dict[str, str] = {}
 SQUAT_FROM_M, SQUAT_BY_M, SQUAT_AT_S, SQUAT_OVER_S = 0.78, 0.10, 4.0, 2.0
+HAND_HEIGHT_M = 0.9  # the hands' world-frame target in walk, payload and squat (zero roll, pitch)
 
 
 def amplitude(h: np.ndarray) -> float:
@@ -104,7 +105,7 @@ def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: boo
     ep = _DeltaEpisode(delta_ref, duration_s)
     env, base, fc = ep.env, ep.base, ep.force
     base.task.command("velocity").fixed = (vx, 0.0)
-    base.task.command("delta").fixed = (0.9, 0.0, 0.0)
+    base.task.command("delta").fixed = (HAND_HEIGHT_M, 0.0, 0.0)
     if fc is not None:
         fc.rule.fixed = (0.0, 1.0)
     height = base.task.command_manager.terms.get("height") if squat else None
@@ -149,7 +150,7 @@ def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: boo
 def walk(args: dict) -> dict:
     ref = _require(args, "delta")
     duration = float(args.get("duration_s", 20.0))
-    out = {"scenario": "walk", "command": {"v_x_mps": 0.7, "hand_height_m": 0.9}, "transient_s": TRANSIENT_S}
+    out = {"scenario": "walk", "command": {"v_x_mps": 0.7, "hand_height_m": HAND_HEIGHT_M}, "transient_s": TRANSIENT_S}
     traces = {}
     for mode, use in (("with_delta", True), ("without_delta", False)):
         r = _run_delta_loop(ref, 0.7, duration, use)
@@ -189,7 +190,7 @@ def payload(args: dict) -> dict:
 def squat(args: dict) -> dict:
     ref = _require(args, "delta")
     duration = float(args.get("duration_s", 10.0))
-    out = {"scenario": "squat", "pelvis_command_m": [SQUAT_FROM_M, SQUAT_FROM_M - SQUAT_BY_M], "hand_height_m": 0.9}
+    out = {"scenario": "squat", "pelvis_command_m": [SQUAT_FROM_M, SQUAT_FROM_M - SQUAT_BY_M], "hand_height_m": HAND_HEIGHT_M}
     traces = {}
     for mode, use in (("with_delta", True), ("without_delta", False)):
         r = _run_delta_loop(ref, 0.0, duration, use, squat=True)
@@ -198,7 +199,7 @@ def squat(args: dict) -> dict:
         before = (tr["t"] >= TRANSIENT_S) & (tr["t"] < SQUAT_AT_S)
         out[mode] = {**r,
                      "torso_drop_m": float(tr["torso_z"][before].mean() - tr["torso_z"][low].mean()) if low.any() and before.any() else float("nan"),
-                     "hand_height_error_m": float(np.abs(tr["hand_z"][low].mean(1) - 0.9).mean()) if low.any() else float("nan")}  # fmt: skip
+                     "hand_height_error_m": float(np.abs(tr["hand_z"][low].mean(1) - HAND_HEIGHT_M).mean()) if low.any() else float("nan")}  # fmt: skip
         traces[mode] = tr
     return out, traces
 

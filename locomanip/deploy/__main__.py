@@ -17,7 +17,7 @@ import numpy as np
 
 def bench(args: dict) -> dict:
     from locomanip.deploy.controller import Commands, Controller, RobotState
-    from locomanip.export import export
+    from locomanip.export import as_onnx
 
     unknown = set(args) - {"lower", "upper", "delta", "ticks", "out"}
     if unknown:
@@ -25,8 +25,7 @@ def bench(args: dict) -> dict:
     tmp = Path(args.get("out", "exported"))
     paths = {}
     for name in ("lower", "upper", "delta"):
-        ref = args.get(name, None if name == "delta" else f"pretrained:{name}")
-        paths[name] = None if ref is None else ref if str(ref).endswith(".onnx") else str(export(ref, tmp)[0])
+        paths[name] = as_onnx(args.get(name, None if name == "delta" else f"pretrained:{name}"), tmp)
     c = Controller(lower=paths["lower"], upper=paths["upper"], delta=paths["delta"])
     rng = np.random.default_rng(0)
     n = len(c.joint_names)

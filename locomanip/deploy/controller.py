@@ -91,17 +91,13 @@ class Controller:
             if p is not None and p.stage != want:
                 raise ValueError(f"Controller: {p.path} is a {p.stage!r} policy, expected {want!r}")
         self.joint_names = list(joint_names or (self.lower.joint_names + self.upper.joint_names))
-        missing = [j for j in self.lower.joint_names + self.upper.joint_names if j not in self.joint_names]
+        self.policies = (self.upper, self.lower)
+        loaded = self._loaded().values()
+        missing = sorted({j for p in loaded for j in p.joint_names if j not in self.joint_names})
         if missing:
             raise ValueError(f"Controller: joints {missing} are not in joint_names")
-        self.policies = (self.upper, self.lower)
-        if self.delta is not None:
-            missing = [j for j in self.delta.joint_names if j not in self.joint_names]
-            if missing:
-                raise ValueError(f"Controller: the delta policy observes joints {missing} that are not in joint_names")
         # the delta policy's "last_action" is the frozen policies' previous outputs, in its joint order
-        self.index = {p.stage: np.array([self.joint_names.index(j) for j in p.joint_names])
-                      for p in (*self.policies, self.delta) if p is not None}  # fmt: skip
+        self.index = {p.stage: np.array([self.joint_names.index(j) for j in p.joint_names]) for p in loaded}
         self.rate_hz = float(self.lower.meta["rate_hz"])
         n = len(self.joint_names)
         self.kp, self.kd, self.effort_limit = np.zeros(n), np.zeros(n), np.zeros(n)
@@ -112,13 +108,15 @@ class Controller:
         self.reset()
 
     def reset(self) -> None:
-        self.last_action = {p.stage: np.zeros(p.act_dim, dtype=np.float32)
-                            for p in (*self.policies, self.delta) if p is not None}  # fmt: skip
+        self.last_action = {stage: np.zeros(p.act_dim, dtype=np.float32) for stage, p in self._loaded().items()}
         self.last_obs: dict[str, np.ndarray] = {}
         self.ticks = 0  # the controller's clock (a gait phase), as training's from a reset
 
+    def _loaded(self) -> dict:
+        return {p.stage: p for p in (self.upper, self.lower, self.delta) if p is not None}
+
     def observation(self, stage: str, state: RobotState, cmd: Commands) -> np.ndarray:
-        p = {"upper": self.upper, "lower": self.lower, "delta": self.delta}[stage]
+        p = self._loaded().get(stage)
         if p is None:
             raise ValueError(f"Controller: no {stage} policy loaded")
         t = self.ticks / self.rate_hz

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from locomanip.deploy.observations import euler_xyz
+
 GOAL_DIM = 6  # x, y, z, roll, pitch, yaw
 EDITED = (2, 3, 4)  # what a^h moves: height, roll, pitch
 
@@ -42,8 +44,8 @@ def quat_from_euler_xyz(roll, pitch, yaw) -> np.ndarray:
 
 
 def yaw_of(q: np.ndarray) -> np.ndarray:
-    w, x, y, z = np.moveaxis(q, -1, 0)
-    return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    """Yaw [rad] of R = Rz(yaw) Ry Rx."""
+    return euler_xyz(q)[..., 2]
 
 
 def compose(ref: np.ndarray, delta_m_rad: np.ndarray) -> np.ndarray:

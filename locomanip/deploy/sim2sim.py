@@ -67,9 +67,6 @@ def _sim_model(model: mujoco.MjModel) -> mujoco.MjModel:
     return m
 
 
-HAND_TARGET_W = (0.9, 0.0, 0.0)  # delta chain: d*_z [m], roll*, pitch* [rad], both hands
-
-
 class _Robot:
     """The 2 ms x 10 MuJoCo robot the controller drives: what it reads (a ``RobotState``:
     encoders, IMU sensors, the torso pose a state estimate gives) and how a ``JointCommand``
@@ -136,10 +133,12 @@ class _Robot:
         v_b = rot.T @ d.qvel[self.root_v : self.root_v + 3]
         return v_b, bool(d.qpos[self.root_q + 2] < MIN_PELVIS_Z_M or rot[2, 2] < MAX_TILT_COS)
 
-    def hold_commands(self, controller, vx: float, wz: float, hand_height_m: float = HAND_TARGET_W[0]):
+    def hold_commands(self, controller, vx: float, wz: float, hand_height_m: float | None = None):
         """Commands that hold the hands at their default-pose pose (torso frame), or with a
-        delta policy at ``hand_height_m`` with zero roll and pitch (x, y, yaw as at the start)."""
+        delta policy at ``hand_height_m`` (default: the training-side scenario's) with zero
+        roll and pitch (x, y, yaw as at the start)."""
         from locomanip.deploy.controller import Commands
+        from locomanip.scenario import HAND_HEIGHT_M
 
         s = self.sensor
         cmd = Commands(lin_vel_x=vx, ang_vel_z=wz,
@@ -150,7 +149,8 @@ class _Robot:
 
             cmd.hand_ref_heading = np.concatenate([cmd.hand_goal_pos_torso[:, :2],
                                                    yaw_of(cmd.hand_goal_quat_torso)[:, None]], -1).astype(np.float32)  # fmt: skip
-            cmd.hand_target_w = np.array([(hand_height_m, 0.0, 0.0)] * 2, dtype=np.float32)
+            h = HAND_HEIGHT_M if hand_height_m is None else hand_height_m
+            cmd.hand_target_w = np.array([(h, 0.0, 0.0)] * 2, dtype=np.float32)
         return cmd
 
 
@@ -281,8 +281,6 @@ def run_training_side_delta(delta_ref: str, scenario: str, duration_s: float) ->
     """The delta stage's loop with the commands of ``run_deploy`` (torch policies, 5 ms x 4)."""
     from locomanip.scenario import _run_delta_loop
 
-    if HAND_TARGET_W != (0.9, 0.0, 0.0):  # _run_delta_loop's targets
-        raise AssertionError("HAND_TARGET_W and the scenario loop disagree")
     r = _run_delta_loop(delta_ref, SCENARIOS[scenario][0], duration_s, True, hold_goal=True)
     tr = r["trace"]
     return _summary(tr["t"], tr["v_err"], tr["hand_z"], r["fell"], r["duration_s"], scenario)
@@ -339,17 +337,10 @@ def main(args: dict) -> Path:
     duration_s = float(args.get("duration_s", 20.0))
     out = Path(args.get("out", f"runs/sim2sim/{scenario}_{time.strftime('%Y-%m-%d_%H-%M-%S')}"))
     out.mkdir(parents=True, exist_ok=True)
-    paths = {}
-    for name, ref in (("lower", lower), ("upper", upper), ("delta", delta)):
-        if ref is None:
-            paths[name] = None
-        elif str(ref).endswith(".onnx"):
-            paths[name] = ref
-        else:
-            from locomanip.export import export
+    from locomanip.export import as_onnx
 
-            paths[name] = str(export(ref, out / "exported")[0])
-    controller = Controller(lower=paths["lower"], upper=paths["upper"], delta=paths["delta"])
+    controller = Controller(lower=as_onnx(lower, out / "exported"), upper=as_onnx(upper, out / "exported"),
+                            delta=as_onnx(delta, out / "exported"))  # fmt: skip
     cart = scenario in CART_SCENARIOS
     summary, arr = (run_deploy_cart if cart else run_deploy)(controller, scenario, duration_s)
     result = {"scenario": scenario, "physics": {"dt_s": SIM_DT_S, "substeps": SUBSTEPS}, "lower": str(lower),

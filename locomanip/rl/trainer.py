@@ -84,6 +84,7 @@ class Trainer:
         self.env_steps = 0
         self.start_iteration = 0
         self.wandb_id = None
+        self.resume_changes: list[str] = []  # reward terms a resume's config changed (train.log)
         if resume is not None:
             self._restore(resume)
         else:
@@ -227,7 +228,7 @@ class Trainer:
             f"{self.total}: stage={cfg.stage.name} ablation={cfg.ablation} seed={cfg.seed} "
             f"num_envs={self.env.num_envs}\n"
         )
-        for line in getattr(self, "resume_changes", []):
+        for line in self.resume_changes:
             log_file.write(f"resume: reward {line} (this run's config; the checkpoint had the old value)\n")
         progress = Progress(
             self.total, self.start_iteration, cfg.logger.progress, cfg.logger.print_every, log_file

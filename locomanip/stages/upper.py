@@ -198,15 +198,15 @@ def evaluate(cfg, ckpt: dict, run_dir) -> dict:
         loc, _ = policy(concat_obs(td, keys))
         td["action"] = loc
         td = env.step(td)["next"]
+        a = loc.clamp(-cfg.env.action_clip, cfg.env.action_clip)  # what the env applied
         if step >= settle_steps:
             pos_err, ori_err = env.task.command("hand_goal").tracking_errors()
             pos_sum += pos_err
             ori_sum += ori_err
-            a = loc.clamp(-cfg.env.action_clip, cfg.env.action_clip)
             if prev is not None:
                 rate_sum, rate_n = rate_sum + float((a - prev).abs().mean()), rate_n + 1
             speed_sum += float(env.state.joint_vel.abs().mean())
-        prev = loc.clamp(-cfg.env.action_clip, cfg.env.action_clip)
+        prev = a
         scalars, points = env.task.trace(0)
         trace.log(step, step * step_dt, scalars, points)
     pos, ori = pos_sum / measure_steps, ori_sum / measure_steps  # [goals, hand]
