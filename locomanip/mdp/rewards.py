@@ -195,6 +195,20 @@ def feet_swing_height(env, height_m: float = 0.08, tracker: str = "feet") -> tor
     return ((z - height_m).square() * swing).sum(-1)
 
 
+def feet_phase(env, swing_height_m: float = 0.08, stand_height_m: float = 0.035, std_m: float = 0.05,
+               clock: str = "gait") -> torch.Tensor:
+    """exp(-sum_feet (z_foot - z*(phi))^2 / std^2), a reward for following the gait clock's
+    swing-height curve (ours, after MuJoCo Playground's G1 "feet_phase"): z* is the standing
+    height in stance and rises as stand + swing_height * sin(pi * s) over the swing, s in [0, 1).
+    Unlike ``feet_swing_height`` (0 for a foot that never leaves the floor) its gradient points
+    from a planted foot to a lifted one, which is what a policy that only stands needs."""
+    g = env.task.event_manager[clock]
+    s = ((g.leg_phase() - g.stance) / (1.0 - g.stance)).clamp(min=0.0)
+    target = stand_height_m + swing_height_m * torch.sin(torch.pi * s)
+    z = env.sim.field("xpos")[:, list(env.info.foot_bodies), 2].float()
+    return torch.exp(-(z - target).square().sum(-1) / std_m**2)
+
+
 def track_base_height(env, std: float = 0.05, command: str = "height") -> torch.Tensor:
     """exp(-(h* - h)^2 / std^2) with h the pelvis height [m] (the squat extension)."""
     h = env.state.root_pos_w[:, 2]
@@ -202,7 +216,7 @@ def track_base_height(env, std: float = 0.05, command: str = "height") -> torch.
 
 
 REWARDS.update({"gait_contact": gait_contact, "feet_swing_height": feet_swing_height,
-                "track_base_height": track_base_height})  # fmt: skip
+                "feet_phase": feet_phase, "track_base_height": track_base_height})  # fmt: skip
 
 # the delta-command stage's terms (locomanip/mdp/delta.py)
 from locomanip.mdp import delta as _delta  # noqa: E402

@@ -175,10 +175,13 @@ class Trainer:
             old = saved.get(name)
             if old is not None and not hasattr(old, "get"):  # a bare weight (older config layouts)
                 old = {"weight": old, "params": {}}
-            if old is None or float(old.get("weight", float("nan"))) != float(new.weight):
+            if old is None:  # a term the checkpoint's run did not have: this config's values
+                changes.append(f"{name} added (weight {new.weight}, params {dict(new.params or {})})")
+                continue
+            if float(old.get("weight", float("nan"))) != float(new.weight):
                 changes.append(f"{name}.weight {terms[name].weight} -> {new.weight}")
                 terms[name].weight = float(new.weight)
-            old_params = (old.get("params") or {}) if old is not None else {}
+            old_params = old.get("params") or {}
             for p, v in (new.params or {}).items():
                 if p not in old_params or old_params[p] != v:
                     changes.append(f"{name}.params.{p} {terms[name].params.get(p)} -> {v}")
@@ -229,7 +232,7 @@ class Trainer:
             f"num_envs={self.env.num_envs}\n"
         )
         for line in self.resume_changes:
-            log_file.write(f"resume: reward {line} (this run's config; the checkpoint had the old value)\n")
+            log_file.write(f"resume: reward {line} (this run's config against the checkpoint's)\n")
         progress = Progress(
             self.total, self.start_iteration, cfg.logger.progress, cfg.logger.print_every, log_file
         )

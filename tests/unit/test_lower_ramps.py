@@ -3,6 +3,8 @@ the disturbance ramp and legged_gym's only-positive reward clip."""
 
 from __future__ import annotations
 
+import math
+
 import pytest
 import torch
 from tensordict import TensorDict
@@ -116,6 +118,12 @@ def test_gait_clock_and_its_rewards_against_hand_computations():
     torch.testing.assert_close(R.gait_contact(fake), torch.tensor([2.0, 1.0]))
     # only swinging feet count: env 0's right foot at 0.10 m against 0.08 m; env 1 has none
     torch.testing.assert_close(R.feet_swing_height(fake, height_m=0.08), torch.tensor([0.02**2, 0.0]))
+    # feet_phase: the right leg is 0.2 of its 0.45 swing in, so z* = 0.035 + 0.08 sin(pi 0.2 / 0.45)
+    z_star = 0.035 + 0.08 * math.sin(math.pi * 0.2 / 0.45)
+    want = torch.tensor([math.exp(-((0.10 - z_star) ** 2) / 0.05**2), math.exp(-((0.035 - z_star) ** 2) / 0.05**2)])
+    torch.testing.assert_close(R.feet_phase(fake, swing_height_m=0.08, stand_height_m=0.035, std_m=0.05), want)
+    # a planted foot earns less than one on the curve: the gradient points up (the reason for the term)
+    assert want[1] < want[0] < 1.0
 
 
 def test_height_command_and_its_reward():

@@ -6,6 +6,7 @@ from pathlib import Path
 import pytest
 import torch
 
+from locomanip.config.schema import RewardTermConfig
 from locomanip.rl import checkpoint as ckpt_io
 from locomanip.rl.trainer import train
 from tests.helpers import metrics_without_timing, smoke_cfg
@@ -114,11 +115,17 @@ def test_resume_with_a_changed_reward_weight_uses_it(tmp_path):
     -3 and says so in train.log; unchanged terms keep the checkpoint's running values."""
     part = train(smoke_cfg(tmp_path / "part", "iterations=2", stage="upper"))
     before = ckpt_io.load(str(part))["env"]["task"]["rewards"]
-    train(smoke_cfg(tmp_path / "part", "iterations=3", f"resume={part}", "stage.rewards.collision.weight=-3.0",
-                    stage="upper"))  # fmt: skip
+    cfg = smoke_cfg(tmp_path / "part", "iterations=3", f"resume={part}", "stage.rewards.collision.weight=-3.0",
+                    stage="upper")  # fmt: skip
+    cfg.stage.rewards["alive"] = RewardTermConfig(weight=0.5)  # a term new to this resume (as an experiment adds one)
+    train(cfg)
     after = ckpt_io.load(str(part))["env"]["task"]["rewards"]
     full = ckpt_io.load(str(train(smoke_cfg(tmp_path / "full", "iterations=3", stage="upper"))))["env"]["task"]["rewards"]
     assert before["collision"]["weight"] == -1.0 and after["collision"]["weight"] == -3.0
     # the others go on from the checkpoint as in an uninterrupted run (the weight curricula)
-    assert {k: v for k, v in after.items() if k != "collision"} == {k: v for k, v in full.items() if k != "collision"}
-    assert "resume: reward collision.weight -1.0 -> -3.0" in (part / "train.log").read_text()
+    changed = ("collision", "alive")
+    assert {k: v for k, v in after.items() if k not in changed} == {k: v for k, v in full.items() if k not in changed}
+    log = (part / "train.log").read_text()
+    assert "resume: reward collision.weight -1.0 -> -3.0" in log
+    # a term the checkpoint's run did not have is reported as added, not as a change of old values
+    assert after["alive"]["weight"] == 0.5 and "resume: reward alive added (weight 0.5" in log
