@@ -29,8 +29,26 @@ def make_training_env(cfg, *, seed: int | None = None, base: G1Env | None = None
     from locomanip.transforms import observation_groups
 
     base = make_env_from_config(cfg, seed=seed) if base is None else base
-    transforms = [*stage_transforms(cfg, base), observation_groups(cfg.stage.policy_obs, cfg.stage.critic_obs)]
-    return TransformedEnv(base, Compose(*transforms))
+    env = TransformedEnv(base, Compose(*stage_transforms(cfg, base)))
+    _check_obs_keys(cfg.stage, set(env.observation_spec.keys()))
+    env.append_transform(observation_groups(cfg.stage.policy_obs, cfg.stage.critic_obs))
+    return env
+
+
+# what an observation key needs when the stage does not provide it
+_OBS_NEEDS = {"gait_phase": "stage.gait.enabled=true", "height_command": "stage.height.enabled=true",
+              "force_command": "stage.force.enabled=true", "force_sign": "stage.force.enabled=true"}  # fmt: skip
+
+
+def _check_obs_keys(stage, available: set) -> None:
+    """A named observation this configuration does not produce fails here, with the key and what
+    provides it, instead of deep inside TorchRL's first reset."""
+    for group in ("policy_obs", "critic_obs"):
+        for key in getattr(stage, group):
+            if key not in available:
+                hint = f" ({key} needs {_OBS_NEEDS[key]})" if key in _OBS_NEEDS else ""
+                raise ValueError(f"stage.{group} names {key!r}, which this configuration does not provide{hint}; "
+                                 f"available: {sorted(k for k in available if isinstance(k, str))}")
 
 
 def make_env(stage: str, num_envs: int = 64, **overrides) -> G1Env:

@@ -209,6 +209,36 @@ def feet_phase(env, swing_height_m: float = 0.08, stand_height_m: float = 0.035,
     return torch.exp(-(z - target).square().sum(-1) / std_m**2)
 
 
+def swing_joint_ref(env, hip_pitch_rad: float = -0.3, knee_rad: float = 0.6, ankle_pitch_rad: float = -0.3,
+                    std_rad: float = 0.5, clock: str = "gait") -> torch.Tensor:
+    """exp(-sum_legs ||q_leg - q*_leg(phi)||^2 / std^2) over hip pitch, knee and ankle pitch:
+    joint-space guidance for the swing (ours; the lower-body analogue of the paper's
+    joint-space term r^joint for the arms). q* is the default pose in stance and adds
+    (hip, knee, ankle) x sin(pi * s) over the swing, s in [0, 1): a knee bend that lifts the
+    foot ~8 cm. The policy's actions move these joints directly, so standing still sees its
+    gradient at once; where to put the weight first is left to the policy (a lift without a
+    weight shift falls)."""
+    from locomanip.robot import g1
+
+    g = env.task.event_manager[clock]
+    s = ((g.leg_phase() - g.stance) / (1.0 - g.stance)).clamp(min=0.0)
+    lift = torch.sin(torch.pi * s)  # [N, 2] left, right
+    idx = _swing_joint_ids()
+    q = env.state.joint_pos[:, idx].view(-1, 2, 3)
+    q0 = torch.as_tensor(g1.DEFAULT_JOINT_POS[idx], dtype=q.dtype).view(2, 3)
+    offset = torch.tensor([hip_pitch_rad, knee_rad, ankle_pitch_rad], dtype=q.dtype)
+    err = (q - (q0 + lift[..., None] * offset)).square().sum((-1, -2))
+    return torch.exp(-err / std_rad**2)
+
+
+def _swing_joint_ids() -> list[int]:
+    """(hip pitch, knee, ankle pitch) of the left then the right leg, as g1.JOINT_NAMES indices."""
+    from locomanip.robot import g1
+
+    return [g1.JOINT_NAMES.index(f"{side}_{j}_joint") for side in ("left", "right")
+            for j in ("hip_pitch", "knee", "ankle_pitch")]  # fmt: skip
+
+
 def track_base_height(env, std: float = 0.05, command: str = "height") -> torch.Tensor:
     """exp(-(h* - h)^2 / std^2) with h the pelvis height [m] (the squat extension)."""
     h = env.state.root_pos_w[:, 2]
@@ -216,7 +246,7 @@ def track_base_height(env, std: float = 0.05, command: str = "height") -> torch.
 
 
 REWARDS.update({"gait_contact": gait_contact, "feet_swing_height": feet_swing_height,
-                "feet_phase": feet_phase, "track_base_height": track_base_height})  # fmt: skip
+                "feet_phase": feet_phase, "swing_joint_ref": swing_joint_ref, "track_base_height": track_base_height})  # fmt: skip
 
 # the delta-command stage's terms (locomanip/mdp/delta.py)
 from locomanip.mdp import delta as _delta  # noqa: E402

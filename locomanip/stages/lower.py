@@ -215,9 +215,11 @@ def transforms(cfg, base_env) -> list:
 VX, WZ, FORCES = (0.0, 0.5, 1.0), (0.0, 1.0, -1.0), (0.0, 20.0, 40.0)
 
 
-def _metrics(lin, ang, fell) -> dict:
+def _metrics(lin, ang, fell, steps_hz) -> dict:
+    """The gate's three metrics, plus ``touchdowns_per_s`` (both feet, before any fall): ~0 for a
+    policy that stands, 2.5 for the 0.8 s gait clock, so "does it step" is in eval.json."""
     return {"lin_vel_error_mps": float(lin.mean()), "ang_vel_error_radps": float(ang.mean()),
-            "fall_rate": float(fell.float().mean())}  # fmt: skip
+            "fall_rate": float(fell.float().mean()), "touchdowns_per_s": float(steps_hz.mean())}  # fmt: skip
 
 
 @torch.no_grad()
@@ -261,7 +263,8 @@ def evaluate(cfg, ckpt: dict, run_dir) -> dict:
         fc.rule.fixed = (force, 1.0)
         td = env.reset()
         lin_sum, ang_sum = torch.zeros(cfg.env.num_envs), torch.zeros(cfg.env.num_envs)
-        alive_steps = torch.zeros(cfg.env.num_envs)
+        alive_steps, touchdowns = torch.zeros(cfg.env.num_envs), torch.zeros(cfg.env.num_envs)
+        feet = base.task.event_manager["feet"]
         fell = torch.zeros(cfg.env.num_envs, dtype=torch.bool)
         for step in range(steps):
             td["action"] = actor.net(td[POLICY_OBS_KEY])[0]
@@ -274,6 +277,7 @@ def evaluate(cfg, ckpt: dict, run_dir) -> dict:
             lin_sum += lin * alive
             ang_sum += ang * alive
             alive_steps += alive.float()
+            touchdowns += feet.first_contact.sum(-1) * alive
             fell |= td["terminated"].reshape(-1)
             if step % 5 == 0:
                 trace.log(t_offset + step, (t_offset + step) * step_dt, {
@@ -286,16 +290,17 @@ def evaluate(cfg, ckpt: dict, run_dir) -> dict:
                 }, {})  # fmt: skip
         t_offset += steps
         lin_mean, ang_mean = lin_sum / alive_steps.clamp_min(1), ang_sum / alive_steps.clamp_min(1)
+        steps_hz = touchdowns / (alive_steps.clamp_min(1) * step_dt)
         for i, (cx, cw) in enumerate(cells):
             sl = slice(i * per, (i + 1) * per)
-            out_cells.append({"vx": cx, "wz": cw, "force_n": force, **_metrics(lin_mean[sl], ang_mean[sl], fell[sl])})
-        by_force[f"{force:g}"] = _metrics(lin_mean, ang_mean, fell)
-        totals.append((lin_mean, ang_mean, fell))
+            out_cells.append({"vx": cx, "wz": cw, "force_n": force, **_metrics(lin_mean[sl], ang_mean[sl], fell[sl], steps_hz[sl])})
+        by_force[f"{force:g}"] = _metrics(lin_mean, ang_mean, fell, steps_hz)
+        totals.append((lin_mean, ang_mean, fell, steps_hz))
         env.close()
     trace.close()
-    lin, ang, fell = (torch.cat(x) for x in zip(*totals))
+    lin, ang, fell, steps_hz = (torch.cat(x) for x in zip(*totals))
     return {
-        "total": _metrics(lin, ang, fell), "by_force_n": by_force, "cells": out_cells,
+        "total": _metrics(lin, ang, fell, steps_hz), "by_force_n": by_force, "cells": out_cells,
         "episodes_per_cell": per, "episode_s": ev.episode_s, "randomization": ev.randomization,
         "trained_env_steps": ckpt["env_steps"], "curriculum_fmax_n": ckpt.get("curriculum_fmax_n"),
     }  # fmt: skip
@@ -304,5 +309,5 @@ def evaluate(cfg, ckpt: dict, run_dir) -> dict:
 def summary(r: dict) -> str:
     """The line ``python -m locomanip.eval stage=lower`` prints above ``run dir:``."""
     parts = [f"f*={f} N: lin {m['lin_vel_error_mps']:.3f} m/s ang {m['ang_vel_error_radps']:.3f} rad/s "
-             f"falls {m['fall_rate']:.1%}" for f, m in r["by_force_n"].items()]  # fmt: skip
+             f"falls {m['fall_rate']:.1%} steps {m['touchdowns_per_s']:.2f}/s" for f, m in r["by_force_n"].items()]  # fmt: skip
     return "; ".join(parts) + f"  ({r['trained_env_steps']:,} env steps, f_max {r['curriculum_fmax_n']})"

@@ -25,6 +25,9 @@ def _run(module, *args, cwd, full=False):
         ("locomanip.train", ["stage=upper", "algo.nope=1"], "Key 'nope' not in 'PPOConfig'"),
         ("locomanip.train", ["stage=upper", "env.num_envs=0"], "env.num_envs=0 must be >= 1"),
         ("locomanip.ship", ["nowhere"], "does not exist"),
+        # an observation the configuration does not produce: named before training, not in TorchRL's reset
+        ("locomanip.train", ["stage=lower", "smoke=true", "stage.force.enabled=false"],
+         "stage.policy_obs names 'force_command', which this configuration does not provide (force_command needs stage.force.enabled=true)"),
     ],
 )
 def test_bad_input_prints_one_line(tmp_path, module, args, expect):

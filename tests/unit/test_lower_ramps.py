@@ -124,6 +124,17 @@ def test_gait_clock_and_its_rewards_against_hand_computations():
     torch.testing.assert_close(R.feet_phase(fake, swing_height_m=0.08, stand_height_m=0.035, std_m=0.05), want)
     # a planted foot earns less than one on the curve: the gradient points up (the reason for the term)
     assert want[1] < want[0] < 1.0
+    # swing_joint_ref: env 0 stands at the default pose, env 1 has the right leg on the swing curve
+    from locomanip.robot import g1
+
+    q = torch.as_tensor(g1.DEFAULT_JOINT_POS, dtype=torch.float32).repeat(2, 1)
+    lift = math.sin(math.pi * 0.2 / 0.45)
+    for name, off in (("hip_pitch", -0.3), ("knee", 0.6), ("ankle_pitch", -0.3)):
+        q[1, g1.JOINT_NAMES.index(f"right_{name}_joint")] += off * lift
+    fake.state = SimpleNamespace(joint_pos=q)
+    got = R.swing_joint_ref(fake, hip_pitch_rad=-0.3, knee_rad=0.6, ankle_pitch_rad=-0.3, std_rad=0.5)
+    standing = math.exp(-(0.3**2 + 0.6**2 + 0.3**2) * lift**2 / 0.5**2)
+    torch.testing.assert_close(got, torch.tensor([standing, 1.0]))
 
 
 def test_height_command_and_its_reward():
