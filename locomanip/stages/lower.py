@@ -213,11 +213,20 @@ def transforms(cfg, base_env) -> list:
 
 
 VX, WZ, FORCES = (0.0, 0.5, 1.0), (0.0, 1.0, -1.0), (0.0, 20.0, 40.0)
+MIN_STEP_AIR_S = 0.1  # the shortest air phase that counts as a step in ``touchdowns_per_s``
+
+
+def step_touchdowns(feet) -> torch.Tensor:
+    """Touchdowns this step [N] that end at least ``MIN_STEP_AIR_S`` in the air: contact flicker
+    under a rocking foot (a policy that only stands showed ~6 such one-step "touchdowns" per
+    second) is not a step."""
+    return ((feet.first_contact > 0) & (feet.last_air_time_s >= MIN_STEP_AIR_S)).sum(-1)
 
 
 def _metrics(lin, ang, fell, steps_hz) -> dict:
-    """The gate's three metrics, plus ``touchdowns_per_s`` (both feet, before any fall): ~0 for a
-    policy that stands, 2.5 for the 0.8 s gait clock, so "does it step" is in eval.json."""
+    """The gate's three metrics, plus ``touchdowns_per_s`` (both feet, before any fall, after at
+    least ``MIN_STEP_AIR_S`` in the air): ~0 for a policy that stands, 2.5 for the 0.8 s gait
+    clock, so "does it step" is in eval.json."""
     return {"lin_vel_error_mps": float(lin.mean()), "ang_vel_error_radps": float(ang.mean()),
             "fall_rate": float(fell.float().mean()), "touchdowns_per_s": float(steps_hz.mean())}  # fmt: skip
 
@@ -277,7 +286,7 @@ def evaluate(cfg, ckpt: dict, run_dir) -> dict:
             lin_sum += lin * alive
             ang_sum += ang * alive
             alive_steps += alive.float()
-            touchdowns += feet.first_contact.sum(-1) * alive
+            touchdowns += step_touchdowns(feet) * alive
             fell |= td["terminated"].reshape(-1)
             if step % 5 == 0:
                 trace.log(t_offset + step, (t_offset + step) * step_dt, {

@@ -69,3 +69,36 @@ def test_a_curriculum_run_resumed_as_no_curriculum_samples_up_to_50_n(tmp_path):
                              *MOVING, stage="lower"))  # fmt: skip
     last = metrics_without_timing(branch)[-1]
     assert last["force/f_max_mean_n"] == last["force/f_max_min_n"] == 50.0
+
+
+def test_lower_eval_writes_the_command_grid(tmp_path, capsys):
+    """``python -m locomanip.eval stage=lower``: eval.json has the issue's layout (total,
+    by_force_n, 27 cells, trained_env_steps, curriculum_fmax_n), each with the gate's metrics and
+    the step rate, and ``run dir:`` is the last line."""
+    import json
+
+    from locomanip import eval as eval_mod
+
+    run = train(smoke_cfg(tmp_path / "run", "iterations=1", stage="lower"))
+    capsys.readouterr()
+    eval_mod.main(["stage=lower", f"checkpoint={run}", "eval.episodes_per_cell=1", "eval.episode_s=0.2",
+                   f"run_dir={tmp_path / 'e'}"])  # fmt: skip
+    assert capsys.readouterr().out.strip().splitlines()[-1] == f"run dir: {tmp_path / 'e'}"
+    r = json.loads((tmp_path / "e" / "eval.json").read_text())
+    keys = {"lin_vel_error_mps", "ang_vel_error_radps", "fall_rate", "touchdowns_per_s"}
+    assert set(r["by_force_n"]) == {"0", "20", "40"} and len(r["cells"]) == 27
+    assert all(keys <= set(m) for m in [r["total"], *r["by_force_n"].values(), *r["cells"]])
+    assert {(c["vx"], c["wz"], c["force_n"]) for c in r["cells"]} == {
+        (vx, wz, f) for vx in (0.0, 0.5, 1.0) for wz in (0.0, 1.0, -1.0) for f in (0.0, 20.0, 40.0)}
+    assert r["trained_env_steps"] > 0 and r["curriculum_fmax_n"] == 0.0
+
+
+def test_a_step_is_a_touchdown_after_a_real_air_phase():
+    from types import SimpleNamespace
+
+    from locomanip.stages.lower import MIN_STEP_AIR_S, step_touchdowns
+
+    feet = SimpleNamespace(first_contact=torch.tensor([[1.0, 0.0], [1.0, 1.0], [0.0, 0.0]]),
+                           last_air_time_s=torch.tensor([[0.02, 0.5], [0.3, MIN_STEP_AIR_S], [0.4, 0.4]]))
+    # env 0: a one-step flicker and a foot still in the air; env 1: two steps; env 2: no touchdown
+    assert step_touchdowns(feet).tolist() == [0, 2, 0]
