@@ -231,6 +231,9 @@ class GaitClock(TermBase):
     def stance_legs(self) -> torch.Tensor:  # [N, 2] bool
         return self.leg_phase() < self.stance
 
+    def swing_progress(self) -> torch.Tensor:  # [N, 2] in [0, 1): 0 in stance, then along the swing
+        return ((self.leg_phase() - self.stance) / (1.0 - self.stance)).clamp(min=0.0)
+
     def state_dict(self) -> dict:
         return {"phase": self.phase.clone()}
 

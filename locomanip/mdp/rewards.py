@@ -202,8 +202,7 @@ def feet_phase(env, swing_height_m: float = 0.08, stand_height_m: float = 0.035,
     height in stance and rises as stand + swing_height * sin(pi * s) over the swing, s in [0, 1).
     Unlike ``feet_swing_height`` (0 for a foot that never leaves the floor) its gradient points
     from a planted foot to a lifted one, which is what a policy that only stands needs."""
-    g = env.task.event_manager[clock]
-    s = ((g.leg_phase() - g.stance) / (1.0 - g.stance)).clamp(min=0.0)
+    s = env.task.event_manager[clock].swing_progress()
     target = stand_height_m + swing_height_m * torch.sin(torch.pi * s)
     z = env.sim.field("xpos")[:, list(env.info.foot_bodies), 2].float()
     return torch.exp(-(z - target).square().sum(-1) / std_m**2)
@@ -220,9 +219,7 @@ def swing_joint_ref(env, hip_pitch_rad: float = -0.3, knee_rad: float = 0.6, ank
     weight shift falls)."""
     from locomanip.robot import g1
 
-    g = env.task.event_manager[clock]
-    s = ((g.leg_phase() - g.stance) / (1.0 - g.stance)).clamp(min=0.0)
-    lift = torch.sin(torch.pi * s)  # [N, 2] left, right
+    lift = torch.sin(torch.pi * env.task.event_manager[clock].swing_progress())  # [N, 2] left, right
     idx = _swing_joint_ids()
     q = env.state.joint_pos[:, idx].view(-1, 2, 3)
     q0 = torch.as_tensor(g1.DEFAULT_JOINT_POS[idx], dtype=q.dtype).view(2, 3)
