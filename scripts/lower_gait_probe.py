@@ -37,7 +37,7 @@ def main(run: str, num_envs: int = 32, seconds: float = 5.0) -> str:
     next(t for t in env.transform.transforms if hasattr(t, "rule")).rule.fixed = (0.0, 1.0)
     base.task.command("velocity").fixed = (torch.full((num_envs,), 0.5), torch.zeros(num_envs))
     actor = load_actor(run)
-    feet_ids, knees = list(base.info.foot_bodies), [g1.JOINT_NAMES.index(f"{s}_knee_joint") for s in ("left", "right")]
+    knees = [g1.JOINT_NAMES.index(f"{s}_knee_joint") for s in ("left", "right")]
     feet = base.task.event_manager["feet"]
     td = env.reset()
     z, q, contact, steps = [], [], [], torch.zeros(num_envs)
@@ -46,7 +46,7 @@ def main(run: str, num_envs: int = 32, seconds: float = 5.0) -> str:
         for _ in range(n):
             td["action"] = actor.net(td[POLICY_OBS_KEY])[0]
             td = env.step(td)["next"]
-            z.append(base.sim.field("xpos")[:, feet_ids, 2].float().clone())
+            z.append(base.state.foot_pos_w()[..., 2].clone())
             q.append(base.state.joint_pos[:, knees].clone())
             contact.append(feet.contact.clone())
             steps += step_touchdowns(feet)

@@ -96,6 +96,9 @@ class RobotState:
     def foot_lin_vel_w(self) -> torch.Tensor:  # [N, 2, 3] left, right
         return torch.stack((self.sensor("left_foot_linvel_w"), self.sensor("right_foot_linvel_w")), 1)
 
+    def foot_pos_w(self) -> torch.Tensor:  # [N, 2, 3] foot-body origins (z = 0.035 m standing)
+        return self.sim.field("xpos")[:, list(self.info.foot_bodies)].float()
+
     def foot_force_w(self) -> torch.Tensor:  # [N, 2, 3] contact force (applied wrenches removed)
         feet = list(self.info.foot_bodies)
         return (self.sim.field("cfrc_ext")[:, feet, 3:6] - self.sim.field("xfrc_applied")[:, feet, 0:3]).float()

@@ -5,6 +5,8 @@ negative weights."""
 
 from __future__ import annotations
 
+import functools
+
 import torch
 
 from locomanip.mdp.math import quat_rotate_inv as quat_rotate_inverse
@@ -190,7 +192,7 @@ def gait_contact(env, tracker: str = "feet", clock: str = "gait") -> torch.Tenso
 def feet_swing_height(env, height_m: float = 0.08, tracker: str = "feet") -> torch.Tensor:
     """sum over swinging feet of (z_foot - height_m)^2 [m^2] (foot body origin; 0.035 m when
     standing). Ours, with ``gait_contact``."""
-    z = env.sim.field("xpos")[:, list(env.info.foot_bodies), 2].float()
+    z = env.state.foot_pos_w()[..., 2]
     swing = 1.0 - env.task.event_manager[tracker].contact
     return ((z - height_m).square() * swing).sum(-1)
 
@@ -204,7 +206,7 @@ def feet_phase(env, swing_height_m: float = 0.08, stand_height_m: float = 0.035,
     from a planted foot to a lifted one, which is what a policy that only stands needs."""
     s = env.task.event_manager[clock].swing_progress()
     target = stand_height_m + swing_height_m * torch.sin(torch.pi * s)
-    z = env.sim.field("xpos")[:, list(env.info.foot_bodies), 2].float()
+    z = env.state.foot_pos_w()[..., 2]
     return torch.exp(-(z - target).square().sum(-1) / std_m**2)
 
 
@@ -217,23 +219,24 @@ def swing_joint_ref(env, hip_pitch_rad: float = -0.3, knee_rad: float = 0.6, ank
     foot ~8 cm. The policy's actions move these joints directly, so standing still sees its
     gradient at once; where to put the weight first is left to the policy (a lift without a
     weight shift falls)."""
-    from locomanip.robot import g1
-
     lift = torch.sin(torch.pi * env.task.event_manager[clock].swing_progress())  # [N, 2] left, right
-    idx = _swing_joint_ids()
+    idx, q0 = _swing_joints()
     q = env.state.joint_pos[:, idx].view(-1, 2, 3)
-    q0 = torch.as_tensor(g1.DEFAULT_JOINT_POS[idx], dtype=q.dtype).view(2, 3)
+    q0 = q0.to(q.dtype)
     offset = torch.tensor([hip_pitch_rad, knee_rad, ankle_pitch_rad], dtype=q.dtype)
     err = (q - (q0 + lift[..., None] * offset)).square().sum((-1, -2))
     return torch.exp(-err / std_rad**2)
 
 
-def _swing_joint_ids() -> list[int]:
-    """(hip pitch, knee, ankle pitch) of the left then the right leg, as g1.JOINT_NAMES indices."""
+@functools.cache
+def _swing_joints() -> tuple[list[int], torch.Tensor]:
+    """(hip pitch, knee, ankle pitch) of the left then the right leg: their g1.JOINT_NAMES
+    indices and default pose [2, 3], looked up once rather than every step."""
     from locomanip.robot import g1
 
-    return [g1.JOINT_NAMES.index(f"{side}_{j}_joint") for side in ("left", "right")
-            for j in ("hip_pitch", "knee", "ankle_pitch")]  # fmt: skip
+    idx = [g1.JOINT_NAMES.index(f"{side}_{j}_joint") for side in ("left", "right")
+           for j in ("hip_pitch", "knee", "ankle_pitch")]  # fmt: skip
+    return idx, torch.as_tensor(g1.DEFAULT_JOINT_POS[idx]).view(2, 3)
 
 
 def track_base_height(env, std: float = 0.05, command: str = "height") -> torch.Tensor:

@@ -113,7 +113,7 @@ def test_gait_clock_and_its_rewards_against_hand_computations():
     z = torch.zeros(2, 20, 3)
     z[:, 7, 2], z[:, 13, 2] = 0.035, torch.tensor([0.10, 0.035])
     fake = SimpleNamespace(task=SimpleNamespace(event_manager={"feet": feet, "gait": clock}),
-                           sim=SimpleNamespace(field=lambda name: z), info=SimpleNamespace(foot_bodies=(7, 13)))
+                           state=SimpleNamespace(foot_pos_w=lambda: z[:, [7, 13]]))
     # env 0 matches both legs; env 1 has its right foot down in its swing phase
     torch.testing.assert_close(R.gait_contact(fake), torch.tensor([2.0, 1.0]))
     # only swinging feet count: env 0's right foot at 0.10 m against 0.08 m; env 1 has none
@@ -131,7 +131,7 @@ def test_gait_clock_and_its_rewards_against_hand_computations():
     lift = math.sin(math.pi * 0.2 / 0.45)
     for name, off in (("hip_pitch", -0.3), ("knee", 0.6), ("ankle_pitch", -0.3)):
         q[1, g1.JOINT_NAMES.index(f"right_{name}_joint")] += off * lift
-    fake.state = SimpleNamespace(joint_pos=q)
+    fake.state.joint_pos = q
     got = R.swing_joint_ref(fake, hip_pitch_rad=-0.3, knee_rad=0.6, ankle_pitch_rad=-0.3, std_rad=0.5)
     standing = math.exp(-(0.3**2 + 0.6**2 + 0.3**2) * lift**2 / 0.5**2)
     torch.testing.assert_close(got, torch.tensor([standing, 1.0]))
