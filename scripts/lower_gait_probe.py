@@ -1,13 +1,18 @@
 """Does a lower-stage checkpoint step? A 5 s rollout of 32 envs on the nominal model at
 v* = 0.5 m/s, w* = 0, f* = 0, arms moving fully, deterministic policy; prints one markdown row:
-run | iteration | env steps | peak foot lift [cm] | knee range [rad] | contact share | steps/s.
+run | iteration | env steps | peak foot lift [cm] | knee range [rad] | contact share | steps/s |
+forward speed [m/s] | net yaw rate [rad/s] | mean |w_z| [rad/s].
 
-    python scripts/lower_gait_probe.py runs/lower/jointref_w5_phase5
+    python scripts/lower_gait_probe.py runs/lower/jointref_w5_phase5 [vx=1.0]
 
 Peak foot lift: the mean over feet and envs of the highest foot-body height above its 3.5 cm
 standing height; knee range: max - min knee angle; contact share: the fraction of foot-steps in
 contact (0.55 for the gait clock's stance); steps/s: touchdowns after >= 0.1 s in the air, both
-feet (the eval's ``touchdowns_per_s``; 2.5 for the 0.8 s clock).
+feet (the eval's ``touchdowns_per_s``; 2.5 for the 0.8 s clock). Forward speed: the pelvis'
+world displacement along its initial heading over the last 3 s, divided by 3 s (0.5 when it
+tracks); net yaw rate: the heading's total change over the same 3 s / 3 s (0 when it walks
+straight); mean |w_z|: the gyro's instantaneous |yaw rate|, what the eval's ang error sees at
+w* = 0 (a sway of the pelvis counts here, not in the net rate).
 """
 
 import sys
@@ -15,7 +20,7 @@ import sys
 import torch
 
 
-def main(run: str, num_envs: int = 32, seconds: float = 5.0) -> str:
+def main(run: str, num_envs: int = 32, seconds: float = 5.0, vx: float = 0.5) -> str:
     from omegaconf import OmegaConf
 
     from locomanip.config import compose, to_typed
@@ -24,6 +29,7 @@ def main(run: str, num_envs: int = 32, seconds: float = 5.0) -> str:
     from locomanip.rl.policy import load_actor
     from locomanip.robot import g1
     from locomanip.stages.lower import step_touchdowns
+    from locomanip.mdp.force import heading_w
     from locomanip.transforms import POLICY_OBS_KEY
 
     ck = ckpt_io.load(run)
@@ -35,13 +41,15 @@ def main(run: str, num_envs: int = 32, seconds: float = 5.0) -> str:
     env = make_training_env(to_typed(compose(over)), seed=3)
     base = env.base_env
     next(t for t in env.transform.transforms if hasattr(t, "rule")).rule.fixed = (0.0, 1.0)
-    base.task.command("velocity").fixed = (torch.full((num_envs,), 0.5), torch.zeros(num_envs))
+    base.task.command("velocity").fixed = (torch.full((num_envs,), vx), torch.zeros(num_envs))
     actor = load_actor(run)
     knees = [g1.JOINT_NAMES.index(f"{s}_knee_joint") for s in ("left", "right")]
     feet = base.task.event_manager["feet"]
     td = env.reset()
     z, q, contact, steps = [], [], [], torch.zeros(num_envs)
     n = round(seconds / base.step_dt_s)
+    n_tail = round(3.0 / base.step_dt_s)
+    xy, yaw, wz_abs = [], [], []
     with torch.no_grad():
         for _ in range(n):
             td["action"] = actor.net(td[POLICY_OBS_KEY])[0]
@@ -50,13 +58,27 @@ def main(run: str, num_envs: int = 32, seconds: float = 5.0) -> str:
             q.append(base.state.joint_pos[:, knees].clone())
             contact.append(feet.contact.clone())
             steps += step_touchdowns(feet)
+            h = heading_w(base.state.root_quat_w)
+            xy.append(base.state.root_pos_w[:, :2].clone())
+            yaw.append(torch.atan2(h[:, 1], h[:, 0]))
+            wz_abs.append(base.state.base_ang_vel_b[:, 2].abs())
     z, q, contact = torch.stack(z), torch.stack(q), torch.stack(contact)
     lift_cm = 100 * (z.amax(0).mean() - 0.035)
     knee = (q.amax(0) - q.amin(0)).mean()
+    xy, yaw = torch.stack(xy)[-n_tail:], torch.stack(yaw)[-n_tail:]
+    h0 = torch.stack((yaw[0].cos(), yaw[0].sin()), -1)
+    fwd = ((xy[-1] - xy[0]) * h0).sum(-1).mean() / 3.0
+    dyaw = torch.diff(yaw, dim=0)
+    dyaw = torch.atan2(dyaw.sin(), dyaw.cos())  # unwrap
+    net_yaw = dyaw.sum(0).abs().mean() / 3.0
+    wz = torch.stack(wz_abs)[-n_tail:].mean()
     return (f"| {run.rstrip('/').split('/')[-1]} | {ck['iteration']} | {ck['env_steps'] / 1e6:.2f} M | {lift_cm:.1f} | "
-            f"{knee:.2f} | {contact.mean():.2f} | {steps.mean() / (n * base.step_dt_s):.2f} |")  # fmt: skip
+            f"{knee:.2f} | {contact.mean():.2f} | {steps.mean() / (n * base.step_dt_s):.2f} | "
+            f"{fwd:.2f} | {net_yaw:.2f} | {wz:.2f} |")  # fmt: skip
 
 
 if __name__ == "__main__":
-    for r in sys.argv[1:]:
-        print(main(r))
+    # vx=<m/s> anywhere on the line sets the command (0.5 by default)
+    vx = [float(a.split("=", 1)[1]) for a in sys.argv[1:] if a.startswith("vx=")]
+    for r in (a for a in sys.argv[1:] if not a.startswith("vx=")):
+        print(main(r, vx=vx[-1] if vx else 0.5))
