@@ -1,0 +1,28 @@
+"""Every named experiment composes into the typed config with its stage (a broken defaults
+chain or a key the schema lacks would otherwise fail only when someone resumes a run), and the
+walking phase of the lower recipe carries the weights its docs state."""
+
+from pathlib import Path
+
+import pytest
+
+from locomanip.config import compose, to_typed
+
+EXPERIMENTS = sorted(p.stem for p in (Path(__file__).parents[2] / "conf" / "experiment").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("name", EXPERIMENTS)
+def test_experiment_composes_with_its_stage(name):
+    stage = name.split("_", 1)[0]
+    cfg = to_typed(compose([f"stage={stage}", f"experiment={name}"]))
+    assert cfg.stage.name == stage
+
+
+def test_lower_walk_turns_the_swing_joint_reference_off():
+    jointref = to_typed(compose(["stage=lower", "experiment=lower_jointref"])).stage.rewards
+    walk = to_typed(compose(["stage=lower", "experiment=lower_walk"])).stage.rewards
+    assert jointref["swing_joint_ref"].weight == 5.0 and walk["swing_joint_ref"].weight == 0.0
+    assert jointref["feet_phase"].weight == 5.0 and walk["feet_phase"].weight == 2.0
+    # everything else is lower_jointref's
+    assert {k: v.weight for k, v in walk.items() if k not in ("swing_joint_ref", "feet_phase")} == \
+        {k: v.weight for k, v in jointref.items() if k not in ("swing_joint_ref", "feet_phase")}
