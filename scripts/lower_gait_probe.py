@@ -1,7 +1,7 @@
 """Does a lower-stage checkpoint step? A 5 s rollout of 32 envs on the nominal model at
 v* = 0.5 m/s, w* = 0, f* = 0, arms moving fully, deterministic policy; prints one markdown row:
 run | iteration | env steps | peak foot lift [cm] | knee range [rad] | contact share | steps/s |
-forward speed [m/s] | net yaw rate [rad/s] | mean |w_z| [rad/s].
+forward speed [m/s] | net yaw rate [rad/s] | mean |w_z| [rad/s] | hand error [cm].
 
     python scripts/lower_gait_probe.py runs/lower/jointref_w5_phase5 [vx=1.0]
 
@@ -12,7 +12,9 @@ feet (the eval's ``touchdowns_per_s``; 2.5 for the 0.8 s clock). Forward speed: 
 world displacement along its initial heading over the last 3 s, divided by 3 s (0.5 when it
 tracks); net yaw rate: the heading's total change over the same 3 s / 3 s (0 when it walks
 straight); mean |w_z|: the gyro's instantaneous |yaw rate|, what the eval's ang error sees at
-w* = 0 (a sway of the pelvis counts here, not in the net rate).
+w* = 0 (a sway of the pelvis counts here, not in the net rate); hand error: the frozen upper
+policy's mean palm position error against its goals (torso frame) over the whole rollout,
+goal switches included.
 """
 
 import sys
@@ -46,6 +48,7 @@ def main(run: str, num_envs: int = 32, seconds: float = 5.0, vx: float = 0.5) ->
     knees = [g1.JOINT_NAMES.index(f"{s}_knee_joint") for s in ("left", "right")]
     feet = base.task.event_manager["feet"]
     td = env.reset()
+    base.task.command("hand_goal").metrics()  # drop what the reset logged
     z, q, contact, steps = [], [], [], torch.zeros(num_envs)
     n = round(seconds / base.step_dt_s)
     n_tail = round(3.0 / base.step_dt_s)
@@ -72,9 +75,10 @@ def main(run: str, num_envs: int = 32, seconds: float = 5.0, vx: float = 0.5) ->
     dyaw = torch.atan2(dyaw.sin(), dyaw.cos())  # unwrap
     net_yaw = dyaw.sum(0).abs().mean() / 3.0
     wz = torch.stack(wz_abs)[-n_tail:].mean()
+    hand_cm = 100 * base.task.command("hand_goal").metrics()["position_error_m"]
     return (f"| {run.rstrip('/').split('/')[-1]} | {ck['iteration']} | {ck['env_steps'] / 1e6:.2f} M | {lift_cm:.1f} | "
             f"{knee:.2f} | {contact.mean():.2f} | {steps.mean() / (n * base.step_dt_s):.2f} | "
-            f"{fwd:.2f} | {net_yaw:.2f} | {wz:.2f} |")  # fmt: skip
+            f"{fwd:.2f} | {net_yaw:.2f} | {wz:.2f} | {hand_cm:.1f} |")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -87,6 +87,12 @@ class Config(StageConfig):
     # falls forward in ~1.3 s (measured, zero lower actions), so early training starts near
     # the standing equilibrium and the arm disturbance grows as the policy learns to balance.
     upper_ramp_iterations: int = 0
+    # Ours (1 = the paper: no filter). An exponential low-pass on the frozen upper policy's arm
+    # action, a = ema * a_upper + (1 - ema) * a_prev. The shipped upper policy was trained on a
+    # fixed torso and its targets jitter; on the floating robot that jitter yaws the pelvis, and
+    # the gyro's |w_z|, which the angular-velocity error sees, is more than halved at ema 0.3
+    # (0.55 -> 0.23 rad/s, hand error 5.1 -> 4.5 cm; docs/results.md, "From stepping to walking").
+    upper_action_ema: float = 1.0
     # Ours (legged_gym's only_positive_rewards; False = the paper as written): each step's
     # reward is clipped at 0 before the termination penalty is added (RewardManager).
     only_positive_rewards: bool = False
@@ -107,6 +113,10 @@ class Config(StageConfig):
     randomization: LowerRandomizationConfig = field(default_factory=LowerRandomizationConfig)
     min_pelvis_height_m: float = 0.4
     max_tilt_cos: float = 0.5
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.upper_action_ema <= 1.0:
+            raise ValueError(f"stage.upper_action_ema={self.upper_action_ema!r}: must be in (0, 1] (1 = no filter, the paper)")
 
 
 def build(cfg: Config):
@@ -205,7 +215,7 @@ def transforms(cfg, base_env) -> list:
     check_obs_dims(actor, base_env.observation_spec, UPPER_KEYS)
     gain = base_env.task.curriculum("upper_gain")
     out.append(FrozenPolicyAction(actor.net, [UPPER_KEYS[k] for k in actor.obs_keys], list(range(15, 29)),
-                                  gain=lambda: gain.value))
+                                  gain=lambda: gain.value, ema=st.upper_action_ema, prev_key="upper_last_action"))
     return out
 
 

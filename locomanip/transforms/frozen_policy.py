@@ -20,15 +20,27 @@ class FrozenPolicyAction(Transform):
     under ``torch.no_grad``: no gradient ever reaches it. ``gain``: an optional callable
     returning a factor on the frozen action (a curriculum's ramp; the action is an offset from
     the default pose, so gain 0 holds those joints at the default pose).
+
+    ``ema`` in (0, 1] with ``prev_key``: an exponential low-pass on the frozen action,
+    ``a = ema * a_policy + (1 - ema) * a_prev``, where ``a_prev`` is the env observation
+    ``prev_key`` holding the action these joints were given last step (e.g. ``last_action`` of
+    their slice). The filter's state is that observation, so it resets with the env (to the
+    default pose) and a checkpoint of the env resumes it exactly. ``ema=1`` is no filter.
     """
 
-    def __init__(self, actor: torch.nn.Module, obs_keys: list[str], action_ids: list[int], gain=None) -> None:
+    def __init__(self, actor: torch.nn.Module, obs_keys: list[str], action_ids: list[int], gain=None,
+                 ema: float = 1.0, prev_key: str | None = None) -> None:  # fmt: skip
         super().__init__(in_keys=[], out_keys=[], in_keys_inv=["action"], out_keys_inv=["action"])
+        if not 0.0 < ema <= 1.0:
+            raise ValueError(f"FrozenPolicyAction ema={ema!r}: must be in (0, 1] (1 = no filter)")
+        if ema < 1.0 and prev_key is None:
+            raise ValueError("FrozenPolicyAction: ema < 1 needs prev_key, the observation of the last action")
         self.actor = actor.eval().requires_grad_(False)
         self.obs_keys = list(obs_keys)
         self.register_buffer("action_ids", torch.as_tensor(action_ids, dtype=torch.long))
         self._learner_ids: torch.Tensor | None = None
         self.gain = gain
+        self.ema, self.prev_key = float(ema), prev_key
 
     def _ids(self, total: int) -> torch.Tensor:
         if self._learner_ids is None or self._learner_ids.numel() + self.action_ids.numel() != total:
@@ -59,6 +71,8 @@ class FrozenPolicyAction(Transform):
             g = float(self.gain())
             if g != 1.0:
                 loc = loc * g
+        if self.ema < 1.0:
+            loc = self.ema * loc + (1.0 - self.ema) * tensordict.get(self.prev_key).to(loc.dtype)
         return loc
 
     def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase:

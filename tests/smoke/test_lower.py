@@ -102,3 +102,30 @@ def test_a_step_is_a_touchdown_after_a_real_air_phase():
                            last_air_time_s=torch.tensor([[0.02, 0.5], [0.3, MIN_STEP_AIR_S], [0.4, 0.4]]))
     # env 0: a one-step flicker and a foot still in the air; env 1: two steps; env 2: no touchdown
     assert step_touchdowns(feet).tolist() == [0, 2, 0]
+
+
+def test_upper_action_ema_low_passes_the_frozen_arm_action():
+    """stage.upper_action_ema=0.5: each step the arms get 0.5 * the upper policy's action plus
+    0.5 * what they got last step (0, the default pose, right after a reset)."""
+    cfg = to_typed(compose(["stage=lower", "env.num_envs=4", "stage.randomization.enabled=false",
+                            "stage.upper_action_ema=0.5"]))  # fmt: skip
+    env = make_training_env(cfg)
+    upper = load_actor("pretrained:upper")
+    keys = ("upper_joint_pos_rel", "upper_joint_vel", "upper_last_action", "hand_goal_torso")
+    base = env.base_env
+    td = env.reset()
+    prev = torch.zeros(4, 14)
+    for _ in range(3):
+        raw = upper.net(torch.cat([td[k] for k in keys], -1))[0].detach()
+        torch.testing.assert_close(td["upper_last_action"], prev)
+        td["action"] = torch.zeros(4, 15)
+        td = env.step(td)["next"]
+        applied = base.action[:, 15:].float()
+        torch.testing.assert_close(applied, (0.5 * raw + 0.5 * prev).clamp(-10, 10))
+        prev = applied.clone()
+    assert not torch.allclose(applied, raw)  # it did filter
+
+
+def test_upper_action_ema_out_of_range_is_refused_before_any_work():
+    with pytest.raises(ValueError, match=r"stage.upper_action_ema=0.0.*\(0, 1\]"):
+        to_typed(compose(["stage=lower", "stage.upper_action_ema=0.0"]))
