@@ -77,6 +77,9 @@ def metadata(ckpt: dict) -> dict:
         "rate_hz": RATE_HZ, "opset": OPSET,
         "orientation_encoding": saved.stage.get("orientation_encoding"),
         "gait_period_s": float(saved.stage.gait.period_s) if saved.stage.get("gait") and saved.stage.gait.enabled else None,
+        # lower only: the low-pass the arms' action had while this policy learned (1 = none);
+        # the controller applies it to the upper policy's output
+        "upper_action_ema": float(saved.stage.get("upper_action_ema", 1.0)) if stage == "lower" else None,
         "action_meaning": ("per hand (height m, roll rad, pitch rad) offsets of the world-frame goal, left then right;"
                            " G^u = F(G^u_ref, action_scale * action)") if stage == "delta"
                           else "q_des = default_joint_pos_rad + action_scale * action",

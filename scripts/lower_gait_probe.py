@@ -38,7 +38,7 @@ def main(run: str, num_envs: int = 32, seconds: float = 5.0, vx: float = 0.5) ->
     saved = OmegaConf.create(ck["config_yaml"]).stage
     over = ["stage=lower", f"env.num_envs={num_envs}", "stage.randomization.enabled=false",
             "stage.upper_ramp_iterations=0", "stage.disturbance_ramp_iterations=0",
-            f"stage.action_scale={saved.action_scale}", f"stage.gait.enabled={str(saved.gait.enabled).lower()}",
+            f"stage.action_scale={saved.action_scale}", f"stage.upper_action_ema={saved.get('upper_action_ema', 1.0)}", f"stage.gait.enabled={str(saved.gait.enabled).lower()}",
             f"stage.policy_obs=[{','.join(saved.policy_obs)}]", f"stage.critic_obs=[{','.join(saved.critic_obs)}]"]  # fmt: skip
     env = make_training_env(to_typed(compose(over)), seed=3)
     base = env.base_env

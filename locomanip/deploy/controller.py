@@ -99,6 +99,8 @@ class Controller:
         # the delta policy's "last_action" is the frozen policies' previous outputs, in its joint order
         self.index = {p.stage: np.array([self.joint_names.index(j) for j in p.joint_names]) for p in loaded}
         self.rate_hz = float(self.lower.meta["rate_hz"])
+        # the arms move as they did in the lower policy's training: a = ema * a_upper + (1 - ema) * a_prev
+        self.upper_action_ema = float(self.lower.meta.get("upper_action_ema") or 1.0)
         n = len(self.joint_names)
         self.kp, self.kd, self.effort_limit = np.zeros(n), np.zeros(n), np.zeros(n)
         self.default = np.zeros(n)
@@ -153,7 +155,10 @@ class Controller:
         for p in self.policies:
             o = self.observation(p.stage, state, cmd)
             self.last_obs[p.stage] = o
-            a = np.clip(p(o), -p.action_clip, p.action_clip).astype(np.float32)
+            a = p(o)
+            if p is self.upper and self.upper_action_ema < 1.0:
+                a = self.upper_action_ema * a + (1.0 - self.upper_action_ema) * self.last_action["upper"]
+            a = np.clip(a, -p.action_clip, p.action_clip).astype(np.float32)
             self.last_action[p.stage] = a
             i = self.index[p.stage]
             q_des[i] = p.default64 + p.action_scale * a.astype(np.float64)

@@ -172,8 +172,9 @@ def build(cfg: Config):
     )  # fmt: skip
 
 
-def _frozen(ref: str, keys: dict, spec, action_ids: list[int], what: str):
-    """A frozen policy from ``ref`` reading ``keys`` (its names -> the env's) out of ``spec``."""
+def _frozen(ref: str, keys: dict, spec, action_ids: list[int], what: str, ema: float = 1.0):
+    """A frozen policy from ``ref`` reading ``keys`` (its names -> the env's) out of ``spec``;
+    ``ema`` < 1 low-passes its action against ``keys["last_action"]`` (``FrozenPolicyAction``)."""
     from locomanip.rl.policy import check_obs_dims, load_actor
     from locomanip.transforms import FrozenPolicyAction
 
@@ -183,7 +184,8 @@ def _frozen(ref: str, keys: dict, spec, action_ids: list[int], what: str):
     if unknown:
         raise ValueError(f"stage.{what}={ref!r} reads {unknown}; the delta stage provides {sorted(keys)}")
     check_obs_dims(actor, spec, keys)
-    return ckpt, FrozenPolicyAction(actor.net, [keys[k] for k in actor.obs_keys], action_ids)
+    return ckpt, FrozenPolicyAction(actor.net, [keys[k] for k in actor.obs_keys], action_ids, ema=ema,
+                                    prev_key=keys["last_action"] if ema < 1.0 else None)  # fmt: skip
 
 
 def transforms(cfg, base_env) -> list:
@@ -208,7 +210,10 @@ def transforms(cfg, base_env) -> list:
     from locomanip.mdp.observations import ORIENTATION_ENCODINGS
 
     up_spec["upper_hand_goal_torso"] = Unbounded(shape=(*spec.shape, 6 + 2 * ORIENTATION_ENCODINGS[encoding]))
-    _, upper_t = _frozen(st.upper_policy, UPPER_KEYS, up_spec, list(range(14)), "upper_policy")
+    # the arms move as they did while the frozen lower policy learned: with its stage's
+    # upper_action_ema filter (1, none, for the paper's recipe)
+    ema = float(_trained_stage(st.lower_policy, "lower_policy").get("upper_action_ema", 1.0))
+    _, upper_t = _frozen(st.upper_policy, UPPER_KEYS, up_spec, list(range(14)), "upper_policy", ema=ema)
     command = base_env.task.command("delta")
     out += [lower_t, upper_t, HeadingGoalToTorso(base_env, encoding=encoding),
             DeltaGoal(ref_key="hand_goal_ref_w", goal_key="hand_goal_w", scale=st.action_scale,

@@ -138,3 +138,33 @@ def test_delta_setup_reads_each_frozen_checkpoint_once(monkeypatch):
     cfg = to_typed(compose(["stage=delta", "env.num_envs=2", f"stage.lower_policy={lower}"]))
     make_training_env(cfg).close()
     assert sorted(reads) == sorted([lower, "pretrained:upper"])
+
+
+def test_frozen_arms_are_filtered_as_in_the_frozen_lower_policys_training(tmp_path, delta_env):
+    """A lower policy trained with stage.upper_action_ema=0.5 gets the same arm filter under the
+    delta stage: the applied arm action is 0.5 * the upper policy's output + 0.5 * the last
+    one (0 after a reset). The paper's lower (no filter) gets the raw output."""
+    from locomanip.envs import make_training_env
+    from locomanip.rl.trainer import train
+    from tests.helpers import smoke_cfg
+
+    lower = train(smoke_cfg(tmp_path, "stage.upper_action_ema=0.5", stage="lower"))
+    cfg = to_typed(compose(["stage=delta", f"env.num_envs={N}", f"stage.lower_policy={lower}"]))
+    for env, ema in ((make_training_env(cfg, seed=2), 0.5), (delta_env, 1.0)):
+        upper = next(t for t in env.transform.transforms if getattr(t, "obs_keys", None) and "upper_hand_goal_torso" in t.obs_keys)
+        raw = {}
+        net_forward = upper.actor.forward
+
+        def spy(obs):
+            out = net_forward(obs)
+            raw["a"] = out[0].detach().clone()
+            return out
+
+        upper.actor.forward = spy
+        try:
+            td = env.reset()
+            td["action"] = torch.zeros(N, 6)
+            env.step(td)
+        finally:
+            upper.actor.forward = net_forward
+        torch.testing.assert_close(env.base_env.action[:, 15:].float(), (ema * raw["a"]).clamp(-10, 10))

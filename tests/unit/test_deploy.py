@@ -31,6 +31,18 @@ def exported(tmp_path_factory):
     return run, tmp / "exp"
 
 
+@pytest.fixture(scope="module")
+def exported_ema(tmp_path_factory):
+    """A lower policy trained with the frozen arms low-passed (stage.upper_action_ema=0.5)."""
+    from locomanip.rl.trainer import train
+
+    tmp = tmp_path_factory.mktemp("deploy_ema")
+    run = train(smoke_cfg(tmp / "lower_run", "stage.upper_action_ema=0.5", stage="lower"))
+    export(str(run), tmp / "exp")
+    export("pretrained:upper", tmp / "exp")
+    return run, tmp / "exp"
+
+
 def _robot_state(env, i: int) -> RobotState:
     s = env.state
     return RobotState(
@@ -47,15 +59,20 @@ def _commands(env, fc, i: int) -> Commands:
                     hand_goal_pos_torso=goal.pos[i].numpy(), hand_goal_quat_torso=goal.quat[i].numpy())  # fmt: skip
 
 
-def test_golden_trace_observations_and_actions_match_training(exported):
+@pytest.mark.parametrize("which", ["exported", "exported_ema"])
+def test_golden_trace_observations_and_actions_match_training(which, request):
+    """Also with the arm filter (``exported_ema``): the controller reads it from the lower
+    policy's metadata and filters the upper policy's output as training did."""
     from locomanip.config import compose, to_typed
     from locomanip.envs import make_training_env
     from locomanip.rl.policy import load_actor
     from locomanip.stages.lower import UPPER_KEYS
 
-    run, exp = exported
+    run, exp = request.getfixturevalue(which)
+    ema = 0.5 if which == "exported_ema" else 1.0
     ctrl = Controller(lower=exp / "lower.onnx", upper=exp / "upper.onnx")
-    cfg = to_typed(compose(["stage=lower", "env.num_envs=4"]))
+    assert ctrl.upper_action_ema == ema
+    cfg = to_typed(compose(["stage=lower", "env.num_envs=4", f"stage.upper_action_ema={ema}"]))
     cfg.stage.velocity.period_s = 0.5  # several commands inside the trace
     env = make_training_env(cfg, seed=5)
     base = env.base_env

@@ -18,9 +18,11 @@ def test_experiment_composes_with_its_stage(name):
     assert cfg.stage.name == stage
 
 
-def test_lower_walk_turns_the_swing_joint_reference_off():
-    jointref = to_typed(compose(["stage=lower", "experiment=lower_jointref"])).stage.rewards
-    walk = to_typed(compose(["stage=lower", "experiment=lower_walk"])).stage.rewards
+def test_lower_walk_turns_the_swing_joint_reference_off_and_filters_the_arms():
+    jointref_cfg = to_typed(compose(["stage=lower", "experiment=lower_jointref"])).stage
+    walk_cfg = to_typed(compose(["stage=lower", "experiment=lower_walk"])).stage
+    assert jointref_cfg.upper_action_ema == 1.0 and walk_cfg.upper_action_ema == 0.3
+    jointref, walk = jointref_cfg.rewards, walk_cfg.rewards
     assert jointref["swing_joint_ref"].weight == 5.0 and walk["swing_joint_ref"].weight == 0.0
     assert jointref["feet_phase"].weight == 5.0 and walk["feet_phase"].weight == 2.0
     # everything else is lower_jointref's
