@@ -181,6 +181,12 @@ class PPOConfig:
     lr_min: float = 1e-5
     lr_max: float = 1e-2
     init_std: float = 1.0
+    # Ours (None = the paper: no cap). An upper bound on the policy's action std, applied to its
+    # state-independent log-std after every optimiser step and when a checkpoint is loaded. The
+    # lower stage's curriculum condition C_ang reads the per-step gyro yaw rate, which the
+    # exploration noise alone drives to 0.80 rad/s mean at std ~0.36 (0.37 deterministic), so no
+    # training cycle met C_ang (< 0.45) in any run (docs/results.md, "From stepping to walking").
+    max_std: float | None = None
     actor_hidden: list[int] = field(default_factory=lambda: [512, 256, 128])
     critic_hidden: list[int] = field(default_factory=lambda: [512, 256, 128])
     activation: str = "elu"
@@ -191,6 +197,8 @@ class PPOConfig:
 
     def __post_init__(self) -> None:
         _check_choice("algo.lr_schedule", self.lr_schedule, ("adaptive", "fixed", "decay"))
+        if self.max_std is not None and not self.max_std > 0:
+            raise ValueError(f"algo.max_std={self.max_std!r}: must be > 0, or null for no cap")
 
     def _decay_frac(self, iteration: int) -> float:
         if self.lr_schedule != "decay" or iteration < self.lr_decay_start:

@@ -7,6 +7,8 @@ adds only per-step TensorDict bookkeeping (the lean loop measured 11% faster, do
 
 from __future__ import annotations
 
+import math
+
 import time
 
 import torch
@@ -104,6 +106,13 @@ class PPO:
         self.learning_rate = cfg.learning_rate
         self.gen = generator(seed + 1)  # action noise and mini-batches
         self.td: TensorDict | None = None  # the env's current step output
+        self._cap_std()
+
+    @torch.no_grad()
+    def _cap_std(self) -> None:
+        """``algo.max_std``: std <= max_std (a clamp of the log-std parameter)."""
+        if self.cfg.max_std is not None:
+            self.actor_net.log_std.clamp_(max=math.log(self.cfg.max_std))
 
     @torch.no_grad()
     def warm_start_normalizers(self, td: TensorDict) -> None:
@@ -221,6 +230,7 @@ class PPO:
                     for g in self.optimizer.param_groups:
                         g["lr"] = self.learning_rate
                 self.optimizer.step()
+                self._cap_std()
                 sums["loss_policy"] += out["loss_objective"].item()
                 sums["loss_value"] += out["loss_critic"].item()
                 if "loss_entropy" in out.keys():
@@ -261,6 +271,7 @@ class PPO:
     def load_state_dict(self, state: dict, *, weights_only: bool = False) -> None:
         self.actor_net.load_state_dict(state["actor"])
         self.critic_net.load_state_dict(state["critic"])
+        self._cap_std()
         if weights_only:
             return
         self.optimizer.load_state_dict(state["optimizer"])

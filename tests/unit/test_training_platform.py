@@ -129,3 +129,22 @@ def test_resume_with_a_changed_reward_weight_uses_it(tmp_path):
     assert "resume: reward collision.weight -1.0 -> -3.0" in log
     # a term the checkpoint's run did not have is reported as added, not as a change of old values
     assert after["alive"]["weight"] == 0.5 and "resume: reward alive added (weight 0.5" in log
+
+
+def test_max_std_caps_the_policy_std_from_the_start_and_on_a_resume(tmp_path):
+    """algo.max_std: the action std never exceeds the cap, in a fresh run (init_std above it)
+    and in a run resumed with a cap from a checkpoint trained without one."""
+    capped = train(smoke_cfg(tmp_path / "capped", "iterations=2", "algo.init_std=1.0", "algo.max_std=0.3"))
+    assert all(r["action_std"] <= 0.3 + 1e-6 for r in metrics_without_timing(capped))
+    free = train(smoke_cfg(tmp_path / "free", "iterations=1", "algo.init_std=1.0"))
+    assert metrics_without_timing(free)[-1]["action_std"] > 0.9
+    train(smoke_cfg(tmp_path / "free", "iterations=2", "algo.init_std=1.0", "algo.max_std=0.2", f"resume={free}"))
+    log_std = ckpt_io.load(str(free))["ppo"]["actor"]["log_std"]
+    assert float(log_std.exp().max()) <= 0.2 + 1e-6
+
+
+def test_max_std_must_be_positive():
+    from locomanip.config import compose, to_typed
+
+    with pytest.raises(ValueError, match=r"algo.max_std=0.0: must be > 0"):
+        to_typed(compose(["stage=upper", "algo.max_std=0.0"]))
