@@ -27,11 +27,11 @@ def main(run: str, num_envs: int = 32, seconds: float = 5.0, vx: float = 0.5) ->
 
     from locomanip.config import compose, to_typed
     from locomanip.envs import make_training_env
+    from locomanip.mdp.force import heading_w
     from locomanip.rl import checkpoint as ckpt_io
     from locomanip.rl.policy import load_actor
     from locomanip.robot import g1
     from locomanip.stages.lower import step_touchdowns
-    from locomanip.mdp.force import heading_w
     from locomanip.transforms import POLICY_OBS_KEY
 
     ck = ckpt_io.load(run)

@@ -8,7 +8,6 @@ adds only per-step TensorDict bookkeeping (the lean loop measured 11% faster, do
 from __future__ import annotations
 
 import math
-
 import time
 
 import torch

@@ -155,7 +155,7 @@ def test_frozen_arms_are_filtered_as_in_the_frozen_lower_policys_training(tmp_pa
         raw = {}
         net_forward = upper.actor.forward
 
-        def spy(obs):
+        def spy(obs, net_forward=net_forward, raw=raw):  # bound now: each loop pass has its own
             out = net_forward(obs)
             raw["a"] = out[0].detach().clone()
             return out

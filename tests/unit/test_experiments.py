@@ -19,13 +19,13 @@ def test_experiment_composes_with_its_stage(name):
 
 
 def test_lower_walk_turns_the_shaping_off_filters_the_arms_and_caps_the_std():
-    jointref_cfg = to_typed(compose(["stage=lower", "experiment=lower_jointref"])).stage
-    walk_cfg = to_typed(compose(["stage=lower", "experiment=lower_walk"])).stage
-    assert jointref_cfg.upper_action_ema == 1.0 and walk_cfg.upper_action_ema == 0.3
-    jointref, walk = jointref_cfg.rewards, walk_cfg.rewards
+    jointref_cfg = to_typed(compose(["stage=lower", "experiment=lower_jointref"]))
+    walk_cfg = to_typed(compose(["stage=lower", "experiment=lower_walk"]))
+    assert jointref_cfg.stage.upper_action_ema == 1.0 and walk_cfg.stage.upper_action_ema == 0.3
+    assert jointref_cfg.algo.max_std is None and walk_cfg.algo.max_std == 0.2
+    jointref, walk = jointref_cfg.stage.rewards, walk_cfg.stage.rewards
     assert jointref["swing_joint_ref"].weight == 5.0 and walk["swing_joint_ref"].weight == 0.0
     assert jointref["feet_phase"].weight == 5.0 and walk["feet_phase"].weight == 0.0
-    assert to_typed(compose(["stage=lower", "experiment=lower_walk"])).algo.max_std == 0.2
     # everything else is lower_jointref's
     assert {k: v.weight for k, v in walk.items() if k not in ("swing_joint_ref", "feet_phase")} == \
         {k: v.weight for k, v in jointref.items() if k not in ("swing_joint_ref", "feet_phase")}
