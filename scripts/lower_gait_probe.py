@@ -3,7 +3,7 @@ v* = 0.5 m/s, w* = 0, f* = 0, arms moving fully, deterministic policy; prints on
 run | iteration | env steps | peak foot lift [cm] | knee range [rad] | contact share | steps/s |
 forward speed [m/s] | net yaw rate [rad/s] | mean |w_z| [rad/s] | hand error [cm].
 
-    python scripts/lower_gait_probe.py runs/lower/jointref_w5_phase5 [vx=1.0]
+    python scripts/lower_gait_probe.py runs/lower/jointref_w5_phase5 [vx=1.0] [wz=1.0]
 
 Peak foot lift: the mean over feet and envs of the highest foot-body height above its 3.5 cm
 standing height; knee range: max - min knee angle; contact share: the fraction of foot-steps in
@@ -11,7 +11,7 @@ contact (0.55 for the gait clock's stance); steps/s: touchdowns after >= 0.1 s i
 feet (the eval's ``touchdowns_per_s``; 2.5 for the 0.8 s clock). Forward speed: the pelvis'
 world displacement along its initial heading over the last 3 s, divided by 3 s (0.5 when it
 tracks); net yaw rate: the heading's total change over the same 3 s / 3 s (0 when it walks
-straight); mean |w_z|: the gyro's instantaneous |yaw rate|, what the eval's ang error sees at
+straight; under wz=<rad/s> signed, w* when it turns as told); mean |w_z|: the gyro's instantaneous |yaw rate|, what the eval's ang error sees at
 w* = 0 (a sway of the pelvis counts here, not in the net rate); hand error: the frozen upper
 policy's mean palm position error against its goals (torso frame) over the whole rollout,
 goal switches included.
@@ -22,7 +22,7 @@ import sys
 import torch
 
 
-def main(run: str, num_envs: int = 32, seconds: float = 5.0, vx: float = 0.5) -> str:
+def main(run: str, num_envs: int = 32, seconds: float = 5.0, vx: float = 0.5, wz: float = 0.0) -> str:
     from omegaconf import OmegaConf
 
     from locomanip.config import compose, to_typed
@@ -43,7 +43,7 @@ def main(run: str, num_envs: int = 32, seconds: float = 5.0, vx: float = 0.5) ->
     env = make_training_env(to_typed(compose(over)), seed=3)
     base = env.base_env
     next(t for t in env.transform.transforms if hasattr(t, "rule")).rule.fixed = (0.0, 1.0)
-    base.task.command("velocity").fixed = (torch.full((num_envs,), vx), torch.zeros(num_envs))
+    base.task.command("velocity").fixed = (torch.full((num_envs,), vx), torch.full((num_envs,), wz))
     actor = load_actor(run)
     knees = [g1.JOINT_NAMES.index(f"{s}_knee_joint") for s in ("left", "right")]
     feet = base.task.event_manager["feet"]
@@ -73,7 +73,8 @@ def main(run: str, num_envs: int = 32, seconds: float = 5.0, vx: float = 0.5) ->
     fwd = ((xy[-1] - xy[0]) * h0).sum(-1).mean() / 3.0
     dyaw = torch.diff(yaw, dim=0)
     dyaw = torch.atan2(dyaw.sin(), dyaw.cos())  # unwrap
-    net_yaw = dyaw.sum(0).abs().mean() / 3.0
+    # at w* = 0 any drift counts (abs); under a turn command the signed rate, to hold against w*
+    net_yaw = (dyaw.sum(0).abs() if wz == 0 else dyaw.sum(0)).mean() / 3.0
     wz = torch.stack(wz_abs)[-n_tail:].mean()
     hand_cm = 100 * base.task.command("hand_goal").metrics()["position_error_m"]
     return (f"| {run.rstrip('/').split('/')[-1]} | {ck['iteration']} | {ck['env_steps'] / 1e6:.2f} M | {lift_cm:.1f} | "
@@ -82,7 +83,7 @@ def main(run: str, num_envs: int = 32, seconds: float = 5.0, vx: float = 0.5) ->
 
 
 if __name__ == "__main__":
-    # vx=<m/s> anywhere on the line sets the command (0.5 by default)
-    vx = [float(a.split("=", 1)[1]) for a in sys.argv[1:] if a.startswith("vx=")]
-    for r in (a for a in sys.argv[1:] if not a.startswith("vx=")):
-        print(main(r, vx=vx[-1] if vx else 0.5))
+    # vx=<m/s> and wz=<rad/s> anywhere on the line set the command (0.5 m/s, 0 rad/s by default)
+    opts = {a.split("=", 1)[0]: float(a.split("=", 1)[1]) for a in sys.argv[1:] if a.startswith(("vx=", "wz="))}
+    for r in (a for a in sys.argv[1:] if not a.startswith(("vx=", "wz="))):
+        print(main(r, vx=opts.get("vx", 0.5), wz=opts.get("wz", 0.0)))

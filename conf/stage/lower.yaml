@@ -29,6 +29,7 @@ force:
   eps_lin: 0.3
   eps_ang: 0.45
   eps_dis_m: 4.0
+  scope: env                 # ours: env (per-env f_max) | global (one for the batch)
 # Table II, lower-body column; joint terms act on the learner's 15 joints
 rewards:
   track_lin_vel_xy: {weight: 1.0, params: {std: 0.5}}

@@ -4,9 +4,16 @@ f_max grows. Pure tensor functions first (tested against the equations), then th
 binds them to a ``G1Env``.
 
 Decisions (issue 9):
-- f_max is **per env**: each env's curriculum advances on its own cycles, as terrain levels do
-  in rsl_rl/IsaacLab; a global f_max would move every env by the fraction that happens to
-  succeed and let the weakest envs hold back (or the strongest drag along) the rest.
+- f_max is **per env** by default (``stage.force.scope=env``): each env's curriculum advances
+  on its own cycles, as terrain levels do in rsl_rl/IsaacLab. ``scope=global`` (ours) keeps one
+  f_max for the batch and applies the same update to it, once in a step in which any ended
+  cycle meets C. Why both: per env, the mean f_max needs every env to pass 20 cycles for 40 N,
+  and only cycles whose command can cover 4 m (|v*_x| >= 0.4 m/s, little turning) can pass, so
+  on a CPU budget it barely moves (0.004 N at 69 M env steps). But nothing about an env persists
+  between its cycles (commands, forces and randomisation are redrawn), so a pass says what the
+  *policy* can do at that force, not what the env can; globally f_max follows the policy, at
+  most +2 N per cycle length (C_force fails for cycles drawn before a raise), and stalls at the
+  force where no cycle at f_max passes any more.
 - The reaction on the torso is horizontal, ``-s * f* * e_heading`` (world frame), where
   ``e_heading`` is the pelvis' yaw direction and ``s`` the sign of the exerted force: +1 push
   (the robot pushes forward, the reaction pushes it back, it leans forward), -1 pull.

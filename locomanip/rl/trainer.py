@@ -47,6 +47,29 @@ def apply_smoke(cfg: Config) -> Config:
     return cfg
 
 
+# what a branch changes by design, or what says where the run lives: not worth a line
+_UNLOGGED = ("resume", "run_dir", "stage.rewards")
+
+
+def config_changes(saved, new) -> list[str]:
+    """``key old -> new`` for each leaf of the two configs that differs (a key only one side
+    has reads ``<absent>``), rewards left out (``_apply_changed_rewards`` reports those)."""
+
+    def leaves(node, prefix=""):
+        out = {}
+        for k, v in (node.items() if hasattr(node, "items") else []):
+            key = f"{prefix}{k}"
+            if key in _UNLOGGED:
+                continue
+            out.update(leaves(v, key + ".") if hasattr(v, "items") else {key: v})
+        return out
+
+    a = leaves(OmegaConf.to_container(saved))
+    b = leaves(OmegaConf.to_container(new))
+    return [f"{k} {a.get(k, '<absent>')} -> {b.get(k, '<absent>')}"
+            for k in sorted(set(a) | set(b)) if a.get(k, "<absent>") != b.get(k, "<absent>")]  # fmt: skip
+
+
 def _config_yaml(cfg: Config) -> str:
     return OmegaConf.to_yaml(OmegaConf.structured(cfg))
 
@@ -85,6 +108,7 @@ class Trainer:
         self.start_iteration = 0
         self.wandb_id = None
         self.resume_changes: list[str] = []  # reward terms a resume's config changed (train.log)
+        self.config_changes: list[str] = []  # every other key it changed (train.log)
         if resume is not None:
             self._restore(resume)
         else:
@@ -154,6 +178,8 @@ class Trainer:
         ckpt["env"]["task"] = upgrade_state(self.cfg.stage.name, ckpt["env"]["task"])  # older layouts
         self.env.set_env_state(ckpt["env"])
         self.resume_changes = self._apply_changed_rewards(ckpt)
+        self.config_changes = config_changes(OmegaConf.create(ckpt["config_yaml"]),
+                                             OmegaConf.create(_config_yaml(self.cfg)))  # fmt: skip
         self.env.transform.load_state_dict(ckpt["env"].get("transforms", {}))
         self.window = {k: deque(v, maxlen=EPISODE_WINDOW) for k, v in ckpt["window"].items()}
         _set_rng_state(ckpt["rng"])
@@ -233,6 +259,8 @@ class Trainer:
         )
         for line in self.resume_changes:
             log_file.write(f"resume: reward {line} (this run's config against the checkpoint's)\n")
+        for line in self.config_changes:
+            log_file.write(f"resume: config {line} (this run's config against the checkpoint's)\n")
         progress = Progress(
             self.total, self.start_iteration, cfg.logger.progress, cfg.logger.print_every, log_file
         )

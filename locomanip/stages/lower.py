@@ -43,6 +43,9 @@ class ForceConfig:
     eps_lin: float = 0.3  # m/s
     eps_ang: float = 0.45  # rad/s
     eps_dis_m: float = 4.0
+    # ours: env (each env its own f_max, the default) | global (one f_max for the batch, raised
+    # by delta f when any cycle sampled at it meets C; mdp/force.py says why both exist)
+    scope: str = "env"
 
 
 @dataclass
@@ -197,7 +200,7 @@ def force_command(cfg, base_env):
     rule = LowerForceRule(base_env, eps_lin=f.eps_lin, eps_ang=f.eps_ang, eps_dis_m=f.eps_dis_m,
                           step_n=f.step_n, cap_n=f.cap_n, sampling=f.sampling, curriculum=f.curriculum)  # fmt: skip
     cycle = base_env.task.command("velocity").period_steps
-    return ForceCommand(rule, base_env.num_envs, cycle, f.f_max_init_n, seed=cfg.seed + 7919)
+    return ForceCommand(rule, base_env.num_envs, cycle, f.f_max_init_n, seed=cfg.seed + 7919, scope=f.scope)
 
 
 def transforms(cfg, base_env) -> list:

@@ -41,11 +41,20 @@ class ForceCommand(Transform):
     removed from the action spec seen from outside: the learner never outputs it.
     """
 
+    SCOPES = ("env", "global")
+
     def __init__(self, rule: ForceRule, num_envs: int, cycle_steps: int, f_max_init_n: float = 0.0,
-                 seed: int = 0, obs_key: str = "force_command") -> None:  # fmt: skip
+                 seed: int = 0, obs_key: str = "force_command", scope: str = "env") -> None:  # fmt: skip
         super().__init__(in_keys=[], out_keys=[obs_key], in_keys_inv=[], out_keys_inv=[])
         if cycle_steps < 1:
             raise ValueError(f"force command cycle_steps={cycle_steps} must be >= 1")
+        if scope not in self.SCOPES:
+            raise ValueError(f"stage.force.scope={scope!r}; allowed: {list(self.SCOPES)}")
+        # env: f_max[i] moves on env i's cycles. global: every env holds the same f_max, and
+        # the paper's update runs on it once per step in which any ended cycle meets C; C_force
+        # (f* = f_max) then fails for the cycles sampled before the raise, so it climbs at most
+        # delta f per cycle length and stalls where no cycle at f_max passes.
+        self.scope = scope
         self.rule, self.cycle_steps, self.obs_key = rule, cycle_steps, obs_key
         self.f_max_init_n = float(f_max_init_n)
         self.register_buffer("force", torch.zeros(num_envs))
@@ -68,6 +77,9 @@ class ForceCommand(Transform):
         # from U(0, 50 N) from its first step, not from its checkpoint's f_max
         if not getattr(self.rule, "curriculum", True):
             self.f_max.fill_(self.f_max_init_n)
+        elif self.scope == "global":
+            # a per-env checkpoint branched into the global scope starts from its weakest env
+            self.f_max.fill_(float(self.f_max.min()))
 
     def _new_cycle(self, ids: torch.Tensor) -> None:
         if ids.numel():
@@ -107,7 +119,11 @@ class ForceCommand(Transform):
         self.cycle_step += 1
         ended = (self.cycle_step >= self.cycle_steps).nonzero().flatten()
         if ended.numel():
-            self.f_max[ended] = self.rule.on_cycle_end(ended, self).to(self.f_max.dtype)
+            new = self.rule.on_cycle_end(ended, self).to(self.f_max.dtype)
+            if self.scope == "global":
+                self.f_max.fill_(float(new.max()))  # all envs share it: max = raised if any passed
+            else:
+                self.f_max[ended] = new
             self.cycles_done += ended.numel()
             self._new_cycle(ended)
         return self._call(next_tensordict)

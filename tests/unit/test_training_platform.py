@@ -131,6 +131,16 @@ def test_resume_with_a_changed_reward_weight_uses_it(tmp_path):
     assert after["alive"]["weight"] == 0.5 and "resume: reward alive added (weight 0.5" in log
 
 
+def test_resume_logs_every_config_key_it_changes(tmp_path):
+    """A branch (``resume=... algo.entropy_coef=0.01``) says in train.log what it changed, so
+    a run folder tells its own lineage; the keys it did not change are not listed."""
+    part = train(smoke_cfg(tmp_path / "part", "iterations=1", stage="upper"))
+    train(smoke_cfg(tmp_path / "part", "iterations=2", f"resume={part}", "algo.entropy_coef=0.01", stage="upper"))
+    lines = [ln for ln in (part / "train.log").read_text().splitlines() if ln.startswith("resume: config")]
+    assert [ln.split(" (")[0] for ln in lines] == ["resume: config algo.entropy_coef 0.005 -> 0.01",
+                                                   "resume: config iterations 1 -> 2"]
+
+
 def test_max_std_caps_the_policy_std_from_the_start_and_on_a_resume(tmp_path):
     """algo.max_std: the action std never exceeds the cap, in a fresh run (init_std above it)
     and in a run resumed with a cap from a checkpoint trained without one."""

@@ -186,3 +186,66 @@ def test_every_registered_stage_passes_check_env_specs(stage):
     check_env_specs(env)
     td = env.reset()
     assert td["policy_obs"].shape[0] == N and td["critic_obs"].shape[0] == N
+
+
+class GatedRule(StubRule):
+    """Tests only: C holds for the envs in ``passing`` and only at f* = f_max (C_force)."""
+
+    def __init__(self, passing):
+        self.passing = torch.tensor(passing)
+
+    def on_cycle_end(self, ids, command):
+        ok = self.passing[ids] & (command.force[ids] >= command.f_max[ids])
+        return torch.where(ok, command.f_max[ids] + 2.0, command.f_max[ids]).clamp(max=50.0)
+
+
+def _bare_force_command(scope, passing, cycle_step):
+    from tensordict import TensorDict
+
+    fc = ForceCommand(GatedRule(passing), 4, cycle_steps=3, f_max_init_n=10.0, scope=scope)
+    fc._new_cycle(torch.arange(4))  # f* = f_max = 10 everywhere
+    fc.cycle_step.copy_(torch.tensor(cycle_step))
+
+    def step():
+        fc._step(TensorDict({}, [4]), TensorDict({}, [4]))
+
+    return fc, step
+
+
+def test_global_force_scope_raises_every_env_once_per_passing_step():
+    # envs 0 and 1 end their cycle on the first step and both pass: per env, each gains 2 N;
+    # globally the batch gains 2 N once (the second pass was sampled at the old bound)
+    per_env, step = _bare_force_command("env", [True, True, False, True], [2, 2, 0, 1])
+    step()
+    assert per_env.f_max.tolist() == [12.0, 12.0, 10.0, 10.0]
+    fc, step = _bare_force_command("global", [True, True, False, True], [2, 2, 0, 1])
+    step()
+    assert fc.f_max.tolist() == [12.0] * 4
+    # env 3 ends next and "passes", but its f* (10 N) was drawn before the raise: C_force fails
+    step()
+    assert fc.f_max.tolist() == [12.0] * 4
+    # env 2 ends without passing; then envs 0 and 1, which drew f* = 12 N at their new cycle,
+    # end it passing, and the bound moves
+    step()
+    assert fc.f_max.tolist() == [12.0] * 4
+    step()
+    assert fc.f_max.tolist() == [14.0] * 4
+    # nobody passes at the cap: it stays
+    fc.f_max.fill_(50.0)
+    fc.force.fill_(50.0)
+    fc.cycle_step.fill_(2)
+    step()
+    assert fc.f_max.tolist() == [50.0] * 4
+
+
+def test_global_force_scope_branched_from_per_env_state_starts_at_the_weakest_env():
+    per_env, _ = _bare_force_command("env", [False] * 4, [0] * 4)
+    per_env.f_max.copy_(torch.tensor([2.0, 0.0, 6.0, 2.0]))
+    fc, _ = _bare_force_command("global", [False] * 4, [0] * 4)
+    fc.load_state_dict(per_env.state_dict())
+    assert fc.f_max.tolist() == [0.0] * 4
+
+
+def test_unknown_force_scope_is_refused_with_its_key():
+    with pytest.raises(ValueError, match=r"stage.force.scope='batch'.*allowed: \['env', 'global'\]"):
+        ForceCommand(StubRule(), 4, cycle_steps=3, scope="batch")
