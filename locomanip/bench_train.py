@@ -55,7 +55,7 @@ def main(argv: list[str] | None = None) -> dict:
     iters = int(opts["iterations"])
     env = make_training_env(cfg)
     n, T = env.num_envs, cfg.algo.steps_per_env
-    ppo = PPO(env, cfg.algo, cfg.seed)
+    ppo = PPO(env, cfg.algo, cfg.seed, cfg.stage.obs_std_floor)
     ppo.td = env.reset()
     ppo.warm_start_normalizers(ppo.td)
 

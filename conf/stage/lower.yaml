@@ -18,6 +18,9 @@ policy_obs: [joint_pos_rel, joint_vel, base_ang_vel_b, projected_gravity_b, last
 # privileged critic (Table I): the true root linear velocity
 critic_obs: [joint_pos_rel, joint_vel, base_ang_vel_b, projected_gravity_b, last_action,
              velocity_command, force_command, force_sign, base_lin_vel_b]
+# ours: f* is 0 N until the curriculum's first raise; a running std of ~0 then read 2 N as +10
+# (the normaliser's clip) for millions of steps. 10 N keeps 0-50 N inside 0..5 (docs/results.md)
+obs_std_floor: {force_command: 10.0}
 velocity: {lin_vel_x: [-0.6, 1.0], ang_vel_z: [-1.5707963267948966, 1.5707963267948966], period_s: 10.0, rest_prob: 0.1}
 force:
   enabled: true

@@ -153,6 +153,9 @@ class StageConfig:
     policy_obs: list[str] = field(default_factory=list)
     critic_obs: list[str] = field(default_factory=list)
     iterations: int = 1000
+    # ours: observation key -> the least std its running normaliser divides by, in the key's
+    # units (RunningNorm.std_floor); for inputs constant over a stretch of training
+    obs_std_floor: dict[str, float] = field(default_factory=dict)
     # terms by name (locomanip.mdp.rewards.REWARDS); the stage's yaml is their one source
     rewards: dict[str, RewardTermConfig] = field(default_factory=dict)
 

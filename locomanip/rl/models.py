@@ -23,14 +23,26 @@ class RunningNorm(nn.Module):
     (velocities, the last action and zero-default joints at reset), and with a 1e-4 scale
     the first move of such an input is multiplied by 1e4 and clips at +-10. That put 60 % of
     the upper stage's inputs at the clip in iteration 0 (KL 0.076, the KL rule then dropped
-    the learning rate to its floor at once)."""
+    the learning rate to its floor at once).
+
+    ``std_floor`` [dim] (0 = none) bounds the divisor from below, in the input's units: for
+    inputs that are constant for a long stretch of training and then start to move (the lower
+    stage's f*, 0 N until the curriculum's first raise). After 70 M samples at 0 N, the running
+    statistics barely move, so 2 N read as +10 (the clip) for millions of steps after, and
+    so did every larger force."""
 
     def __init__(self, dim: int, clip: float = 10.0, eps: float = 1e-2) -> None:
         super().__init__()
         self.register_buffer("mean", torch.zeros(dim))
         self.register_buffer("var", torch.ones(dim))
         self.register_buffer("count", torch.tensor(0.0))
+        self.register_buffer("std_floor", torch.zeros(dim))
         self.clip, self.eps = clip, eps
+
+    def _load_from_state_dict(self, state_dict, prefix, *args, **kwargs):
+        # checkpoints from before std_floor: no floor (what they were trained with)
+        state_dict.setdefault(prefix + "std_floor", torch.zeros_like(self.std_floor))
+        super()._load_from_state_dict(state_dict, prefix, *args, **kwargs)
 
     @torch.no_grad()
     def update(self, x: torch.Tensor) -> None:  # x [B, dim]
@@ -47,7 +59,8 @@ class RunningNorm(nn.Module):
         self.count.copy_(total)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return ((x - self.mean) / (torch.sqrt(self.var) + self.eps)).clamp(-self.clip, self.clip)
+        std = torch.maximum(torch.sqrt(self.var), self.std_floor)
+        return ((x - self.mean) / (std + self.eps)).clamp(-self.clip, self.clip)
 
 
 def mlp(in_dim: int, hidden: list[int], out_dim: int, activation: str) -> nn.Sequential:

@@ -19,6 +19,7 @@ from locomanip.config.schema import PPOConfig
 from locomanip.rl.models import (
     ActorNet,
     CriticNet,
+    RunningNorm,
     gaussian_kl,
     make_actor,
     make_critic,
@@ -72,8 +73,11 @@ class PPO:
     """PPO on a TransformedEnv whose transforms provide ``policy_obs`` and ``critic_obs``;
     the networks are sized from the env's specs."""
 
-    def __init__(self, env, cfg: PPOConfig, seed: int):
+    def __init__(self, env, cfg: PPOConfig, seed: int, obs_std_floor: dict[str, float] | None = None):
+        """``obs_std_floor``: observation key -> the least std its normaliser divides by, in
+        the key's units (``stage.obs_std_floor``; see ``RunningNorm``)."""
         self.env, self.cfg = env, cfg
+        self.obs_std_floor = dict(obs_std_floor or {})
         spec = env.base_env.observation_spec
         self.policy_keys, self.critic_keys = group_keys(env)
         for group, keys in (("stage.policy_obs", self.policy_keys), ("stage.critic_obs", self.critic_keys)):
@@ -106,6 +110,27 @@ class PPO:
         self.gen = generator(seed + 1)  # action noise and mini-batches
         self.td: TensorDict | None = None  # the env's current step output
         self._cap_std()
+        self._set_std_floor()
+
+    @torch.no_grad()
+    def _set_std_floor(self) -> None:
+        """The config's floors into both normalisers, at the key's slice of each group (also
+        after a load: the config wins, so a resume can add one)."""
+        known = set(self.policy_keys) | set(self.critic_keys)
+        unknown = sorted(set(self.obs_std_floor) - known)
+        if unknown:
+            raise ValueError(f"stage.obs_std_floor has keys {unknown} that are no observation of this "
+                             f"stage; allowed: {sorted(known)}")  # fmt: skip
+        for net, keys, dims in ((self.actor_net, self.policy_keys, self.obs_dims["policy"]),
+                                (self.critic_net, self.critic_keys, self.obs_dims["critic"])):  # fmt: skip
+            if not isinstance(net.norm, RunningNorm):
+                continue
+            net.norm.std_floor.zero_()
+            start = 0
+            for key, dim in zip(keys, dims, strict=True):
+                if key in self.obs_std_floor:
+                    net.norm.std_floor[start:start + dim] = float(self.obs_std_floor[key])
+                start += dim
 
     @torch.no_grad()
     def _cap_std(self) -> None:
@@ -271,6 +296,7 @@ class PPO:
         self.actor_net.load_state_dict(state["actor"])
         self.critic_net.load_state_dict(state["critic"])
         self._cap_std()
+        self._set_std_floor()
         if weights_only:
             return
         self.optimizer.load_state_dict(state["optimizer"])

@@ -102,7 +102,7 @@ class Trainer:
             torch.set_default_device(device)
 
         self.env = make_training_env(cfg)
-        self.ppo = PPO(self.env, cfg.algo, cfg.seed)
+        self.ppo = PPO(self.env, cfg.algo, cfg.seed, cfg.stage.obs_std_floor)
         self.window: dict[str, deque] = {}
         self.env_steps = 0
         self.start_iteration = 0

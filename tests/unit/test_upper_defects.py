@@ -1,6 +1,7 @@
 """One test per upper-stage defect of issue 7; each fails on the code before its fix."""
 
 import mujoco
+import pytest
 import torch
 from tensordict import TensorDict
 
@@ -93,3 +94,45 @@ def test_weight_ramp_modes():
     assert abs(lin.at(1500, -1e-4) - (-1e-4 + 0.5 * (-0.1 + 1e-4))) < 1e-12 and lin.at(9000, -1e-4) == -0.1
     assert step.at(2999, -1e-4) == -1e-4 and step.at(3000, -1e-4) == -0.1
     assert off.at(10**6, -1e-4) == -1e-4
+
+
+def test_std_floor_keeps_an_input_that_starts_moving_late_off_the_clip():
+    """The lower stage's f* is 0 N for the whole of training until the curriculum's first raise;
+    with the running statistics of ~70 M samples at 0 N, 2 N read as +10 (the clip), and so
+    did 40 N: the policy could not tell forces apart. A floor of 10 N reads them as 0.2 and 4."""
+    norm = RunningNorm(2)
+    norm.update(torch.tensor([[0.0, 0.0]]).repeat(1_000_000, 1))
+    norm.update(torch.tensor([[2.0, 2.0]]).repeat(1_000, 1))  # the first raised cycles
+    norm.std_floor[1] = 10.0
+    out = norm(torch.tensor([[2.0, 2.0], [40.0, 40.0]]))
+    assert out[0, 0] == 10.0 and out[1, 0] == 10.0  # without a floor: both at the clip
+    torch.testing.assert_close(out[:, 1], (torch.tensor([2.0, 40.0]) - norm.mean[1]) / (10.0 + 1e-2))
+    # a checkpoint saved before the floor existed loads as "no floor"
+    old = {k: v for k, v in norm.state_dict().items() if k != "std_floor"}
+    again = RunningNorm(2)
+    again.load_state_dict(old)
+    assert torch.equal(again.std_floor, torch.zeros(2))
+
+
+def test_lower_stage_floors_the_force_input_of_both_networks_only():
+    from locomanip.config import compose, to_typed
+    from locomanip.envs import make_training_env
+    from locomanip.rl.ppo import PPO
+
+    cfg = to_typed(compose(["stage=lower", "env.num_envs=4"]))
+    assert dict(cfg.stage.obs_std_floor) == {"force_command": 10.0}
+    env = make_training_env(cfg)
+    ppo = PPO(env, cfg.algo, 0, cfg.stage.obs_std_floor)
+    for net, group in ((ppo.actor_net, "policy"), (ppo.critic_net, "critic")):
+        keys = ppo.policy_keys if group == "policy" else ppo.critic_keys
+        at = sum(ppo.obs_dims[group][: keys.index("force_command")])
+        expect = torch.zeros(sum(ppo.obs_dims[group]))
+        expect[at] = 10.0
+        assert torch.equal(net.norm.std_floor, expect)
+    # a resume keeps the config's floor over the checkpoint's
+    state = ppo.state_dict()
+    state["actor"]["norm.std_floor"].zero_()
+    ppo.load_state_dict(state, weights_only=True)
+    assert ppo.actor_net.norm.std_floor.max() == 10.0
+    with pytest.raises(ValueError, match=r"stage.obs_std_floor has keys \['hand_goal_torso'\]"):
+        PPO(env, cfg.algo, 0, {"hand_goal_torso": 1.0})
