@@ -240,7 +240,13 @@ def run_training_side(lower_ckpt: str, upper_ref: str, scenario: str, duration_s
     from locomanip.rl.policy import load_actor
     from locomanip.transforms import POLICY_OBS_KEY
 
-    cfg = to_typed(compose(["stage=lower", "env.num_envs=1", f"stage.upper_policy={upper_ref}"]))
+    from locomanip.eval import config_from_checkpoint
+    from locomanip.rl import checkpoint as ckpt_io
+
+    # the checkpoint's own stage config: its observations (a gait clock), its arm filter
+    cfg = config_from_checkpoint(ckpt_io.load(lower_ckpt), to_typed(compose(["stage=lower", "env.num_envs=1"])))
+    cfg.stage.upper_policy = upper_ref
+    cfg.stage.upper_ramp_iterations = cfg.stage.disturbance_ramp_iterations = 0  # trained to the end
     cfg.stage.randomization.enabled = False
     cfg.stage.episode_length_s = duration_s + 1.0
     cfg.stage.force.enabled = True

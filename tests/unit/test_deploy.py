@@ -247,6 +247,17 @@ def test_sim2sim_smoke_run_completes(exported, tmp_path):
     assert (out / "sim2sim.png").stat().st_size > 0 and (out / "sim2sim.rrd").stat().st_size > 0
 
 
+def test_sim2sim_training_side_uses_the_checkpoints_observations(tmp_path):
+    """A lower policy trained with the gait clock (experiment=lower_walk: 2 more inputs) runs
+    on the training side too; it used to be built from the default stage (55 inputs, not 57)."""
+    from locomanip.deploy.sim2sim import run_training_side
+    from locomanip.rl.trainer import train
+
+    run = train(smoke_cfg(tmp_path / "walk", "experiment=lower_walk", "iterations=1", stage="lower"))
+    r = run_training_side(str(run), "pretrained:upper", "walk", 0.5)
+    assert 0 < r["duration_s"] <= 0.5 and "lin_vel_error_mps" in r
+
+
 def test_sim2sim_rejects_unknown_scenarios():
     from locomanip.deploy.sim2sim import main as sim2sim
 
