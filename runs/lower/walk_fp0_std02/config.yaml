@@ -24,6 +24,8 @@ stage:
   - gait_phase
   - base_lin_vel_b
   iterations: 15000
+  obs_std_floor:
+    force_command: 10.0
   rewards:
     track_lin_vel_xy:
       weight: 1.0
@@ -206,6 +208,7 @@ stage:
     eps_lin: 0.3
     eps_ang: 0.45
     eps_dis_m: 4.0
+    scope: env
   randomization:
     enabled: true
     static_friction:
