@@ -3,7 +3,10 @@ v* = 0.5 m/s, w* = 0, f* = 0, arms moving fully, deterministic policy; prints on
 run | iteration | env steps | peak foot lift [cm] | knee range [rad] | contact share | steps/s |
 forward speed [m/s] | net yaw rate [rad/s] | mean |w_z| [rad/s] | hand error [cm].
 
-    python scripts/lower_gait_probe.py runs/lower/jointref_w5_phase5 [vx=1.0] [wz=1.0]
+    python scripts/lower_gait_probe.py runs/lower/jointref_w5_phase5 [vx=1.0] [wz=1.0] [f=20]
+
+f=<N> pushes with that force (its reaction on the torso, as in training); the falls are not
+counted here (the eval's fall_rate is).
 
 Peak foot lift: the mean over feet and envs of the highest foot-body height above its 3.5 cm
 standing height; knee range: max - min knee angle; contact share: the fraction of foot-steps in
@@ -22,7 +25,8 @@ import sys
 import torch
 
 
-def main(run: str, num_envs: int = 32, seconds: float = 5.0, vx: float = 0.5, wz: float = 0.0) -> str:
+def main(run: str, num_envs: int = 32, seconds: float = 5.0, vx: float = 0.5, wz: float = 0.0,
+         force_n: float = 0.0) -> str:
     from omegaconf import OmegaConf
 
     from locomanip.config import compose, to_typed
@@ -42,7 +46,7 @@ def main(run: str, num_envs: int = 32, seconds: float = 5.0, vx: float = 0.5, wz
             f"stage.policy_obs=[{','.join(saved.policy_obs)}]", f"stage.critic_obs=[{','.join(saved.critic_obs)}]"]  # fmt: skip
     env = make_training_env(to_typed(compose(over)), seed=3)
     base = env.base_env
-    next(t for t in env.transform.transforms if hasattr(t, "rule")).rule.fixed = (0.0, 1.0)
+    next(t for t in env.transform.transforms if hasattr(t, "rule")).rule.fixed = (force_n, 1.0)  # a push
     base.task.command("velocity").fixed = (torch.full((num_envs,), vx), torch.full((num_envs,), wz))
     actor = load_actor(run)
     knees = [g1.JOINT_NAMES.index(f"{s}_knee_joint") for s in ("left", "right")]
@@ -83,7 +87,8 @@ def main(run: str, num_envs: int = 32, seconds: float = 5.0, vx: float = 0.5, wz
 
 
 if __name__ == "__main__":
-    # vx=<m/s> and wz=<rad/s> anywhere on the line set the command (0.5 m/s, 0 rad/s by default)
-    opts = {a.split("=", 1)[0]: float(a.split("=", 1)[1]) for a in sys.argv[1:] if a.startswith(("vx=", "wz="))}
-    for r in (a for a in sys.argv[1:] if not a.startswith(("vx=", "wz="))):
-        print(main(r, vx=opts.get("vx", 0.5), wz=opts.get("wz", 0.0)))
+    # vx=<m/s>, wz=<rad/s> and f=<N> anywhere on the line set the command (0.5 m/s, 0 rad/s, 0 N)
+    keys = ("vx=", "wz=", "f=")
+    opts = {a.split("=", 1)[0]: float(a.split("=", 1)[1]) for a in sys.argv[1:] if a.startswith(keys)}
+    for r in (a for a in sys.argv[1:] if not a.startswith(keys)):
+        print(main(r, vx=opts.get("vx", 0.5), wz=opts.get("wz", 0.0), force_n=opts.get("f", 0.0)))

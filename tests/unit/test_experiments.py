@@ -29,3 +29,12 @@ def test_lower_walk_turns_the_shaping_off_filters_the_arms_and_caps_the_std():
     # everything else is lower_jointref's
     assert {k: v.weight for k, v in walk.items() if k not in ("swing_joint_ref", "feet_phase")} == \
         {k: v.weight for k, v in jointref.items() if k not in ("swing_joint_ref", "feet_phase")}
+
+
+def test_lower_force_is_lower_walk_with_one_f_max_for_the_batch():
+    from omegaconf import OmegaConf
+
+    walk = OmegaConf.to_container(OmegaConf.structured(to_typed(compose(["stage=lower", "experiment=lower_walk"]))))
+    force = OmegaConf.to_container(OmegaConf.structured(to_typed(compose(["stage=lower", "experiment=lower_force"]))))
+    assert walk["stage"]["force"].pop("scope") == "env" and force["stage"]["force"].pop("scope") == "global"
+    assert walk == force
