@@ -79,11 +79,11 @@ def main(run: str, num_envs: int = 32, seconds: float = 5.0, vx: float = 0.5, wz
     dyaw = torch.atan2(dyaw.sin(), dyaw.cos())  # unwrap
     # at w* = 0 any drift counts (abs); under a turn command the signed rate, to hold against w*
     net_yaw = (dyaw.sum(0).abs() if wz == 0 else dyaw.sum(0)).mean() / 3.0
-    wz = torch.stack(wz_abs)[-n_tail:].mean()
+    wz_mean_abs = torch.stack(wz_abs)[-n_tail:].mean()
     hand_cm = 100 * base.task.command("hand_goal").metrics()["position_error_m"]
     return (f"| {run.rstrip('/').split('/')[-1]} | {ck['iteration']} | {ck['env_steps'] / 1e6:.2f} M | {lift_cm:.1f} | "
             f"{knee:.2f} | {contact.mean():.2f} | {steps.mean() / (n * base.step_dt_s):.2f} | "
-            f"{fwd:.2f} | {net_yaw:.2f} | {wz:.2f} | {hand_cm:.1f} |")  # fmt: skip
+            f"{fwd:.2f} | {net_yaw:.2f} | {wz_mean_abs:.2f} | {hand_cm:.1f} |")  # fmt: skip
 
 
 if __name__ == "__main__":
