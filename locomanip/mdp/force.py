@@ -40,6 +40,17 @@ def sample_force(f_max: torch.Tensor, gen: torch.Generator, p_zero: float = P_ZE
                        torch.where(u <= p_zero + p_uniform, uniform, f_max))  # fmt: skip
 
 
+def mix_uniform(force: torch.Tensor, p_mix: float, cap_n: float, gen: torch.Generator) -> torch.Tensor:
+    """Ours (``stage.force.mix_prob``): each cycle's f* is replaced, with probability ``p_mix``,
+    by a draw from U(0, cap_n), the no-curriculum ablation's distribution. ``p_mix = 0`` draws
+    nothing, so the paper's runs keep their random stream."""
+    if p_mix <= 0:
+        return force
+    u = torch.rand(force.shape, generator=gen)
+    wide = torch.rand(force.shape, generator=gen) * cap_n
+    return torch.where(u < p_mix, wide, force)
+
+
 def curriculum_condition(lin_err_mean, ang_err_mean, displacement_m, force, f_max, eps_lin=0.3,
                          eps_ang=0.45, eps_dis=4.0) -> dict[str, torch.Tensor]:  # fmt: skip
     """C = C_lin & C_ang & C_dis & C_force over one command cycle, per env (bool tensors)."""
@@ -84,12 +95,18 @@ class LowerForceRule:
 
     def __init__(self, env, velocity_command: str = "velocity", eps_lin: float = 0.3, eps_ang: float = 0.45,
                  eps_dis_m: float = 4.0, step_n: float = 2.0, cap_n: float = 50.0, sampling: str = "paper",
-                 curriculum: bool = True) -> None:  # fmt: skip
+                 curriculum: bool = True, mix_prob: float = 0.0) -> None:  # fmt: skip
         """``sampling``: ``paper`` (Eq. force sampling), ``max`` (f* = f_max always: the
         no-sampling ablation), ``uniform`` (f* ~ U(0, f_max): with ``curriculum=False`` and
-        f_max at the cap, the no-curriculum ablation). ``curriculum=False`` never moves f_max."""
+        f_max at the cap, the no-curriculum ablation). ``curriculum=False`` never moves f_max.
+        ``mix_prob`` (ours, 0 = the paper): the share of cycles whose f* is drawn from
+        U(0, cap_n) whatever f_max is (``mix_uniform``). Such a cycle meets C_force when its
+        draw is at or above f_max: the robot then did at least what the curriculum asks."""
         if sampling not in self.SAMPLINGS:
             raise ValueError(f"stage.force.sampling={sampling!r}; allowed: {list(self.SAMPLINGS)}")
+        if not 0.0 <= mix_prob <= 1.0:
+            raise ValueError(f"stage.force.mix_prob={mix_prob!r}; allowed: a probability in [0, 1]")
+        self.mix_prob = float(mix_prob)
         self.sampling, self.curriculum = sampling, curriculum
         self.fixed: tuple[float, float] | None = None  # eval: (f* [N], sign) for every env
         self.env, self.velocity_command = env, velocity_command
@@ -109,10 +126,12 @@ class LowerForceRule:
         if self.fixed is not None:
             return torch.full((n,), float(self.fixed[0]))
         if self.sampling == "max":
-            return f_max.clone()
-        if self.sampling == "uniform":
-            return torch.rand(f_max.shape, generator=gen) * f_max
-        return sample_force(f_max, gen)
+            f = f_max.clone()
+        elif self.sampling == "uniform":
+            f = torch.rand(f_max.shape, generator=gen) * f_max
+        else:
+            f = sample_force(f_max, gen)
+        return mix_uniform(f, self.mix_prob, self.cap_n, gen)
 
     def start_cycle(self, ids: torch.Tensor, gen: torch.Generator) -> None:
         vx, _ = self._vel_cmd()

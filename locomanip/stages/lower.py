@@ -46,6 +46,9 @@ class ForceConfig:
     # ours: env (each env its own f_max, the default) | global (one f_max for the batch, raised
     # by delta f when any cycle sampled at it meets C; mdp/force.py says why both exist)
     scope: str = "env"
+    # ours (0 = the paper): the share of cycles with f* ~ U(0, cap_n) whatever f_max is, so the
+    # policy meets forces above the curriculum before the curriculum asks for them
+    mix_prob: float = 0.0
 
 
 @dataclass
@@ -198,7 +201,8 @@ def force_command(cfg, base_env):
 
     f = cfg.stage.force
     rule = LowerForceRule(base_env, eps_lin=f.eps_lin, eps_ang=f.eps_ang, eps_dis_m=f.eps_dis_m,
-                          step_n=f.step_n, cap_n=f.cap_n, sampling=f.sampling, curriculum=f.curriculum)  # fmt: skip
+                          step_n=f.step_n, cap_n=f.cap_n, sampling=f.sampling, curriculum=f.curriculum,
+                          mix_prob=f.mix_prob)  # fmt: skip
     cycle = base_env.task.command("velocity").period_steps
     return ForceCommand(rule, base_env.num_envs, cycle, f.f_max_init_n, seed=cfg.seed + 7919, scope=f.scope)
 

@@ -7,6 +7,7 @@ import torch
 from locomanip.mdp.force import (
     curriculum_condition,
     heading_w,
+    mix_uniform,
     reaction_wrench,
     sample_force,
     update_f_max,
@@ -24,6 +25,32 @@ def test_force_sampler_frequencies_match_0_1_0_4_0_5():
     inner = f[(f > 0) & (f < 30)]
     assert abs(inner.mean() - 15.0) < 0.2  # U(0, f_max)
     assert (sample_force(torch.zeros(100), torch.Generator().manual_seed(1)) == 0).all()
+
+
+def test_mixed_cycles_draw_from_zero_to_the_cap_at_their_share_and_zero_mix_draws_nothing():
+    n = 200_000
+    base = torch.full((n,), 6.0)
+    gen = torch.Generator().manual_seed(0)
+    f = mix_uniform(base, 0.2, 50.0, gen)
+    wide = f != 6.0
+    assert abs(wide.float().mean() - 0.2) < 4 * math.sqrt(0.16 / n)
+    assert abs(f[wide].mean() - 25.0) < 0.3 and f[wide].max() <= 50.0 and f[wide].min() >= 0.0
+    # the paper's setting leaves both the forces and the generator untouched (resumable streams)
+    g1, g2 = torch.Generator().manual_seed(1), torch.Generator().manual_seed(1)
+    assert torch.equal(mix_uniform(base[:10], 0.0, 50.0, g1), base[:10])
+    assert torch.equal(torch.rand(3, generator=g1), torch.rand(3, generator=g2))
+
+
+def test_a_mix_share_outside_zero_one_is_refused_by_name():
+    import pytest
+
+    from locomanip.mdp.force import LowerForceRule
+
+    class _Env:
+        num_envs = 2
+
+    with pytest.raises(ValueError, match=r"stage.force.mix_prob=1.5.*\[0, 1\]"):
+        LowerForceRule(_Env(), mix_prob=1.5)
 
 
 def _cycle(lin=0.1, ang=0.2, dis=5.0, force=20.0, f_max=20.0):
