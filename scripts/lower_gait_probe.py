@@ -27,10 +27,9 @@ import torch
 
 def main(run: str, num_envs: int = 32, seconds: float = 5.0, vx: float = 0.5, wz: float = 0.0,
          force_n: float = 0.0) -> str:
-    from omegaconf import OmegaConf
-
     from locomanip.config import compose, to_typed
     from locomanip.envs import make_training_env
+    from locomanip.eval import config_from_checkpoint
     from locomanip.mdp.force import heading_w
     from locomanip.rl import checkpoint as ckpt_io
     from locomanip.rl.policy import load_actor
@@ -39,12 +38,13 @@ def main(run: str, num_envs: int = 32, seconds: float = 5.0, vx: float = 0.5, wz
     from locomanip.transforms import POLICY_OBS_KEY
 
     ck = ckpt_io.load(run)
-    saved = OmegaConf.create(ck["config_yaml"]).stage
-    over = ["stage=lower", f"env.num_envs={num_envs}", "stage.randomization.enabled=false",
-            "stage.upper_ramp_iterations=0", "stage.disturbance_ramp_iterations=0",
-            f"stage.action_scale={saved.action_scale}", f"stage.upper_action_ema={saved.get('upper_action_ema', 1.0)}", f"stage.gait.enabled={str(saved.gait.enabled).lower()}",
-            f"stage.policy_obs=[{','.join(saved.policy_obs)}]", f"stage.critic_obs=[{','.join(saved.critic_obs)}]"]  # fmt: skip
-    env = make_training_env(to_typed(compose(over)), seed=3)
+    # the checkpoint's own stage config (observations, filters, normaliser floors), on the
+    # nominal model with the arms and disturbances at full scale, as the eval runs it
+    cfg = config_from_checkpoint(ck, to_typed(compose(["stage=lower", f"env.num_envs={num_envs}"])))
+    cfg.stage.randomization.enabled = False
+    cfg.stage.upper_ramp_iterations = cfg.stage.disturbance_ramp_iterations = 0
+    cfg.stage.episode_length_s = max(cfg.stage.episode_length_s, seconds + 1.0)
+    env = make_training_env(cfg, seed=3)
     base = env.base_env
     next(t for t in env.transform.transforms if hasattr(t, "rule")).rule.fixed = (force_n, 1.0)  # a push
     base.task.command("velocity").fixed = (torch.full((num_envs,), vx), torch.full((num_envs,), wz))
