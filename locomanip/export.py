@@ -36,7 +36,7 @@ OBS_MEANING = {
     "hand_pose_torso": ("m, rot6d", "the palms' own pose, torso frame"),
     "velocity_command": ("m/s, rad/s", "v*_x (heading frame), w*_z"),
     "force_command": ("N", "f*, the force to exert"),
-    "force_sign": ("1", "+1 push, -1 pull"),
+    "force_sign": ("1", "+1 push, -1 pull; 0 while f* = 0 where force_sign_obs is with_force"),
     "height_command": ("m", "h*, the commanded pelvis height above the floor (squat extension)"),
     "delta_last_action": ("m, rad / action_scale", "the delta policy's previous a^h: per hand (height, roll, pitch), left then right"),
     "delta_target": ("m, rad", "G^h: per hand (height above the floor, roll, pitch), world frame, left then right"),
@@ -80,6 +80,8 @@ def metadata(ckpt: dict) -> dict:
         # lower only: the low-pass the arms' action had while this policy learned (1 = none);
         # the controller applies it to the upper policy's output
         "upper_action_ema": float(saved.stage.get("upper_action_ema", 1.0)) if stage == "lower" else None,
+        # what the force_sign input reads at f* = 0: the sign (always) or 0 (with_force)
+        "force_sign_obs": (saved.stage.get("force") or {}).get("sign_obs", "always") if "force_sign" in keys else None,
         "action_meaning": ("per hand (height m, roll rad, pitch rad) offsets of the world-frame goal, left then right;"
                            " G^u = F(G^u_ref, action_scale * action)") if stage == "delta"
                           else "q_des = default_joint_pos_rad + action_scale * action",

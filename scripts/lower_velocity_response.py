@@ -9,7 +9,9 @@ Columns: v*_x | mean v_x (base frame, whole episode) | the eval's lin error (mea
 instantaneous ||(v*_x, 0) - v_xy||) | the same error of the velocity averaged over 1 s windows
 (the sway inside a gait cycle removed; what is left is bias) | mean |v_y|.
 The stage config is the checkpoint's (``eval.config_from_checkpoint``); f=<N> pushes with that
-force's reaction on the torso, as in training. Falls are not counted here (the eval's are).
+force's reaction on the torso, as in training, and sign=<+1|-1> is the push/pull sign the
+policy observes (+1, a push, as the eval; at v*_x != 0 training always pairs it with the
+command's sign). Falls are not counted here (the eval's are).
 """
 
 import sys
@@ -22,7 +24,7 @@ WINDOW_S = 1.0
 
 
 @torch.no_grad()
-def main(run: str, force_n: float = 0.0, seconds: float = 20.0) -> list[str]:
+def main(run: str, force_n: float = 0.0, sign: float = 1.0, seconds: float = 20.0) -> list[str]:
     from locomanip.config import compose, to_typed
     from locomanip.envs import make_training_env
     from locomanip.eval import config_from_checkpoint
@@ -41,7 +43,7 @@ def main(run: str, force_n: float = 0.0, seconds: float = 20.0) -> list[str]:
     base = env.base_env
     vx = torch.tensor(VX).repeat_interleave(PER)
     base.task.command("velocity").fixed = (vx, torch.zeros(n))
-    next(t for t in env.transform.transforms if hasattr(t, "rule")).rule.fixed = (force_n, 1.0)
+    next(t for t in env.transform.transforms if hasattr(t, "rule")).rule.fixed = (force_n, sign)
     actor = load_actor(ck)
     td = env.reset()
     steps = round(seconds / base.step_dt_s)
@@ -66,8 +68,9 @@ def main(run: str, force_n: float = 0.0, seconds: float = 20.0) -> list[str]:
 
 
 if __name__ == "__main__":
-    opts = {a.split("=", 1)[0]: float(a.split("=", 1)[1]) for a in sys.argv[1:] if a.startswith("f=")}
+    keys = ("f=", "sign=")
+    opts = {a.split("=", 1)[0]: float(a.split("=", 1)[1]) for a in sys.argv[1:] if a.startswith(keys)}
     print("| run | iteration | f* [N] | v*_x [m/s] | mean v_x | lin error | 1 s-mean error | mean abs v_y |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|")
-    for r in (a for a in sys.argv[1:] if not a.startswith("f=")):
-        print("\n".join(main(r, force_n=opts.get("f", 0.0))))
+    for r in (a for a in sys.argv[1:] if not a.startswith(keys)):
+        print("\n".join(main(r, force_n=opts.get("f", 0.0), sign=opts.get("sign", 1.0))))

@@ -34,6 +34,7 @@ force:
   eps_dis_m: 4.0
   scope: env                 # ours: env (per-env f_max) | global (one for the batch)
   mix_prob: 0.0              # ours: share of cycles with f* ~ U(0, cap_n) whatever f_max (0 = paper)
+  sign_obs: always           # ours: always (the sign input is s) | with_force (0 while f* = 0)
 # Table II, lower-body column; joint terms act on the learner's 15 joints
 rewards:
   track_lin_vel_xy: {weight: 1.0, params: {std: 0.5}}

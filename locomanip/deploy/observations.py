@@ -74,7 +74,8 @@ def build(policy, state, cmd, last_action: np.ndarray, joint_index: np.ndarray, 
         elif k == "force_command":
             v = [cmd.force_n]
         elif k == "force_sign":
-            v = [cmd.force_sign]
+            zero = policy.meta.get("force_sign_obs") == "with_force" and cmd.force_n <= 0
+            v = [0.0 if zero else cmd.force_sign]
         elif k == "height_command":
             v = [cmd.height_m]
         elif k == "gait_phase":

@@ -49,6 +49,11 @@ class ForceConfig:
     # ours (0 = the paper): the share of cycles with f* ~ U(0, cap_n) whatever f_max is, so the
     # policy meets forces above the curriculum before the curriculum asks for them
     mix_prob: float = 0.0
+    # ours: what the push/pull sign input reads. always: s, also when f* = 0 (the runs so far).
+    # with_force: s where f* > 0, 0 where f* = 0 (nothing to lean against). Measured at 3959 of
+    # runs/lower/walk_global: at f* = 0 the input alone moved the standing robot at +0.19 m/s
+    # (s = +1) or -0.19 m/s (s = -1), and at s = 0 it drifted 0.02 (docs/results.md)
+    sign_obs: str = "always"
 
 
 @dataclass
@@ -204,7 +209,8 @@ def force_command(cfg, base_env):
                           step_n=f.step_n, cap_n=f.cap_n, sampling=f.sampling, curriculum=f.curriculum,
                           mix_prob=f.mix_prob)  # fmt: skip
     cycle = base_env.task.command("velocity").period_steps
-    return ForceCommand(rule, base_env.num_envs, cycle, f.f_max_init_n, seed=cfg.seed + 7919, scope=f.scope)
+    return ForceCommand(rule, base_env.num_envs, cycle, f.f_max_init_n, seed=cfg.seed + 7919, scope=f.scope,
+                        sign_obs=f.sign_obs)  # fmt: skip
 
 
 def transforms(cfg, base_env) -> list:

@@ -42,14 +42,21 @@ class ForceCommand(Transform):
     """
 
     SCOPES = ("env", "global")
+    SIGN_OBS = ("always", "with_force")
 
     def __init__(self, rule: ForceRule, num_envs: int, cycle_steps: int, f_max_init_n: float = 0.0,
-                 seed: int = 0, obs_key: str = "force_command", scope: str = "env") -> None:  # fmt: skip
+                 seed: int = 0, obs_key: str = "force_command", scope: str = "env",
+                 sign_obs: str = "always") -> None:  # fmt: skip
         super().__init__(in_keys=[], out_keys=[obs_key], in_keys_inv=[], out_keys_inv=[])
         if cycle_steps < 1:
             raise ValueError(f"force command cycle_steps={cycle_steps} must be >= 1")
         if scope not in self.SCOPES:
             raise ValueError(f"stage.force.scope={scope!r}; allowed: {list(self.SCOPES)}")
+        if sign_obs not in self.SIGN_OBS:
+            raise ValueError(f"stage.force.sign_obs={sign_obs!r}; allowed: {list(self.SIGN_OBS)}")
+        # with_force: the observed sign is 0 while f* = 0 (no force, nothing to lean against);
+        # the reaction's sign is the rule's either way
+        self.sign_obs = sign_obs
         # env: f_max[i] moves on env i's cycles. global: every env holds the same f_max, and
         # the paper's update runs on it once per step in which any ended cycle meets C; C_force
         # (f* = f_max) then fails for the cycles sampled before the raise, so it climbs at most
@@ -105,7 +112,10 @@ class ForceCommand(Transform):
     def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
         next_tensordict.set(self.obs_key, self.force[:, None].clone())
         if hasattr(self.rule, "sign"):  # +1 push, -1 pull (a rule's extension of G^l)
-            next_tensordict.set("force_sign", self.rule.sign[:, None].clone())
+            sign = self.rule.sign
+            if self.sign_obs == "with_force":
+                sign = torch.where(self.force > 0, sign, torch.zeros_like(sign))
+            next_tensordict.set("force_sign", sign[:, None].clone())
         return next_tensordict
 
     def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:

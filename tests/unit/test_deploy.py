@@ -43,6 +43,18 @@ def exported_ema(tmp_path_factory):
     return run, tmp / "exp"
 
 
+@pytest.fixture(scope="module")
+def exported_sign(tmp_path_factory):
+    """A lower policy whose push/pull sign input reads 0 while f* = 0 (stage.force.sign_obs)."""
+    from locomanip.rl.trainer import train
+
+    tmp = tmp_path_factory.mktemp("deploy_sign")
+    run = train(smoke_cfg(tmp / "lower_run", "stage.force.sign_obs=with_force", stage="lower"))
+    export(str(run), tmp / "exp")
+    export("pretrained:upper", tmp / "exp")
+    return run, tmp / "exp"
+
+
 def _robot_state(env, i: int) -> RobotState:
     s = env.state
     return RobotState(
@@ -59,10 +71,12 @@ def _commands(env, fc, i: int) -> Commands:
                     hand_goal_pos_torso=goal.pos[i].numpy(), hand_goal_quat_torso=goal.quat[i].numpy())  # fmt: skip
 
 
-@pytest.mark.parametrize("which", ["exported", "exported_ema"])
+@pytest.mark.parametrize("which", ["exported", "exported_ema", "exported_sign"])
 def test_golden_trace_observations_and_actions_match_training(which, request):
     """Also with the arm filter (``exported_ema``): the controller reads it from the lower
-    policy's metadata and filters the upper policy's output as training did."""
+    policy's metadata and filters the upper policy's output as training did. And with the
+    sign input zeroed while f* = 0 (``exported_sign``): the user still sets the sign, the
+    builder reads the rule from the metadata."""
     from locomanip.config import compose, to_typed
     from locomanip.envs import make_training_env
     from locomanip.rl.policy import load_actor
@@ -72,15 +86,18 @@ def test_golden_trace_observations_and_actions_match_training(which, request):
     ema = 0.5 if which == "exported_ema" else 1.0
     ctrl = Controller(lower=exp / "lower.onnx", upper=exp / "upper.onnx")
     assert ctrl.upper_action_ema == ema
-    cfg = to_typed(compose(["stage=lower", "env.num_envs=4", f"stage.upper_action_ema={ema}"]))
+    sign_obs = "with_force" if which == "exported_sign" else "always"
+    cfg = to_typed(compose(["stage=lower", "env.num_envs=4", f"stage.upper_action_ema={ema}",
+                            f"stage.force.sign_obs={sign_obs}"]))  # fmt: skip
     cfg.stage.velocity.period_s = 0.5  # several commands inside the trace
+    cfg.stage.force.f_max_init_n = 30.0  # forces of 0 N (p = 0.1) and above in the trace
     env = make_training_env(cfg, seed=5)
     base = env.base_env
     fc = next(t for t in env.transform.transforms if hasattr(t, "rule"))
     fp = next(t for t in env.transform.transforms if hasattr(t, "frozen_action"))
     lower = load_actor(str(run))
     td = env.reset()
-    checked = 0
+    checked, seen_zero_force, seen_force = 0, False, False
     for step in range(60):
         with torch.no_grad():
             td["action"] = lower.net(td["policy_obs"])[0] * 3.0  # large enough to clip sometimes
@@ -91,6 +108,8 @@ def test_golden_trace_observations_and_actions_match_training(which, request):
                 continue
             ctrl.last_action = {"lower": base.action[i, :15].numpy().copy(), "upper": base.action[i, 15:].numpy().copy()}
             state, cmd = _robot_state(base, i), _commands(base, fc, i)
+            seen_zero_force |= cmd.force_n == 0
+            seen_force |= cmd.force_n > 0
             np.testing.assert_allclose(ctrl.observation("lower", state, cmd), td["policy_obs"][i].numpy(), atol=2e-6, rtol=0)
             np.testing.assert_allclose(ctrl.observation("upper", state, cmd), upper_obs[i].numpy(), atol=2e-6, rtol=0)
             if step % 10 == 0:  # the controller's actions against torch's, from the same inputs
@@ -106,6 +125,8 @@ def test_golden_trace_observations_and_actions_match_training(which, request):
                 np.testing.assert_allclose(out.q_des, want, atol=1e-5)
             checked += 1
     assert checked > 150
+    if which == "exported_sign":  # both cases of the rule occurred in the trace
+        assert seen_zero_force and seen_force
 
 
 def test_metadata_round_trips_and_is_complete(exported):

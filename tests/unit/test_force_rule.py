@@ -84,7 +84,7 @@ def test_reaction_is_opposite_the_exerted_force_along_the_heading():
     assert (w[:, 0, 3:] == 0).all() and (w[:, 0, 2] == 0).all()  # horizontal, no torque
 
 
-def _lower_force_env(seed=0, n=8):
+def _lower_force_env(seed=0, n=8, sign_obs="always"):
     from torchrl.envs import TransformedEnv
 
     from locomanip.config import compose, to_typed
@@ -100,7 +100,8 @@ def _lower_force_env(seed=0, n=8):
     task.command_manager = CommandManager({"velocity": VelocityCommand(period_s=0.2, rest_prob=0.5)})
     base = G1Env(task, n, seed=seed, nan_actions="raise")
     rule = LowerForceRule(base)
-    return TransformedEnv(base, ForceCommand(rule, n, cycle_steps=10, f_max_init_n=30.0, seed=seed)), rule
+    fc = ForceCommand(rule, n, cycle_steps=10, f_max_init_n=30.0, seed=seed, sign_obs=sign_obs)
+    return TransformedEnv(base, fc), rule
 
 
 def test_lower_rule_applies_the_reaction_on_the_torso_and_it_is_no_contact():
@@ -127,3 +128,29 @@ def test_lower_rule_applies_the_reaction_on_the_torso_and_it_is_no_contact():
     other, other_rule = _lower_force_env(seed=3)
     other.transform.load_state_dict(state)
     assert torch.equal(other_rule.sign, rule.sign) and torch.equal(other_rule.lin_sum, rule.lin_sum)
+
+
+def test_sign_input_reads_zero_without_force_and_the_reaction_keeps_its_sign():
+    import pytest
+
+    env, rule = _lower_force_env(sign_obs="with_force")
+    fc = env.transform
+    rule.fixed = (0.0, -1.0)  # no force, a pull's sign
+    td = env.reset()
+    assert (td["force_sign"] == 0).all() and (fc.force == 0).all()
+    assert (rule.sign == -1).all()  # the rule keeps it
+    rule.fixed = (20.0, -1.0)
+    td = env.reset()
+    assert (td["force_sign"] == -1).all()
+    td["action"] = torch.zeros(8, 29)
+    out = env.step(td)
+    assert (out["next", "force_sign"] == -1).all()
+    torso = env.base_env.model.body("torso_link").id
+    expected = reaction_wrench(fc.force, rule.sign, heading_w(env.base_env.state.root_quat_w))
+    torch.testing.assert_close(env.base_env.sim.field("xfrc_applied")[:, torso].float(), expected[:, 0], atol=1e-3, rtol=1e-4)
+    # the default is the runs so far: the sign is observed whatever f* is
+    env, rule = _lower_force_env()
+    rule.fixed = (0.0, -1.0)
+    assert (env.reset()["force_sign"] == -1).all()
+    with pytest.raises(ValueError, match=r"stage.force.sign_obs='never'.*with_force"):
+        _lower_force_env(sign_obs="never")
