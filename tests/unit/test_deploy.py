@@ -20,39 +20,32 @@ from locomanip.export import export
 from tests.helpers import smoke_cfg
 
 
-@pytest.fixture(scope="module")
-def exported(tmp_path_factory):
+def _train_and_export(tmp_path_factory, name: str, *overrides: str):
+    """A smoke-trained lower policy (with ``overrides``) and ``pretrained:upper``, exported."""
     from locomanip.rl.trainer import train
 
-    tmp = tmp_path_factory.mktemp("deploy")
-    run = train(smoke_cfg(tmp / "lower_run", stage="lower"))
+    tmp = tmp_path_factory.mktemp(name)
+    run = train(smoke_cfg(tmp / "lower_run", *overrides, stage="lower"))
     export(str(run), tmp / "exp")
     export("pretrained:upper", tmp / "exp")
     return run, tmp / "exp"
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    return _train_and_export(tmp_path_factory, "deploy")
 
 
 @pytest.fixture(scope="module")
 def exported_ema(tmp_path_factory):
     """A lower policy trained with the frozen arms low-passed (stage.upper_action_ema=0.5)."""
-    from locomanip.rl.trainer import train
-
-    tmp = tmp_path_factory.mktemp("deploy_ema")
-    run = train(smoke_cfg(tmp / "lower_run", "stage.upper_action_ema=0.5", stage="lower"))
-    export(str(run), tmp / "exp")
-    export("pretrained:upper", tmp / "exp")
-    return run, tmp / "exp"
+    return _train_and_export(tmp_path_factory, "deploy_ema", "stage.upper_action_ema=0.5")
 
 
 @pytest.fixture(scope="module")
 def exported_sign(tmp_path_factory):
     """A lower policy whose push/pull sign input reads 0 while f* = 0 (stage.force.sign_obs)."""
-    from locomanip.rl.trainer import train
-
-    tmp = tmp_path_factory.mktemp("deploy_sign")
-    run = train(smoke_cfg(tmp / "lower_run", "stage.force.sign_obs=with_force", stage="lower"))
-    export(str(run), tmp / "exp")
-    export("pretrained:upper", tmp / "exp")
-    return run, tmp / "exp"
+    return _train_and_export(tmp_path_factory, "deploy_sign", "stage.force.sign_obs=with_force")
 
 
 def _robot_state(env, i: int) -> RobotState:
