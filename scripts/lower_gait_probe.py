@@ -27,28 +27,17 @@ import torch
 
 def main(run: str, num_envs: int = 32, seconds: float = 5.0, vx: float = 0.5, wz: float = 0.0,
          force_n: float = 0.0) -> str:
-    from locomanip.config import compose, to_typed
-    from locomanip.envs import make_training_env
-    from locomanip.eval import config_from_checkpoint
     from locomanip.mdp.force import heading_w
     from locomanip.rl import checkpoint as ckpt_io
     from locomanip.rl.policy import load_actor
     from locomanip.robot import g1
-    from locomanip.stages.lower import step_touchdowns
+    from locomanip.stages.lower import pinned_env, step_touchdowns
     from locomanip.transforms import POLICY_OBS_KEY
 
     ck = ckpt_io.load(run)
-    # the checkpoint's own stage config (observations, filters, normaliser floors), on the
-    # nominal model with the arms and disturbances at full scale, as the eval runs it
-    cfg = config_from_checkpoint(ck, to_typed(compose(["stage=lower", f"env.num_envs={num_envs}"])))
-    cfg.stage.randomization.enabled = False
-    cfg.stage.upper_ramp_iterations = cfg.stage.disturbance_ramp_iterations = 0
-    cfg.stage.episode_length_s = max(cfg.stage.episode_length_s, seconds + 1.0)
-    env = make_training_env(cfg, seed=3)
+    env = pinned_env(ck, torch.full((num_envs,), vx), torch.full((num_envs,), wz), force_n, 1.0, seconds, seed=3)  # a push
     base = env.base_env
-    next(t for t in env.transform.transforms if hasattr(t, "rule")).rule.fixed = (force_n, 1.0)  # a push
-    base.task.command("velocity").fixed = (torch.full((num_envs,), vx), torch.full((num_envs,), wz))
-    actor = load_actor(run)
+    actor = load_actor(ck)
     knees = [g1.JOINT_NAMES.index(f"{s}_knee_joint") for s in ("left", "right")]
     feet = base.task.event_manager["feet"]
     td = env.reset()

@@ -8,7 +8,7 @@ prints one markdown row per command:
 Columns: v*_x | mean v_x (base frame, whole episode) | the eval's lin error (mean of the
 instantaneous ||(v*_x, 0) - v_xy||) | the same error of the velocity averaged over 1 s windows
 (the sway inside a gait cycle removed; what is left is bias) | mean |v_y|.
-The stage config is the checkpoint's (``eval.config_from_checkpoint``); f=<N> pushes with that
+The env is ``stages.lower.pinned_env`` (the checkpoint's own stage config); f=<N> pushes with that
 force's reaction on the torso, as in training, and sign=<+1|-1> is the push/pull sign the
 policy observes (+1, a push, as the eval; at v*_x != 0 training always pairs it with the
 command's sign). Falls are not counted here (the eval's are).
@@ -25,25 +25,17 @@ WINDOW_S = 1.0
 
 @torch.no_grad()
 def main(run: str, force_n: float = 0.0, sign: float = 1.0, seconds: float = 20.0) -> list[str]:
-    from locomanip.config import compose, to_typed
-    from locomanip.envs import make_training_env
-    from locomanip.eval import config_from_checkpoint
     from locomanip.mdp.math import quat_rotate_inv
     from locomanip.rl import checkpoint as ckpt_io
     from locomanip.rl.policy import load_actor
+    from locomanip.stages.lower import pinned_env
     from locomanip.transforms import POLICY_OBS_KEY
 
     ck = ckpt_io.load(run)
     n = len(VX) * PER
-    cfg = config_from_checkpoint(ck, to_typed(compose(["stage=lower", f"env.num_envs={n}", "env.num_threads=1"])))
-    cfg.stage.randomization.enabled = False
-    cfg.stage.upper_ramp_iterations = cfg.stage.disturbance_ramp_iterations = 0
-    cfg.stage.episode_length_s = seconds + 1.0  # no time-out inside the rollout
-    env = make_training_env(cfg, seed=5)
-    base = env.base_env
     vx = torch.tensor(VX).repeat_interleave(PER)
-    base.task.command("velocity").fixed = (vx, torch.zeros(n))
-    next(t for t in env.transform.transforms if hasattr(t, "rule")).rule.fixed = (force_n, sign)
+    env = pinned_env(ck, vx, torch.zeros(n), force_n, sign, seconds, seed=5, overrides=("env.num_threads=1",))
+    base = env.base_env
     actor = load_actor(ck)
     td = env.reset()
     steps = round(seconds / base.step_dt_s)

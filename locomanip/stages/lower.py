@@ -254,6 +254,27 @@ def _metrics(lin, ang, fell, steps_hz) -> dict:
             "fall_rate": float(fell.float().mean()), "touchdowns_per_s": float(steps_hz.mean())}  # fmt: skip
 
 
+def pinned_env(ckpt: dict, vx: torch.Tensor, wz: torch.Tensor, force_n: float = 0.0, sign: float = 1.0,
+               seconds: float = 20.0, seed: int = 0, overrides: tuple[str, ...] = ()):  # fmt: skip
+    """The probe scripts' env (``scripts/lower_gait_probe.py``, ``lower_velocity_response.py``):
+    the checkpoint's own stage config (observations, filters, normaliser floors) on the nominal
+    model, arms and disturbances at full scale as after training, one env per entry of the
+    commands ``vx`` [n] m/s and ``wz`` [n] rad/s, pinned with f* = ``force_n`` and the push/pull
+    ``sign``, and no time-out inside ``seconds``."""
+    from locomanip.config import compose, to_typed
+    from locomanip.envs import make_training_env
+    from locomanip.eval import config_from_checkpoint
+
+    cfg = config_from_checkpoint(ckpt, to_typed(compose(["stage=lower", f"env.num_envs={vx.numel()}", *overrides])))
+    cfg.stage.randomization.enabled = False
+    cfg.stage.upper_ramp_iterations = cfg.stage.disturbance_ramp_iterations = 0
+    cfg.stage.episode_length_s = max(cfg.stage.episode_length_s, seconds + 1.0)
+    env = make_training_env(cfg, seed=seed)
+    env.base_env.task.command("velocity").fixed = (vx, wz)
+    next(t for t in env.transform.transforms if hasattr(t, "rule")).rule.fixed = (force_n, sign)
+    return env
+
+
 @torch.no_grad()
 def evaluate(cfg, ckpt: dict, run_dir) -> dict:
     """``python -m locomanip.eval stage=lower``: the command grid v*_x in {0, 0.5, 1.0} m/s x
