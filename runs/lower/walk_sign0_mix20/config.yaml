@@ -249,7 +249,7 @@ stage:
 device: cpu
 env:
   num_envs: 1024
-  num_threads: 2
+  num_threads: 1
   decimation: 4
   action_clip: 10.0
   nan_actions: reset
@@ -288,7 +288,7 @@ algo:
   activation: elu
   normalize_obs: true
   obs_norm_warm_start: rollout
-  torch_threads: 2
+  torch_threads: 1
 logger:
   wandb:
     mode: offline
