@@ -244,7 +244,8 @@ def run_training_side(lower_ckpt: str, upper_ref: str, scenario: str, duration_s
     from locomanip.rl import checkpoint as ckpt_io
 
     # the checkpoint's own stage config: its observations (a gait clock), its arm filter
-    cfg = config_from_checkpoint(ckpt_io.load(lower_ckpt), to_typed(compose(["stage=lower", "env.num_envs=1"])))
+    ckpt = ckpt_io.load(lower_ckpt)  # once: its config and its actor
+    cfg = config_from_checkpoint(ckpt, to_typed(compose(["stage=lower", "env.num_envs=1"])))
     cfg.stage.upper_policy = upper_ref
     cfg.stage.upper_ramp_iterations = cfg.stage.disturbance_ramp_iterations = 0  # trained to the end
     cfg.stage.randomization.enabled = False
@@ -263,7 +264,7 @@ def run_training_side(lower_ckpt: str, upper_ref: str, scenario: str, duration_s
     goal.pos[:] = s.hand_pos_torso()
     goal.quat[:] = s.hand_quat_torso()
     goal.period_steps = 10**9  # never resampled
-    actor = load_actor(lower_ckpt)
+    actor = load_actor(ckpt)
     steps = round(duration_s / base.step_dt_s)
     t, v_err, hand_z = [], [], []
     fell_at = None
