@@ -51,6 +51,15 @@ def mix_uniform(force: torch.Tensor, p_mix: float, cap_n: float, gen: torch.Gene
     return torch.where(u < p_mix, wide, force)
 
 
+def extra_zero(force: torch.Tensor, p_zero: float, gen: torch.Generator) -> torch.Tensor:
+    """Ours (``stage.force.zero_prob``): each cycle's f* is set to 0 with probability ``p_zero``,
+    on top of the paper's 0.1, so the policy walks without force (sign input 0 under
+    ``sign_obs=with_force``) more often. ``p_zero = 0`` draws nothing (the paper's stream)."""
+    if p_zero <= 0:
+        return force
+    return torch.where(torch.rand(force.shape, generator=gen) < p_zero, torch.zeros_like(force), force)
+
+
 def curriculum_condition(lin_err_mean, ang_err_mean, displacement_m, force, f_max, eps_lin=0.3,
                          eps_ang=0.45, eps_dis=4.0) -> dict[str, torch.Tensor]:  # fmt: skip
     """C = C_lin & C_ang & C_dis & C_force over one command cycle, per env (bool tensors)."""
@@ -95,18 +104,22 @@ class LowerForceRule:
 
     def __init__(self, env, velocity_command: str = "velocity", eps_lin: float = 0.3, eps_ang: float = 0.45,
                  eps_dis_m: float = 4.0, step_n: float = 2.0, cap_n: float = 50.0, sampling: str = "paper",
-                 curriculum: bool = True, mix_prob: float = 0.0) -> None:  # fmt: skip
+                 curriculum: bool = True, mix_prob: float = 0.0, zero_prob: float = 0.0) -> None:  # fmt: skip
         """``sampling``: ``paper`` (Eq. force sampling), ``max`` (f* = f_max always: the
         no-sampling ablation), ``uniform`` (f* ~ U(0, f_max): with ``curriculum=False`` and
         f_max at the cap, the no-curriculum ablation). ``curriculum=False`` never moves f_max.
         ``mix_prob`` (ours, 0 = the paper): the share of cycles whose f* is drawn from
         U(0, cap_n) whatever f_max is (``mix_uniform``). Such a cycle meets C_force when its
-        draw is at or above f_max: the robot then did at least what the curriculum asks."""
+        draw is at or above f_max: the robot then did at least what the curriculum asks.
+        ``zero_prob`` (ours, 0 = the paper): the share of cycles set to f* = 0 after that
+        (``extra_zero``); such a cycle never meets C_force."""
         if sampling not in self.SAMPLINGS:
             raise ValueError(f"stage.force.sampling={sampling!r}; allowed: {list(self.SAMPLINGS)}")
         if not 0.0 <= mix_prob <= 1.0:
             raise ValueError(f"stage.force.mix_prob={mix_prob!r}; allowed: a probability in [0, 1]")
-        self.mix_prob = float(mix_prob)
+        if not 0.0 <= zero_prob <= 1.0:
+            raise ValueError(f"stage.force.zero_prob={zero_prob!r}; allowed: a probability in [0, 1]")
+        self.mix_prob, self.zero_prob = float(mix_prob), float(zero_prob)
         self.sampling, self.curriculum = sampling, curriculum
         self.fixed: tuple[float, float] | None = None  # eval: (f* [N], sign) for every env
         self.env, self.velocity_command = env, velocity_command
@@ -131,7 +144,7 @@ class LowerForceRule:
             f = torch.rand(f_max.shape, generator=gen) * f_max
         else:
             f = sample_force(f_max, gen)
-        return mix_uniform(f, self.mix_prob, self.cap_n, gen)
+        return extra_zero(mix_uniform(f, self.mix_prob, self.cap_n, gen), self.zero_prob, gen)
 
     def start_cycle(self, ids: torch.Tensor, gen: torch.Generator) -> None:
         vx, _ = self._vel_cmd()

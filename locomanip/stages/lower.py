@@ -49,6 +49,9 @@ class ForceConfig:
     # ours (0 = the paper): the share of cycles with f* ~ U(0, cap_n) whatever f_max is, so the
     # policy meets forces above the curriculum before the curriculum asks for them
     mix_prob: float = 0.0
+    # ours (0 = the paper): the share of cycles set to f* = 0 on top of the paper's 0.1, after
+    # the mix; more walking without force, where the robot walked slowest (docs/results.md)
+    zero_prob: float = 0.0
     # ours: what the push/pull sign input reads. always: s, also when f* = 0 (the runs so far).
     # with_force: s where f* > 0, 0 where f* = 0 (nothing to lean against). Measured at 3959 of
     # runs/lower/walk_global: at f* = 0 the input alone moved the standing robot at +0.19 m/s
@@ -207,7 +210,7 @@ def force_command(cfg, base_env):
     f = cfg.stage.force
     rule = LowerForceRule(base_env, eps_lin=f.eps_lin, eps_ang=f.eps_ang, eps_dis_m=f.eps_dis_m,
                           step_n=f.step_n, cap_n=f.cap_n, sampling=f.sampling, curriculum=f.curriculum,
-                          mix_prob=f.mix_prob)  # fmt: skip
+                          mix_prob=f.mix_prob, zero_prob=f.zero_prob)  # fmt: skip
     cycle = base_env.task.command("velocity").period_steps
     return ForceCommand(rule, base_env.num_envs, cycle, f.f_max_init_n, seed=cfg.seed + 7919, scope=f.scope,
                         sign_obs=f.sign_obs)  # fmt: skip

@@ -6,6 +6,7 @@ import torch
 
 from locomanip.mdp.force import (
     curriculum_condition,
+    extra_zero,
     heading_w,
     mix_uniform,
     reaction_wrench,
@@ -51,6 +52,34 @@ def test_a_mix_share_outside_zero_one_is_refused_by_name():
 
     with pytest.raises(ValueError, match=r"stage.force.mix_prob=1.5.*\[0, 1\]"):
         LowerForceRule(_Env(), mix_prob=1.5)
+
+
+def test_extra_zero_cycles_come_at_their_share_and_zero_share_draws_nothing():
+    n = 200_000
+    base = torch.full((n,), 6.0)
+    f = extra_zero(base, 0.25, torch.Generator().manual_seed(0))
+    assert set(f.unique().tolist()) == {0.0, 6.0}
+    assert abs((f == 0).float().mean() - 0.25) < 4 * math.sqrt(0.25 * 0.75 / n)
+    g1, g2 = torch.Generator().manual_seed(1), torch.Generator().manual_seed(1)
+    assert torch.equal(extra_zero(base[:10], 0.0, g1), base[:10])
+    assert torch.equal(torch.rand(3, generator=g1), torch.rand(3, generator=g2))
+
+
+def test_the_rule_applies_the_extra_zero_share_after_the_paper_sampling_and_refuses_bad_shares():
+    import pytest
+
+    from locomanip.mdp.force import LowerForceRule
+
+    class _Env:
+        num_envs = 2
+
+    n = 100_000
+    rule = LowerForceRule(_Env(), zero_prob=0.5)
+    f = rule.sample(n, torch.full((n,), 30.0), torch.Generator().manual_seed(0))
+    # the paper's 0.1 zeros, then half of the rest: 0.1 + 0.9 * 0.5
+    assert abs((f == 0).float().mean() - 0.55) < 4 * math.sqrt(0.25 / n)
+    with pytest.raises(ValueError, match=r"stage.force.zero_prob=-0.1.*\[0, 1\]"):
+        LowerForceRule(_Env(), zero_prob=-0.1)
 
 
 def _cycle(lin=0.1, ang=0.2, dis=5.0, force=20.0, f_max=20.0):
