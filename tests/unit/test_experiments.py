@@ -38,3 +38,16 @@ def test_lower_force_is_lower_walk_with_one_f_max_for_the_batch():
     force = OmegaConf.to_container(OmegaConf.structured(to_typed(compose(["stage=lower", "experiment=lower_force"]))))
     assert walk["stage"]["force"].pop("scope") == "env" and force["stage"]["force"].pop("scope") == "global"
     assert walk == force
+
+
+def test_lower_force_fast_is_lower_force_with_its_three_levers():
+    from omegaconf import OmegaConf
+
+    force = OmegaConf.to_container(OmegaConf.structured(to_typed(compose(["stage=lower", "experiment=lower_force"]))))
+    fast = OmegaConf.to_container(OmegaConf.structured(to_typed(compose(["stage=lower", "experiment=lower_force_fast"]))))
+    assert (force["stage"]["force"].pop("sign_obs"), fast["stage"]["force"].pop("sign_obs")) == ("always", "with_force")
+    assert (force["stage"]["force"].pop("mix_prob"), fast["stage"]["force"].pop("mix_prob")) == (0.0, 0.2)
+    lin_force = force["stage"]["rewards"].pop("track_lin_vel_xy")
+    lin_fast = fast["stage"]["rewards"].pop("track_lin_vel_xy")
+    assert (lin_force.pop("weight"), lin_fast.pop("weight")) == (1.0, 2.0) and lin_force == lin_fast
+    assert force == fast
