@@ -14,13 +14,13 @@ import copy
 import json
 import sys
 import time
-from datetime import datetime
 from pathlib import Path
 
 from omegaconf import OmegaConf
 
 from locomanip.config import compose, to_typed
 from locomanip.config.schema import Config, PPOConfig, stage_schemas
+from locomanip.log.run_dir import fresh_run_dir
 from locomanip.rl import checkpoint as ckpt_io
 
 
@@ -55,9 +55,11 @@ def main(argv: list[str] | None = None) -> dict:
             f"checkpoint {ckpt['path']!r} is of stage {ckpt['stage']!r}, not stage={base.stage.name!r}"
         )
     cfg = config_from_checkpoint(ckpt, base)
-    stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
-    run_dir = Path(base.run_dir) if base.run_dir else Path("runs") / "eval" / f"{stamp}_{cfg.stage.name}"
-    run_dir.mkdir(parents=True, exist_ok=True)
+    if base.run_dir:
+        run_dir = Path(base.run_dir)
+        run_dir.mkdir(parents=True, exist_ok=True)
+    else:
+        run_dir = fresh_run_dir(Path("runs") / "eval", "{stamp}_" + cfg.stage.name)
     t0 = time.perf_counter()
     result = evaluate(cfg, ckpt, run_dir)
     result.update({"checkpoint": ckpt["path"], "ablation": ckpt.get("ablation"), "iteration": ckpt["iteration"],

@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import json
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -440,7 +439,9 @@ def main(argv: list[str] | None = None) -> dict:
     if bad:
         raise ValueError(f"scenario {name}: arguments must be key=value, got {bad}")
     args = dict(a.split("=", 1) for a in rest)
-    out_dir = Path(args.pop("out", f"runs/scenario/{name}_{time.strftime('%Y-%m-%d_%H-%M-%S')}"))
+    from locomanip.log.run_dir import fresh_run_dir
+
+    out_dir = Path(args.pop("out")) if "out" in args else fresh_run_dir("runs/scenario", name + "_{stamp}")
     out_dir.mkdir(parents=True, exist_ok=True)
     runners = {"walk": walk, "payload": payload, "letters": letters,
                "cart_push": lambda a: cart_scenario("cart_push", a), "cart_pull": lambda a: cart_scenario("cart_pull", a),

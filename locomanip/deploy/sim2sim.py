@@ -236,12 +236,11 @@ def run_training_side(lower_ckpt: str, upper_ref: str, scenario: str, duration_s
 
     from locomanip.config import compose, to_typed
     from locomanip.envs import make_training_env
+    from locomanip.eval import config_from_checkpoint
     from locomanip.mdp.math import quat_rotate_inv
+    from locomanip.rl import checkpoint as ckpt_io
     from locomanip.rl.policy import load_actor
     from locomanip.transforms import POLICY_OBS_KEY
-
-    from locomanip.eval import config_from_checkpoint
-    from locomanip.rl import checkpoint as ckpt_io
 
     # the checkpoint's own stage config: its observations (a gait clock), its arm filter
     ckpt = ckpt_io.load(lower_ckpt)  # once: its config and its actor
@@ -342,7 +341,9 @@ def main(args: dict) -> Path:
         args = {**args, "lower": OmegaConf.create(ckpt_io.load(delta)["config_yaml"]).stage.lower_policy}
     lower, upper = args.get("lower", "pretrained:lower"), args.get("upper", "pretrained:upper")
     duration_s = float(args.get("duration_s", 20.0))
-    out = Path(args.get("out", f"runs/sim2sim/{scenario}_{time.strftime('%Y-%m-%d_%H-%M-%S')}"))
+    from locomanip.log.run_dir import fresh_run_dir
+
+    out = Path(args["out"]) if "out" in args else fresh_run_dir("runs/sim2sim", scenario + "_{stamp}")
     out.mkdir(parents=True, exist_ok=True)
     from locomanip.export import as_onnx
 

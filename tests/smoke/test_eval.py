@@ -5,10 +5,10 @@ import pytest
 import torch
 
 from locomanip import eval as eval_mod
-from locomanip.stages import upper as upper_stage
 from locomanip.rl import checkpoint as ckpt_io
 from locomanip.rl.trainer import train
 from locomanip.ship import strip
+from locomanip.stages import upper as upper_stage
 from tests.helpers import smoke_cfg
 
 pytestmark = pytest.mark.smoke
@@ -36,6 +36,20 @@ def test_eval_writes_errors_and_trace(upper_run, tmp_path, capsys):
     assert saved["trained_env_steps"] == ckpt["env_steps"] > 0
     assert saved["schedule_phase"] == ckpt_io.schedule_phase(ckpt) in (0, 1, 2)
     assert 0 <= saved["oracle_position_error_m"] and 0 <= saved["oracle_orientation_error_rad"]
+
+
+def test_two_evals_started_in_the_same_second_keep_their_own_results(upper_run, tmp_path, monkeypatch):
+    import time
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(time, "strftime", lambda fmt: "2026-12-15_15-51-06")
+    args = ["stage=upper", f"checkpoint={upper_run}", "eval.settle_s=0.1", "eval.measure_s=0.04"]
+    a = eval_mod.main(args + ["eval.num_goals=4"])
+    b = eval_mod.main(args + ["eval.num_goals=6"])
+    dirs = sorted((tmp_path / "runs" / "eval").iterdir())
+    assert [d.name for d in dirs] == ["2026-12-15_15-51-06_upper", "2026-12-15_15-51-06_upper_2"]
+    saved = [json.loads((d / "eval.json").read_text()) for d in dirs]
+    assert [s["num_goals"] for s in saved] == [4, 6] and saved == [a, b]
 
 
 def test_oracle_floor_drives_the_joints_to_the_goal(tmp_path):
