@@ -20,7 +20,7 @@ from omegaconf import OmegaConf
 
 from locomanip.config import compose, to_typed
 from locomanip.config.schema import Config, PPOConfig, stage_schemas
-from locomanip.log.run_dir import fresh_run_dir
+from locomanip.log.run_dir import output_dir
 from locomanip.rl import checkpoint as ckpt_io
 
 
@@ -55,11 +55,7 @@ def main(argv: list[str] | None = None) -> dict:
             f"checkpoint {ckpt['path']!r} is of stage {ckpt['stage']!r}, not stage={base.stage.name!r}"
         )
     cfg = config_from_checkpoint(ckpt, base)
-    if base.run_dir:
-        run_dir = Path(base.run_dir)
-        run_dir.mkdir(parents=True, exist_ok=True)
-    else:
-        run_dir = fresh_run_dir(Path("runs") / "eval", "{stamp}_" + cfg.stage.name)
+    run_dir = output_dir(base.run_dir, Path("runs") / "eval", "{stamp}_" + cfg.stage.name)
     t0 = time.perf_counter()
     result = evaluate(cfg, ckpt, run_dir)
     result.update({"checkpoint": ckpt["path"], "ablation": ckpt.get("ablation"), "iteration": ckpt["iteration"],

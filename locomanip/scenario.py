@@ -31,6 +31,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from locomanip.log.run_dir import output_dir
+
 TRANSIENT_S = 2.0
 SCENARIOS = ("walk", "payload", "letters", "cart_push", "cart_pull", "squat")
 NOT_BUILT: dict[str, str] = {}
@@ -439,10 +441,7 @@ def main(argv: list[str] | None = None) -> dict:
     if bad:
         raise ValueError(f"scenario {name}: arguments must be key=value, got {bad}")
     args = dict(a.split("=", 1) for a in rest)
-    from locomanip.log.run_dir import fresh_run_dir
-
-    out_dir = Path(args.pop("out")) if "out" in args else fresh_run_dir("runs/scenario", name + "_{stamp}")
-    out_dir.mkdir(parents=True, exist_ok=True)
+    out_dir = output_dir(args.pop("out", None), "runs/scenario", name + "_{stamp}")
     runners = {"walk": walk, "payload": payload, "letters": letters,
                "cart_push": lambda a: cart_scenario("cart_push", a), "cart_pull": lambda a: cart_scenario("cart_pull", a),
                "squat": squat}  # fmt: skip

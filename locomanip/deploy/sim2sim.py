@@ -36,6 +36,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from locomanip.log.run_dir import output_dir
+
 SCENARIOS = {"walk": (0.7, 0.0), "stand": (0.0, 0.0)}  # (v*_x m/s, w*_z rad/s)
 CART_SCENARIOS = ("cart_push", "cart_pull")  # commands of locomanip.scenario's cart loop
 SIM_DT_S, SUBSTEPS = 0.002, 10
@@ -341,10 +343,7 @@ def main(args: dict) -> Path:
         args = {**args, "lower": OmegaConf.create(ckpt_io.load(delta)["config_yaml"]).stage.lower_policy}
     lower, upper = args.get("lower", "pretrained:lower"), args.get("upper", "pretrained:upper")
     duration_s = float(args.get("duration_s", 20.0))
-    from locomanip.log.run_dir import fresh_run_dir
-
-    out = Path(args["out"]) if "out" in args else fresh_run_dir("runs/sim2sim", scenario + "_{stamp}")
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_dir(args.get("out"), "runs/sim2sim", scenario + "_{stamp}")
     from locomanip.export import as_onnx
 
     controller = Controller(lower=as_onnx(lower, out / "exported"), upper=as_onnx(upper, out / "exported"),

@@ -1,4 +1,4 @@
-"""Timestamped output folders for eval, scenario and sim2sim runs."""
+"""Output folders for eval, scenario and sim2sim runs: the user's, or a fresh timestamped one."""
 
 from __future__ import annotations
 
@@ -23,3 +23,13 @@ def fresh_run_dir(parent: str | Path, pattern: str) -> Path:
         except FileExistsError:
             continue
     raise FileExistsError(f"no free run folder for {stem!r} under {parent}")
+
+
+def output_dir(given: str | Path | None, parent: str | Path, pattern: str) -> Path:
+    """The folder a command writes into: ``given`` (the user's ``out=`` / ``run_dir=``, created
+    if missing, reused if there) or else ``fresh_run_dir(parent, pattern)``."""
+    if given:
+        path = Path(given)
+        path.mkdir(parents=True, exist_ok=True)
+        return path
+    return fresh_run_dir(parent, pattern)
