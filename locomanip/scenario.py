@@ -232,6 +232,16 @@ def _dist_to_polyline(p: np.ndarray, line: np.ndarray) -> np.ndarray:
     return np.linalg.norm(p[:, None] - proj, axis=-1).min(axis=1)
 
 
+def path_errors(hand: np.ndarray, letter: np.ndarray) -> tuple[float, float]:
+    """(RMS distance of the hand's points from the letter, RMS distance of the letter's points
+    from the hand's path) [m]. The first is the issue's path error; it alone is blind to a hand
+    that stays on one stroke (near the letter, but not drawing it), which the second sees."""
+    if len(hand) < 2:
+        return float("nan"), float("nan")
+    d, c = _dist_to_polyline(hand, letter), _dist_to_polyline(letter, hand)
+    return float(np.sqrt((d**2).mean())), float(np.sqrt((c**2).mean()))
+
+
 def letters(args: dict) -> dict:
     from locomanip.rl.policy import load_actor
     from locomanip.transforms import POLICY_OBS_KEY
@@ -277,9 +287,7 @@ def letters(args: dict) -> dict:
     env.close()
     res = {"scenario": "letters", "fell": fell, "height_m": 0.2, "width_m": 0.1, "plane_x_torso_m": 0.35}
     for name, side in (("T", "left"), ("J", "right")):
-        p = np.asarray(hand[name]).reshape(-1, 3)
-        d = _dist_to_polyline(p, paths[name]) if len(p) else np.zeros(0)
-        res[f"{side}_rms_m"] = float(np.sqrt((d**2).mean())) if d.size else float("nan")
+        res[f"{side}_rms_m"], res[f"{side}_coverage_rms_m"] = path_errors(np.asarray(hand[name]).reshape(-1, 3), paths[name])
     return res, {"paths": paths, "hand": {k: np.asarray(v).reshape(-1, 3) for k, v in hand.items()}}
 
 
@@ -407,7 +415,8 @@ def _plot(name: str, result: dict, traces: dict, path: Path) -> None:
             a.invert_xaxis()
             a.set_xlabel("y, torso [m]")
             a.set_ylabel("z, torso [m]")
-            a.set_title(f"{side}: RMS {result[f'{side}_rms_m'] * 100:.1f} cm")
+            a.set_title(f"{side}: RMS {result[f'{side}_rms_m'] * 100:.1f} cm, "
+                        f"coverage {result[f'{side}_coverage_rms_m'] * 100:.1f} cm", fontsize=9)
             a.legend()
     else:
         fig, ax = plt.subplots(1, 1, figsize=(7, 3.5))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from locomanip import scenario
@@ -33,7 +34,20 @@ def test_delta_scenarios_write_both_arms(tmp_path, tiny_delta, name, extra):
 
 def test_letters_scenario(tmp_path):
     r = scenario.main(["letters", f"lower={smoke_lower_policy()}", "trace_s=0.5", f"out={tmp_path}"])
-    assert set(r) >= {"left_rms_m", "right_rms_m", "fell"}
+    assert set(r) >= {"left_rms_m", "right_rms_m", "left_coverage_rms_m", "right_coverage_rms_m", "fell"}
+
+
+def test_letter_errors_see_a_hand_that_stays_on_one_stroke():
+    t = scenario.letter_paths()["T"]
+    stem = t[np.isclose(t[:, 1], 0.2)]  # the T's vertical stroke, y = 0.2
+    rms, coverage = scenario.path_errors(stem, t)
+    assert rms == pytest.approx(0.0, abs=1e-9)  # every hand point lies on the letter...
+    bar = t[np.isclose(t[:, 2], 0.2)]
+    # ...but the bar's points are up to 5 cm from the hand's path, by hand: RMS of |y - 0.2|
+    assert coverage == pytest.approx(np.sqrt(np.sum((bar[:, 1] - 0.2) ** 2) / len(t)), rel=1e-6)
+    assert coverage > 0.01
+    off_plane = t + np.array([0.01, 0.0, 0.0])  # the whole letter 1 cm in front: 1 cm both ways
+    assert scenario.path_errors(off_plane, t) == pytest.approx((0.01, 0.01), rel=1e-6)
 
 
 def test_letter_paths_are_20_by_10_cm():
