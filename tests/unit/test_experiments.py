@@ -51,3 +51,23 @@ def test_lower_force_fast_is_lower_force_with_its_three_levers():
     lin_fast = fast["stage"]["rewards"].pop("track_lin_vel_xy")
     assert (lin_force.pop("weight"), lin_fast.pop("weight")) == (1.0, 2.0) and lin_force == lin_fast
     assert force == fast
+
+
+def test_lower_force_fine_adds_zero_share_and_two_narrow_kernels_and_ang2_doubles_the_ang_weight():
+    from omegaconf import OmegaConf
+
+    def cfg(name):
+        return OmegaConf.to_container(OmegaConf.structured(to_typed(compose(["stage=lower", f"experiment={name}"]))))
+
+    fast, fine, ang2 = cfg("lower_force_fast"), cfg("lower_force_fine"), cfg("lower_force_fine_ang2")
+    assert (fast["stage"]["force"].pop("zero_prob"), fine["stage"]["force"].pop("zero_prob")) == (0.0, 0.3)
+    lin = fine["stage"]["rewards"].pop("track_lin_fine")
+    ang = fine["stage"]["rewards"].pop("track_ang_fine")
+    assert (lin["func"], lin["weight"], lin["params"]) == ("track_lin_vel_xy", 1.0, {"std": 0.2})
+    assert (ang["func"], ang["weight"], ang["params"]) == ("track_ang_vel_z", 0.5, {"std": 0.3})
+    assert fast == fine
+    ang2["stage"]["force"].pop("zero_prob")
+    for k in ("track_lin_fine", "track_ang_fine"):
+        ang2["stage"]["rewards"].pop(k)
+    assert (fine["stage"]["rewards"]["track_ang_vel_z"].pop("weight"), ang2["stage"]["rewards"]["track_ang_vel_z"].pop("weight")) == (1.0, 2.0)
+    assert fine == ang2
