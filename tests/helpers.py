@@ -11,7 +11,7 @@ _SMOKE_LOWER: list[str] = []
 
 def smoke_lower_policy() -> str:
     """A tiny lower-stage policy (trained once per test session in smoke mode): the frozen
-    lower policy of the delta stage's tests, while no ``pretrained:lower`` is shipped."""
+    lower policy of the delta stage's tests (``pretrained:lower`` is shipped, but a tiny one keeps them fast)."""
     if not _SMOKE_LOWER:
         import tempfile
 

@@ -7,7 +7,7 @@ action_scale: 0.1            # Table I
 episode_length_s: 20.0
 iterations: 3000             # Table I
 upper_policy: pretrained:upper
-lower_policy: pretrained:lower   # not shipped yet (issue 9): pass stage.lower_policy=runs/lower/<run>
+lower_policy: pretrained:lower   # the shipped walking policy (issue 9; runs/lower/walk_fine6019_ang2 at 6279)
 goal_period_s: 5.0
 target: {height_m: [0.85, 1.0], angle_rad: [-1.5707963267948966, 1.5707963267948966], period_s: 5.0}
 # s_t (29 joints, IMU, a_{t-1}), a^h_{t-1}, G^h; the critic adds the root velocity and the

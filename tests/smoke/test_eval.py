@@ -84,8 +84,19 @@ def test_eval_rejects_wrong_stage_checkpoint(tmp_path):
     run = train(smoke_cfg(tmp_path / "wb", "iterations=1"))
     with pytest.raises(ckpt_io.CheckpointError, match="stage 'whole_body'"):
         eval_mod.main(["stage=upper", f"checkpoint={run}", f"run_dir={tmp_path / 'e'}"])
-    with pytest.raises(ckpt_io.CheckpointError, match="no shipped policy 'lower'"):
+    with pytest.raises(ckpt_io.CheckpointError, match="no shipped policy 'delta'"):
+        eval_mod.main(["stage=upper", "checkpoint=pretrained:delta", f"run_dir={tmp_path / 'e'}"])
+    with pytest.raises(ckpt_io.CheckpointError, match="stage 'lower'"):
         eval_mod.main(["stage=upper", "checkpoint=pretrained:lower", f"run_dir={tmp_path / 'e'}"])
+
+
+def test_pretrained_lower_is_shipped_with_its_curriculum_at_the_cap():
+    """The shipped walking policy: a lower-stage checkpoint whose force curriculum reached
+    50 N. Its gate (100 episodes per cell) is docs/results.md's eval command, ~23 min on a core."""
+    ckpt = ckpt_io.load("pretrained:lower")
+    assert ckpt["stage"] == "lower" and ckpt["curriculum_fmax_n"] == 50.0
+    assert ckpt["env_steps"] == 154_361_856 and ckpt["iteration"] == 6279
+    assert "optimizer" not in ckpt["ppo"] and set(ckpt["ppo"]) == {"actor", "critic"}
 
 
 def test_pretrained_upper_is_shipped_and_tracks_goals(tmp_path):
