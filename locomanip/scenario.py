@@ -38,6 +38,8 @@ SCENARIOS = ("walk", "payload", "letters", "cart_push", "cart_pull", "squat")
 NOT_BUILT: dict[str, str] = {}
 SQUAT_FROM_M, SQUAT_BY_M, SQUAT_AT_S, SQUAT_OVER_S = 0.78, 0.10, 4.0, 2.0
 HAND_HEIGHT_M = 0.9  # the hands' world-frame target in walk, payload and squat (zero roll, pitch)
+# walk and squat also run the paper's baseline: a^h = 0 with the goal held in the torso frame
+MODES = (("with_delta", True), ("without_delta", False), ("torso_frame_goal", False))
 
 
 def amplitude(h: np.ndarray) -> float:
@@ -98,13 +100,18 @@ class _DeltaEpisode:
 
 
 def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: bool, payload=None, squat=False,
-                    hold_goal: bool = False) -> dict:  # fmt: skip
+                    hold_goal: bool = False, torso_frame_goal: bool = False) -> dict:  # fmt: skip
     """One episode of the delta stage's loop. ``hold_goal``: G^u_ref's x, y and yaw are the hands'
-    default-pose values and never resampled (as ``deploy sim2sim`` commands them)."""
+    default-pose values and never resampled (as ``deploy sim2sim`` commands them).
+    ``torso_frame_goal`` (with a^h = 0): from the end of the start transient on, the upper
+    policy's goal is held in the torso frame (``HeadingGoalToTorso.torso_frame_height_m`` at
+    the torso's height then), the paper's baseline without the delta-command policy."""
     from locomanip.mdp.math import quat_rotate_inv
+    from locomanip.transforms import HeadingGoalToTorso
 
     ep = _DeltaEpisode(delta_ref, duration_s)
     env, base, fc = ep.env, ep.base, ep.force
+    to_torso = next(t for t in env.transform.transforms if isinstance(t, HeadingGoalToTorso))
     base.task.command("velocity").fixed = (vx, 0.0)
     base.task.command("delta").fixed = (HAND_HEIGHT_M, 0.0, 0.0)
     if fc is not None:
@@ -133,6 +140,8 @@ def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: boo
                 frac = min(1.0, max(0.0, (t - SQUAT_AT_S) / SQUAT_OVER_S))
                 height.fixed = SQUAT_FROM_M - SQUAT_BY_M * frac
                 height.height_m[:] = height.fixed
+            if torso_frame_goal and to_torso.torso_frame_height_m is None and t >= TRANSIENT_S:
+                to_torso.torso_frame_height_m = float(base.state.torso_pos_w[0, 2])
             fell = ep.act(use_delta)
             s = base.state
             tr["t"].append(t)
@@ -153,8 +162,8 @@ def walk(args: dict) -> dict:
     duration = float(args.get("duration_s", 20.0))
     out = {"scenario": "walk", "command": {"v_x_mps": 0.7, "hand_height_m": HAND_HEIGHT_M}, "transient_s": TRANSIENT_S}
     traces = {}
-    for mode, use in (("with_delta", True), ("without_delta", False)):
-        r = _run_delta_loop(ref, 0.7, duration, use)
+    for mode, use in MODES:
+        r = _run_delta_loop(ref, 0.7, duration, use, hold_goal=True, torso_frame_goal=mode == "torso_frame_goal")
         tr = r.pop("trace")
         keep = tr["t"] >= TRANSIENT_S
         h = tr["hand_z"][keep].mean(axis=1) if keep.any() else np.zeros(0)
@@ -162,8 +171,13 @@ def walk(args: dict) -> dict:
                      "hand_height_mean_m": float(h.mean()) if h.size else float("nan")}  # fmt: skip
         traces[mode] = tr
     w, b = out["with_delta"]["hand_height_oscillation_m"], out["without_delta"]["hand_height_oscillation_m"]
-    out["reduction"] = float(1.0 - w / b) if b and np.isfinite(b) and b > 0 else float("nan")
+    out["reduction"] = _reduction(w, b)
+    out["reduction_vs_torso_frame_goal"] = _reduction(w, out["torso_frame_goal"]["hand_height_oscillation_m"])
     return out, traces
+
+
+def _reduction(with_delta: float, baseline: float) -> float:
+    return float(1.0 - with_delta / baseline) if baseline and np.isfinite(baseline) and baseline > 0 else float("nan")
 
 
 def payload(args: dict) -> dict:
@@ -193,8 +207,8 @@ def squat(args: dict) -> dict:
     duration = float(args.get("duration_s", 10.0))
     out = {"scenario": "squat", "pelvis_command_m": [SQUAT_FROM_M, SQUAT_FROM_M - SQUAT_BY_M], "hand_height_m": HAND_HEIGHT_M}
     traces = {}
-    for mode, use in (("with_delta", True), ("without_delta", False)):
-        r = _run_delta_loop(ref, 0.0, duration, use, squat=True)
+    for mode, use in MODES:
+        r = _run_delta_loop(ref, 0.0, duration, use, squat=True, torso_frame_goal=mode == "torso_frame_goal")
         tr = r.pop("trace")
         low = tr["t"] >= SQUAT_AT_S + SQUAT_OVER_S + 1.0
         before = (tr["t"] >= TRANSIENT_S) & (tr["t"] < SQUAT_AT_S)
@@ -420,7 +434,9 @@ def _plot(name: str, result: dict, traces: dict, path: Path) -> None:
             a.legend()
     else:
         fig, ax = plt.subplots(1, 1, figsize=(7, 3.5))
-        for mode, color in (("without_delta", "b"), ("with_delta", "r")):
+        for mode, color in (("torso_frame_goal", "c"), ("without_delta", "b"), ("with_delta", "r")):
+            if mode not in traces:
+                continue
             tr = traces[mode]
             ax.plot(tr["t"], tr["hand_z"].mean(axis=1), color, label=f"hands, {mode.replace('_', ' ')}")
         tr = traces["without_delta"]

@@ -134,6 +134,15 @@ def hand_height_l2(env, command: str = "delta") -> torch.Tensor:
     return (t.target[..., 0] - env.state.hand_pos_w()[..., 2]).square().sum(-1)
 
 
+def hand_height_exp(env, std: float = 0.03, command: str = "delta") -> torch.Tensor:
+    """mean over hands of exp(-(d*_z - d_z)^2 / std^2) (ours, ``experiment=delta_fine``): Table
+    II's -10 (d*_z - d_z)^2 is worth 0.004 per step at a 2 cm error, too flat to climb from the
+    kinematic baseline's 2 cm oscillation to the gate's 1.2 cm; a narrow kernel has its slope
+    there."""
+    t = env.task.command(command)
+    return torch.exp(-(t.target[..., 0] - env.state.hand_pos_w()[..., 2]).square() / std**2).mean(-1)
+
+
 def hand_orientation_log(env, command: str = "delta") -> torch.Tensor:
     """sum over hands of ||Log(eta (x) eta*^-1)|| [rad], the target's yaw being the hand's own
     (Table II: end-effector orientation, -6)."""

@@ -252,6 +252,7 @@ REWARDS.update({"gait_contact": gait_contact, "feet_swing_height": feet_swing_he
 from locomanip.mdp import delta as _delta  # noqa: E402
 
 REWARDS.update({
-    "hand_height": _delta.hand_height_l2, "hand_orientation": _delta.hand_orientation_log,
+    "hand_height": _delta.hand_height_l2, "hand_height_exp": _delta.hand_height_exp,
+    "hand_orientation": _delta.hand_orientation_log,
     "delta_action_rate": _delta.delta_action_rate, "delta_action": _delta.delta_action_l2,
 })  # fmt: skip

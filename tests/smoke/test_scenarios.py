@@ -28,7 +28,8 @@ def test_delta_scenarios_write_both_arms(tmp_path, tiny_delta, name, extra):
     for mode in ("with_delta", "without_delta"):
         assert key in saved[mode] and isinstance(saved[mode]["fell"], bool)
     if name == "walk":
-        assert "reduction" in r
+        assert "reduction" in r and "reduction_vs_torso_frame_goal" in r
+        assert key in saved["torso_frame_goal"]
     assert (tmp_path / "scenario.png").stat().st_size > 0 and (tmp_path / "scenario.rrd").stat().st_size > 0
 
 

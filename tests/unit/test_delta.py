@@ -107,6 +107,32 @@ def test_delta_reward_terms_against_hand_computations():
     torch.testing.assert_close(D.hand_orientation_log(env), torch.tensor([0.5]), atol=1e-5, rtol=0)
     torch.testing.assert_close(D.delta_action_rate(env), torch.tensor([0.01 + 0.04 + 0.01]))
     torch.testing.assert_close(D.delta_action_l2(env), torch.tensor([0.01 + 0.04 + 0.09]))
+    # experiment=delta_fine's kernel: both hands 0.1 m off at std 0.05 -> exp(-4) each, mean
+    torch.testing.assert_close(D.hand_height_exp(env, std=0.05), torch.tensor([math.exp(-4.0)]))
+
+
+def test_torso_frame_baseline_holds_the_goal_still_while_the_torso_bobs():
+    """HeadingGoalToTorso.torso_frame_height_m (the scenarios' paper baseline): the upper
+    policy's torso-frame goal is the heading goal minus that height, whatever the torso's
+    real height and tilt; without it the goal moves against the torso's motion."""
+
+    from tensordict import TensorDict
+
+    from locomanip.transforms import HeadingGoalToTorso
+
+    goal = torch.tensor([[[0.3, 0.2, 0.9, 0.0, 0.0, 0.0], [0.3, -0.2, 0.9, 0.0, 0.0, 0.0]]])
+    state = SimpleNamespace(torso_pos_w=torch.tensor([[0.5, 0.0, 0.8]]),
+                            torso_quat_w=quat_from_euler_xyz(torch.tensor([0.1]), torch.tensor([0.05]), torch.tensor([0.0])))
+    t = HeadingGoalToTorso(SimpleNamespace(state=state), encoding="rot6d")
+    out = []
+    for h in (None, 0.78):
+        t.torso_frame_height_m = h
+        for z in (0.78, 0.82):  # the torso bobs by 4 cm
+            state.torso_pos_w = torch.tensor([[0.5, 0.0, z]])
+            out.append(t._inv_call(TensorDict({"hand_goal_w": goal}, [1]))["upper_hand_goal_torso"][0, :6].clone())
+    assert not torch.allclose(out[0], out[1], atol=1e-3)  # live: the goal follows the torso
+    torch.testing.assert_close(out[2], out[3])  # held in the torso frame
+    torch.testing.assert_close(out[2], torch.tensor([0.3, 0.2, 0.12, 0.3, -0.2, 0.12]), atol=1e-6, rtol=0)
 
 
 def test_target_sampling_ranges_and_resume_state(delta_env):

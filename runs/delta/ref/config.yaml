@@ -135,7 +135,7 @@ stage:
 device: cpu
 env:
   num_envs: 1024
-  num_threads: 2
+  num_threads: 1
   decimation: 4
   action_clip: 10.0
   nan_actions: reset
@@ -174,7 +174,7 @@ algo:
   activation: elu
   normalize_obs: true
   obs_norm_warm_start: rollout
-  torch_threads: 2
+  torch_threads: 1
 logger:
   wandb:
     mode: offline
@@ -191,7 +191,7 @@ seed: 0
 iterations: null
 save_every: 50
 milestone_every: 500
-resume: null
+resume: runs/delta/ref
 checkpoint: null
 eval:
   num_goals: 1000
@@ -201,5 +201,5 @@ eval:
   randomization: false
   episodes_per_cell: 100
   episode_s: 20.0
-run_dir: runs/delta/ref
+run_dir: /work/main/runs/delta/ref
 smoke: false
