@@ -198,7 +198,12 @@ def transforms(cfg, base_env) -> list:
     from locomanip.transforms import DeltaGoal, HeadingGoalToTorso
 
     st = cfg.stage
-    out = [force_command(cfg, base_env)] if st.force.enabled else []
+    # the push/pull sign input reads as it did while the frozen lower policy learned: a policy
+    # trained with sign_obs=with_force walks off when it reads s = +1 at f* = 0 (lower stage's
+    # "push/pull sign input" section of docs/results.md); stage.force.sign_obs is not used here
+    lower_force = _trained_stage(st.lower_policy, "lower_policy").get("force") or {}
+    sign_obs = str(lower_force.get("sign_obs", "always"))
+    out = [force_command(cfg, base_env, sign_obs=sign_obs)] if st.force.enabled else []
     spec = base_env.observation_spec.clone()
     for t in out:  # the force command's observations, as the frozen lower policy sees them
         spec = t.transform_observation_spec(spec)

@@ -201,9 +201,10 @@ UPPER_KEYS = {"joint_pos_rel": "upper_joint_pos_rel", "joint_vel": "upper_joint_
               "last_action": "upper_last_action", "hand_goal_torso": "hand_goal_torso"}  # fmt: skip
 
 
-def force_command(cfg, base_env):
+def force_command(cfg, base_env, sign_obs: str | None = None):
     """The ``ForceCommand`` transform of ``cfg.stage.force`` on the stage's velocity cycle
-    (the lower stage's, and the delta stage's for its frozen lower policy)."""
+    (the lower stage's, and the delta stage's for its frozen lower policy, which passes the
+    ``sign_obs`` that policy was trained with)."""
     from locomanip.mdp.force import LowerForceRule
     from locomanip.transforms import ForceCommand
 
@@ -213,7 +214,7 @@ def force_command(cfg, base_env):
                           mix_prob=f.mix_prob, zero_prob=f.zero_prob)  # fmt: skip
     cycle = base_env.task.command("velocity").period_steps
     return ForceCommand(rule, base_env.num_envs, cycle, f.f_max_init_n, seed=cfg.seed + 7919, scope=f.scope,
-                        sign_obs=f.sign_obs)  # fmt: skip
+                        sign_obs=f.sign_obs if sign_obs is None else sign_obs)  # fmt: skip
 
 
 def transforms(cfg, base_env) -> list:

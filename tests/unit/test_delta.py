@@ -194,3 +194,26 @@ def test_frozen_arms_are_filtered_as_in_the_frozen_lower_policys_training(tmp_pa
         finally:
             upper.actor.forward = net_forward
         torch.testing.assert_close(env.base_env.action[:, 15:].float(), (ema * raw["a"]).clamp(-10, 10))
+
+
+def test_force_sign_input_reads_as_the_frozen_lower_policy_was_trained(tmp_path):
+    """A lower policy trained with stage.force.sign_obs=with_force reads s = 0 at f* = 0; the
+    delta stage used its own default (always: s = +1) and so fed the shipped lower policy an
+    input it walks off with. The delta env's force command now takes the lower policy's."""
+    from locomanip.envs import make_training_env
+    from locomanip.rl.trainer import train
+    from locomanip.transforms import ForceCommand
+    from tests.helpers import smoke_cfg
+
+    lower = train(smoke_cfg(tmp_path, "stage.force.sign_obs=with_force", stage="lower"))
+    cfg = to_typed(compose(["stage=delta", f"env.num_envs={N}", f"stage.lower_policy={lower}"]))
+    assert cfg.stage.force.sign_obs == "always"  # the delta stage's own value is not the one used
+    env = make_training_env(cfg, seed=2)
+    fc = next(t for t in env.transform.transforms if isinstance(t, ForceCommand))
+    assert fc.sign_obs == "with_force"
+    fc.rule.fixed = (0.0, 1.0)
+    td = env.reset()
+    td["action"] = torch.zeros(N, 6)
+    nxt = env.step(td)["next"]
+    assert torch.equal(nxt["force_sign"], torch.zeros(N, 1))
+    env.close()
