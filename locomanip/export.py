@@ -41,6 +41,8 @@ OBS_MEANING = {
     "delta_last_action": ("m, rad / action_scale", "the delta policy's previous a^h: per hand (height, roll, pitch), left then right"),
     "delta_target": ("m, rad", "G^h: per hand (height above the floor, roll, pitch), world frame, left then right"),
     "gait_phase": ("1", "sin, cos of 2 pi phi: the gait clock, phi = (t / gait_period_s) mod 1 from the start"),
+    "delta_height_error": ("m", "d*_z - d_z per hand, left then right: the target height minus the palm's height above "
+                                "the floor (torso world pose applied to the palm's forward-kinematics position)"),
 }
 # the joints a policy drives; the delta policy drives none: its 29 are those it observes, and its
 # action is a^h (metres and radians once scaled), not joint targets
@@ -55,6 +57,16 @@ class _Deterministic(torch.nn.Module):
 
     def forward(self, obs):
         return self.net(obs)[0]
+
+
+def _gait_period_s(saved) -> float | None:
+    """The gait clock's period: the policy's own stage's, or for the delta policy the frozen
+    lower policy's (the clock it reads is that policy's)."""
+    stage = saved.stage
+    if stage.get("name") == "delta" and stage.get("lower_policy"):
+        stage = OmegaConf.create(ckpt_io.load(stage.lower_policy)["config_yaml"]).stage
+    gait = stage.get("gait")
+    return float(gait.period_s) if gait and gait.enabled else None
 
 
 def metadata(ckpt: dict) -> dict:
@@ -76,7 +88,7 @@ def metadata(ckpt: dict) -> dict:
         "observation": layout, "observation_dim": start, "action_dim": ckpt["act_dim"],
         "rate_hz": RATE_HZ, "opset": OPSET,
         "orientation_encoding": saved.stage.get("orientation_encoding"),
-        "gait_period_s": float(saved.stage.gait.period_s) if saved.stage.get("gait") and saved.stage.gait.enabled else None,
+        "gait_period_s": _gait_period_s(saved),
         # lower only: the low-pass the arms' action had while this policy learned (1 = none);
         # the controller applies it to the upper policy's output
         "upper_action_ema": float(saved.stage.get("upper_action_ema", 1.0)) if stage == "lower" else None,

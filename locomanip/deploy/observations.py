@@ -88,6 +88,10 @@ def build(policy, state, cmd, last_action: np.ndarray, joint_index: np.ndarray, 
             v = delta_last_action
         elif k == "delta_target":
             v = np.asarray(cmd.hand_target_w, np.float32).reshape(-1)
+        elif k == "delta_height_error":  # d*_z - d_z per hand: torso pose applied to the FK hand position
+            p_t = np.asarray(state.hand_pos_torso, np.float32).reshape(2, 3)
+            z_w = np.asarray(state.torso_pos_w, np.float32)[2] + (p_t @ quat_to_matrix(state.torso_quat_w).T)[:, 2]
+            v = np.asarray(cmd.hand_target_w, np.float32).reshape(2, 3)[:, 0] - z_w
         elif k == "hand_pose_torso":
             v = np.concatenate([np.asarray(state.hand_pos_torso, np.float32).reshape(-1),
                                 encode(state.hand_quat_torso, enc)])  # fmt: skip

@@ -99,7 +99,10 @@ class _Robot:
         return RobotState(joint_pos=self.data.qpos[self.qadr].astype(f32), joint_vel=self.data.qvel[self.dadr].astype(f32),
                           imu_quat_wxyz=self.sensor("imu_quat_w").astype(f32), imu_gyro=self.sensor("imu_ang_vel").astype(f32),
                           torso_pos_w=self.sensor("torso_pos_w").astype(f32),
-                          torso_quat_w=self.sensor("torso_quat_w").astype(f32))  # fmt: skip
+                          torso_quat_w=self.sensor("torso_quat_w").astype(f32),
+                          # the palms in the torso frame: on a robot, forward kinematics of the encoders
+                          hand_pos_torso=np.stack([self.sensor(f"{h}_hand_pos_torso") for h in ("left", "right")]).astype(f32),
+                          hand_quat_torso=np.stack([self.sensor(f"{h}_hand_quat_torso") for h in ("left", "right")]).astype(f32))  # fmt: skip
 
     def apply(self, jc) -> None:
         m, a = self.model, self.act

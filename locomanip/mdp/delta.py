@@ -96,6 +96,15 @@ def delta_last_action(env, command: str = "delta") -> torch.Tensor:
     return env.task.command(command).action.clone()
 
 
+def delta_height_error(env, command: str = "delta") -> torch.Tensor:
+    """[N, 2] d*_z - d_z per hand [m], world frame (ours, ``experiment=delta_fine_fb``): the
+    feedback the paper's s_t lacks. Deployable where the delta chain already runs: the hand's
+    world height is the torso's world pose (the state estimate F needs) applied to the hand's
+    torso-frame position from the joint encoders' forward kinematics."""
+    t = env.task.command(command)
+    return t.target[..., 0] - env.state.hand_pos_w()[..., 2]
+
+
 def hand_goal_ref_heading(env, goal: str = "hand_goal", command: str = "delta") -> torch.Tensor:
     """G^u_ref [N, 12] = per hand (x, y, z, roll, pitch, yaw), heading frame (module doc)."""
     g, t = env.task.command(goal), env.task.command(command)

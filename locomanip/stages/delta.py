@@ -123,6 +123,7 @@ def build(cfg: Config):
         "base_ang_vel_b": (O["base_ang_vel_b"], {}), "projected_gravity_b": (O["projected_gravity_b"], {}),
         "last_action": (O["last_action"], {}),
         "delta_last_action": (D.delta_last_action, {}), "delta_target": (D.delta_target, {}),
+        "delta_height_error": (D.delta_height_error, {}),  # ours (experiment=delta_fine_fb)
         # privileged (critic): root velocity and the hands' world poses (Table I)
         "base_lin_vel_b": (O["base_lin_vel_b"], {}), "hand_pose_w": (D.hand_pose_w, {}),
         # G^u_ref for DeltaGoal

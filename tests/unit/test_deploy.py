@@ -182,20 +182,46 @@ def exported_delta(tmp_path_factory):
     return run, lower, tmp / "exp"
 
 
-def test_delta_chain_golden_trace_matches_training(exported_delta):
+GAIT_LOWER_OBS = ["joint_pos_rel", "joint_vel", "base_ang_vel_b", "projected_gravity_b", "last_action",
+                  "velocity_command", "force_command", "force_sign", "gait_phase"]
+
+
+@pytest.fixture(scope="module")
+def exported_delta_fb(tmp_path_factory):
+    """experiment=delta_fine_fb (the gait clock and the hand-height errors as inputs) over a
+    smoke lower policy with the gait clock, all three exported."""
+    from locomanip.rl.trainer import train
+
+    tmp = tmp_path_factory.mktemp("deploy_delta_fb")
+    o = ",".join(GAIT_LOWER_OBS)
+    lower = str(train(smoke_cfg(tmp / "lower", "stage.gait.enabled=true", f"stage.policy_obs=[{o}]",
+                                f"stage.critic_obs=[{o}]", stage="lower")))  # fmt: skip
+    run = train(smoke_cfg(tmp / "delta_run", "experiment=delta_fine_fb", f"stage.lower_policy={lower}", stage="delta"))
+    for ref in (str(run), lower, "pretrained:upper"):
+        export(ref, tmp / "exp")
+    return run, lower, tmp / "exp"
+
+
+@pytest.mark.parametrize("which", ["exported_delta", "exported_delta_fb"])
+def test_delta_chain_golden_trace_matches_training(which, request):
     """The delta -> upper -> lower chain against the delta stage's training env: the delta
     policy's observation equals training's, and the joint targets the controller sends (after
     F, the heading -> torso conversion and both frozen policies) equal the actions the env
-    applied in the same state."""
+    applied in the same state. ``exported_delta_fb``: also the gait clock and the hand-height
+    errors, which the builder makes from the torso pose and the palms' torso-frame positions."""
     from locomanip.config import compose, to_typed
     from locomanip.envs import make_training_env
     from locomanip.mdp.math import yaw_of
     from locomanip.rl.policy import load_actor
 
-    run, lower, exp = exported_delta
+    run, lower, exp = request.getfixturevalue(which)
+    fb = which == "exported_delta_fb"
     ctrl = Controller(lower=exp / "lower.onnx", upper=exp / "upper.onnx", delta=exp / "delta.onnx")
     ctrl.delta = _Amplified(ctrl.delta, 3.0)  # as the env's actions below: large offsets, so F matters
-    cfg = to_typed(compose(["stage=delta", "env.num_envs=4", f"stage.lower_policy={lower}"]))
+    cfg = to_typed(compose(["stage=delta", "env.num_envs=4", f"stage.lower_policy={lower}",
+                            *(["experiment=delta_fine_fb"] if fb else [])]))  # fmt: skip
+    if fb:
+        assert {"gait_phase", "delta_height_error"} <= set(cfg.stage.policy_obs)
     cfg.stage.velocity.period_s = 0.5
     env = make_training_env(cfg, seed=3)
     base = env.base_env
@@ -210,14 +236,18 @@ def test_delta_chain_golden_trace_matches_training(exported_delta):
             s = base.state
             state = RobotState(joint_pos=s.joint_pos[i].numpy(), joint_vel=s.joint_vel[i].numpy(),
                                imu_quat_wxyz=s.sensor("imu_quat_w")[i].numpy(), imu_gyro=s.base_ang_vel_b[i].numpy(),
-                               torso_pos_w=s.torso_pos_w[i].numpy(), torso_quat_w=s.torso_quat_w[i].numpy())  # fmt: skip
+                               torso_pos_w=s.torso_pos_w[i].numpy(), torso_quat_w=s.torso_quat_w[i].numpy(),
+                               hand_pos_torso=s.hand_pos_torso()[i].numpy(), hand_quat_torso=s.hand_quat_torso()[i].numpy())  # fmt: skip
+            ctrl.ticks = int(base.episode_step[i])  # the env's gait clock counts its own episode's steps
             goal, dc = base.task.command("hand_goal"), base.task.command("delta")
             cmd = _commands(base, fc, i)
             cmd.hand_ref_heading = torch.cat((goal.pos[i, :, :2], yaw_of(goal.quat[i])[:, None]), -1).numpy()
             cmd.hand_target_w = dc.target[i].numpy()
             ctrl.last_action = {"lower": base.action[i, :15].numpy().copy(), "upper": base.action[i, 15:].numpy().copy(),
                                 "delta": dc.action[i].numpy().copy()}  # fmt: skip
-            np.testing.assert_allclose(ctrl.observation("delta", state, cmd), td["policy_obs"][i].numpy(), atol=2e-6, rtol=0)
+            # fb: the float32 clock's sin / cos differ from training's by up to ~2e-6 past 40 steps
+            np.testing.assert_allclose(ctrl.observation("delta", state, cmd), td["policy_obs"][i].numpy(),
+                                       atol=5e-6 if fb else 2e-6, rtol=0)  # fmt: skip
             ticks.append(ctrl.step(state, cmd).q_des)
         with torch.no_grad():
             td["action"] = delta.net(td["policy_obs"])[0] * 3.0
