@@ -7,6 +7,11 @@
 
 ``walk`` and ``payload`` run the delta stage's loop (frozen ``pretrained:upper`` and the lower
 policy the delta checkpoint was trained with) twice: with the delta policy and with a^h = 0.
+``walk`` and ``squat`` add a third arm, ``torso_frame_goal``: a^h = 0 with the upper policy's
+goal held in the torso frame, the paper's baseline without the delta-command policy (our F
+already moves the goal with the torso's measured pose, so a^h = 0 is a stronger baseline).
+``walk`` holds G^u_ref's x, y and yaw at the hands' default-pose values, as ``deploy sim2sim``
+does (Alg. 1's resampling every 5 s moves the hands' mean height, which the spread would count).
 ``letters`` runs the lower stage's loop (the upper policy on the robot standing under the lower
 policy at a zero command, no delta) with the hands' goals tracing a "T" (left) and a "J" (right).
 Each writes ``scenario.json`` ({"scenario", "with_delta", "without_delta", ...}), a Rerun trace
