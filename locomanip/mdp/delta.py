@@ -33,8 +33,14 @@ class DeltaTargetCommand(TermBase):
     the delta policy's action a^h and its previous value (``record``, called by ``DeltaGoal``),
     which its observations and the action terms read."""
 
-    def __init__(self, height_m=(0.85, 1.0), angle_rad=(-math.pi / 2, math.pi / 2), period_s: float = 5.0) -> None:
+    def __init__(self, height_m=(0.85, 1.0), angle_rad=(-math.pi / 2, math.pi / 2), period_s: float = 5.0,
+                 level_prob: float = 0.0) -> None:  # fmt: skip
+        if not 0.0 <= level_prob <= 1.0:
+            raise ValueError(f"stage.target.level_prob={level_prob}; allowed: 0 to 1")
         self.height_m, self.angle_rad, self.period_s = tuple(height_m), tuple(angle_rad), period_s
+        # ours (0 = the paper): the share of targets with roll* = pitch* = 0, level hands, the
+        # pose every scenario of the paper holds (walk, squat, payload, the cart's bar)
+        self.level_prob = level_prob
         self.fixed: tuple[float, float, float] | None = None
 
     def bind(self, env) -> None:
@@ -56,6 +62,9 @@ class DeltaTargetCommand(TermBase):
         self.target[ids, :, 0] = lo + (hi - lo) * torch.rand(n, 2, generator=g)
         lo, hi = self.angle_rad
         self.target[ids, :, 1:] = lo + (hi - lo) * torch.rand(n, 2, 2, generator=g)
+        if self.level_prob > 0.0:
+            level = torch.rand(n, generator=g) < self.level_prob  # both hands level together
+            self.target[ids[level], :, 1:] = 0.0
 
     def reset(self, env_ids):
         self._resample(env_ids)

@@ -34,6 +34,7 @@ class DeltaTargetConfig:
     height_m: tuple[float, float] = (0.85, 1.0)  # d*_z (Sec. IV-A)
     angle_rad: tuple[float, float] = (-math.pi / 2, math.pi / 2)  # roll*, pitch*
     period_s: float = 5.0
+    level_prob: float = 0.0  # ours (0 = the paper): share of targets with roll* = pitch* = 0
 
 
 @dataclass
@@ -147,7 +148,7 @@ def build(cfg: Config):
     commands = {
         "velocity": VelocityCommand(tuple(v.lin_vel_x), tuple(v.ang_vel_z), v.period_s, v.rest_prob),
         "hand_goal": HandGoalCommand(cfg.workspace, cfg.goal_period_s),
-        "delta": D.DeltaTargetCommand(t.height_m, t.angle_rad, t.period_s),
+        "delta": D.DeltaTargetCommand(t.height_m, t.angle_rad, t.period_s, t.level_prob),
     }
     # the frozen lower policy's own extensions (gait clock, height command), as it was trained
     lower_stage = _trained_stage(cfg.lower_policy, "lower_policy")

@@ -217,3 +217,28 @@ def test_force_sign_input_reads_as_the_frozen_lower_policy_was_trained(tmp_path)
     nxt = env.step(td)["next"]
     assert torch.equal(nxt["force_sign"], torch.zeros(N, 1))
     env.close()
+
+
+def test_level_targets_share(delta_env):
+    """stage.target.level_prob (ours; 0 in the paper's recipe): that share of G^h draws has
+    roll* = pitch* = 0 for both hands, heights unchanged in range; 0 leaves the paper's draw."""
+    from locomanip.mdp.delta import DeltaTargetCommand
+
+    base = delta_env.base_env
+    cmd = DeltaTargetCommand(level_prob=0.5)
+    cmd.bind(base)
+    ids = torch.arange(base.num_envs)
+    level = 0
+    for _ in range(200):
+        cmd._resample(ids)
+        flat = (cmd.target[..., 1:] == 0).all(-1).all(-1)
+        level += int(flat.sum())
+        assert ((cmd.target[..., 0] >= 0.85) & (cmd.target[..., 0] <= 1.0)).all()
+    share = level / (200 * base.num_envs)
+    assert 0.4 < share < 0.6
+    paper = DeltaTargetCommand()
+    paper.bind(base)
+    paper._resample(ids)
+    assert (paper.target[..., 1:] != 0).all()
+    with pytest.raises(ValueError, match="level_prob"):
+        DeltaTargetCommand(level_prob=1.5)
