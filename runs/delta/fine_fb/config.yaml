@@ -144,7 +144,7 @@ stage:
 device: cpu
 env:
   num_envs: 1024
-  num_threads: 1
+  num_threads: 2
   decimation: 4
   action_clip: 10.0
   nan_actions: reset
@@ -183,7 +183,7 @@ algo:
   activation: elu
   normalize_obs: true
   obs_norm_warm_start: rollout
-  torch_threads: 1
+  torch_threads: 2
 logger:
   wandb:
     mode: offline
@@ -200,7 +200,7 @@ seed: 0
 iterations: null
 save_every: 50
 milestone_every: 500
-resume: null
+resume: runs/delta/fine_fb
 checkpoint: null
 eval:
   num_goals: 1000
@@ -210,5 +210,5 @@ eval:
   randomization: false
   episodes_per_cell: 100
   episode_s: 20.0
-run_dir: runs/delta/fine_fb
+run_dir: /work/main/runs/delta/fine_fb
 smoke: false
