@@ -68,6 +68,7 @@ stage:
     - -1.5707963267948966
     - 1.5707963267948966
     period_s: 5.0
+    level_prob: 0.0
   workspace:
     x:
     - 0.05
@@ -144,7 +145,7 @@ stage:
 device: cpu
 env:
   num_envs: 1024
-  num_threads: 2
+  num_threads: 1
   decimation: 4
   action_clip: 10.0
   nan_actions: reset
@@ -183,7 +184,7 @@ algo:
   activation: elu
   normalize_obs: true
   obs_norm_warm_start: rollout
-  torch_threads: 2
+  torch_threads: 1
 logger:
   wandb:
     mode: offline
