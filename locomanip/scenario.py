@@ -87,6 +87,7 @@ class _DeltaEpisode:
         self.base = self.env.base_env
         self.force = next((t for t in self.env.transform.transforms if hasattr(t, "rule")), None)
         self.actor = load_actor(ckpt)
+        self.action_scale = float(cfg.stage.action_scale)  # a^h x scale -> m / rad
         self.steps = round(duration_s / self.base.step_dt_s)
         self.td = None
 
@@ -104,27 +105,17 @@ class _DeltaEpisode:
         return bool(self.td["terminated"][0])
 
 
-def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: bool, payload=None, squat=False,
-                    hold_goal: bool = False, torso_frame_goal: bool = False) -> dict:  # fmt: skip
-    """One episode of the delta stage's loop. ``hold_goal``: G^u_ref's x, y and yaw are the hands'
-    default-pose values and never resampled (as ``deploy sim2sim`` commands them).
-    ``torso_frame_goal`` (with a^h = 0): from the end of the start transient on, the upper
-    policy's goal is held in the torso frame (``HeadingGoalToTorso.torso_frame_height_m`` at
-    the torso's height then), the paper's baseline without the delta-command policy."""
-    from locomanip.mdp.math import quat_rotate_inv
-    from locomanip.transforms import HeadingGoalToTorso
-
+def commanded_episode(delta_ref: str, vx: float, duration_s: float, hold_goal: bool = False) -> _DeltaEpisode:
+    """A reset ``_DeltaEpisode`` under the scenarios' commands: v*_x = ``vx``, w* = 0, f* = 0,
+    both hands' targets at HAND_HEIGHT_M with zero roll and pitch. ``hold_goal``: G^u_ref's x, y
+    and yaw are the hands' default-pose values and never resampled (as ``deploy sim2sim``
+    commands them)."""
     ep = _DeltaEpisode(delta_ref, duration_s)
-    env, base, fc = ep.env, ep.base, ep.force
-    to_torso = next(t for t in env.transform.transforms if isinstance(t, HeadingGoalToTorso))
+    base = ep.base
     base.task.command("velocity").fixed = (vx, 0.0)
     base.task.command("delta").fixed = (HAND_HEIGHT_M, 0.0, 0.0)
-    if fc is not None:
-        fc.rule.fixed = (0.0, 1.0)
-    height = base.task.command_manager.terms.get("height") if squat else None
-    if squat and height is None:
-        raise ValueError("scenario squat: the delta checkpoint's lower policy has no height command; "
-                         "train the lower stage with experiment=lower_squat (stage.height.enabled=true)")  # fmt: skip
+    if ep.force is not None:
+        ep.force.rule.fixed = (0.0, 1.0)
     ep.reset()
     if hold_goal:
         from locomanip.mdp.goals import HandGoals
@@ -132,6 +123,25 @@ def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: boo
         goal, s = base.task.command("hand_goal"), base.state
         goal.set_fixed_goals(HandGoals(goal.joint_pos.clone(), s.hand_pos_torso().clone(), s.hand_quat_torso().clone()))
         ep.reset()  # observations (G^u_ref) from the held goal
+    return ep
+
+
+def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: bool, payload=None, squat=False,
+                    hold_goal: bool = False, torso_frame_goal: bool = False) -> dict:  # fmt: skip
+    """One episode of the delta stage's loop (``commanded_episode``).
+    ``torso_frame_goal`` (with a^h = 0): from the end of the start transient on, the upper
+    policy's goal is held in the torso frame (``HeadingGoalToTorso.torso_frame_height_m`` at
+    the torso's height then), the paper's baseline without the delta-command policy."""
+    from locomanip.mdp.math import quat_rotate_inv
+    from locomanip.transforms import HeadingGoalToTorso
+
+    ep = commanded_episode(delta_ref, vx, duration_s, hold_goal)
+    env, base = ep.env, ep.base
+    to_torso = next(t for t in env.transform.transforms if isinstance(t, HeadingGoalToTorso))
+    height = base.task.command_manager.terms.get("height") if squat else None
+    if squat and height is None:
+        raise ValueError("scenario squat: the delta checkpoint's lower policy has no height command; "
+                         "train the lower stage with experiment=lower_squat (stage.height.enabled=true)")  # fmt: skip
     tr = {"t": [], "torso_z": [], "hand_z": [], "v_x": [], "v_err": []}
     fell = False
     with torch.no_grad():

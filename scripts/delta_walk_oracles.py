@@ -21,24 +21,15 @@ import numpy as np
 import torch
 
 from locomanip import scenario as S
-from locomanip.mdp.goals import HandGoals
 
 V_X_MPS, DURATION_S = 0.7, 20.0
 
 
 def run(ref: str, table: np.ndarray | None, kp: float, ki: float) -> tuple[float, np.ndarray | None, bool]:
     """One 20 s walk: (oscillation m, per-step errors [steps, 2] or None on a fall, fell)."""
-    ep = S._DeltaEpisode(ref, DURATION_S)
+    ep = S.commanded_episode(ref, V_X_MPS, DURATION_S, hold_goal=True)
     base = ep.base
-    base.task.command("velocity").fixed = (V_X_MPS, 0.0)
-    base.task.command("delta").fixed = (S.HAND_HEIGHT_M, 0.0, 0.0)
-    if ep.force is not None:
-        ep.force.rule.fixed = (0.0, 1.0)
-    ep.reset()
-    goal, s = base.task.command("hand_goal"), base.state
-    goal.set_fixed_goals(HandGoals(goal.joint_pos.clone(), s.hand_pos_torso().clone(), s.hand_quat_torso().clone()))
-    ep.reset()
-    dt, scale = base.step_dt_s, 0.1
+    dt, scale = base.step_dt_s, ep.action_scale
     integral, errs, heights = np.zeros(2), np.zeros((ep.steps, 2)), []
     with torch.no_grad():
         for k in range(ep.steps):
@@ -72,7 +63,7 @@ def main(argv: list[str]) -> None:
     period = 40  # steps of the lower policy's 0.8 s gait clock at 50 Hz
     gain, lead, runs = float(kw.get("gain", 0.8)), int(kw.get("lead", 3)), int(kw.get("runs", 6))
     table = np.zeros((period, 2))
-    k0 = round(S.TRANSIENT_S / 0.02) + period
+    k0 = round(S.TRANSIENT_S * 50) + period  # whole cycles after the start transient (50 Hz)
     for j in range(runs):
         amp, errs, fell = run(ref, table, kp, ki)
         print(f"ilc run {j}: oscillation {amp * 100:.2f} cm, fell {fell}", flush=True)

@@ -148,8 +148,7 @@ def goal_heading_to_torso(goal: torch.Tensor, torso_pos_w: torch.Tensor, torso_q
 
 def hand_height_l2(env, command: str = "delta") -> torch.Tensor:
     """sum over hands of (d*_z - d_z)^2 [m^2] (Table II: end-effector height, -10)."""
-    t = env.task.command(command)
-    return (t.target[..., 0] - env.state.hand_pos_w()[..., 2]).square().sum(-1)
+    return delta_height_error(env, command).square().sum(-1)
 
 
 def hand_height_exp(env, std: float = 0.03, command: str = "delta") -> torch.Tensor:
@@ -157,8 +156,7 @@ def hand_height_exp(env, std: float = 0.03, command: str = "delta") -> torch.Ten
     II's -10 (d*_z - d_z)^2 is worth 0.004 per step at a 2 cm error, too flat to climb from the
     kinematic baseline's 2 cm oscillation to the gate's 1.2 cm; a narrow kernel has its slope
     there."""
-    t = env.task.command(command)
-    return torch.exp(-(t.target[..., 0] - env.state.hand_pos_w()[..., 2]).square() / std**2).mean(-1)
+    return torch.exp(-delta_height_error(env, command).square() / std**2).mean(-1)
 
 
 def hand_orientation_log(env, command: str = "delta") -> torch.Tensor:
@@ -182,6 +180,6 @@ def delta_action_l2(env, command: str = "delta") -> torch.Tensor:
 def hand_world_errors(env, command: str = "delta") -> tuple[torch.Tensor, torch.Tensor]:
     """Per env: mean over hands of |d*_z - d_z| [m] and of the roll/pitch error [rad]."""
     t = env.task.command(command)
-    h = (t.target[..., 0] - env.state.hand_pos_w()[..., 2]).abs().mean(-1)
+    h = delta_height_error(env, command).abs().mean(-1)
     ang = quat_error_angle(env.state.hand_quat_w(), t.target_quat_w()).mean(-1)
     return h, ang
