@@ -81,6 +81,9 @@ class RobotState:
     def hand_quat_w(self) -> torch.Tensor:  # [N, 2, 4]
         return torch.stack((self.sensor("left_hand_quat_w"), self.sensor("right_hand_quat_w")), 1)
 
+    def hand_lin_vel_w(self) -> torch.Tensor:  # [N, 2, 3] palm sites' linear velocity, world
+        return torch.stack((self.sensor("left_hand_linvel_w"), self.sensor("right_hand_linvel_w")), 1)
+
     @property
     def joint_acc(self) -> torch.Tensor:  # [N, n_act] rad/s^2
         return self.sim.field("qacc")[:, self._dof_adr].float()

@@ -159,6 +159,15 @@ def hand_height_exp(env, std: float = 0.03, command: str = "delta") -> torch.Ten
     return torch.exp(-delta_height_error(env, command).square() / std**2).mean(-1)
 
 
+def hand_vel_z_l2(env) -> torch.Tensor:
+    """sum over hands of v_z^2 [m^2/s^2], the palms' world-frame vertical velocity (ours,
+    ``experiment=delta_fine_fb_vz``). The walk's gate is the hands' gait-frequency oscillation,
+    a zero-mean part of the height error that the height terms weigh together with its mean
+    offset; v_z is that part alone, and its sign at each step says which way a^h must push.
+    A 1.7 cm, 2.5 Hz oscillation is v_z^2 ~ 0.036 per hand."""
+    return env.state.hand_lin_vel_w()[..., 2].square().sum(-1)
+
+
 def hand_orientation_log(env, command: str = "delta") -> torch.Tensor:
     """sum over hands of ||Log(eta (x) eta*^-1)|| [rad], the target's yaw being the hand's own
     (Table II: end-effector orientation, -6)."""

@@ -253,6 +253,7 @@ from locomanip.mdp import delta as _delta  # noqa: E402
 
 REWARDS.update({
     "hand_height": _delta.hand_height_l2, "hand_height_exp": _delta.hand_height_exp,
+    "hand_vel_z_l2": _delta.hand_vel_z_l2,
     "hand_orientation": _delta.hand_orientation_log,
     "delta_action_rate": _delta.delta_action_rate, "delta_action": _delta.delta_action_l2,
 })  # fmt: skip

@@ -242,3 +242,30 @@ def test_level_targets_share(delta_env):
     assert (paper.target[..., 1:] != 0).all()
     with pytest.raises(ValueError, match="level_prob"):
         DeltaTargetCommand(level_prob=1.5)
+
+
+def test_hand_vertical_velocity_term_is_the_palms_world_z_rate(delta_env):
+    """``hand_vel_z_l2`` (experiment=delta_fine_fb_vz) is sum over hands of v_z^2, v_z the palm
+    sites' world vertical velocity: across env steps, the sensor's mean over each step matches
+    the world height's finite difference (a torso-frame or horizontal velocity would not)."""
+    from locomanip.mdp.rewards import REWARDS
+
+    env, base = delta_env, delta_env.base_env
+    td = env.reset()
+    g = torch.Generator().manual_seed(3)
+    z, vz = [], []
+    for _ in range(25):
+        z.append(base.state.hand_pos_w()[..., 2].clone())
+        vz.append(base.state.hand_lin_vel_w()[..., 2].clone())
+        td["action"] = 3.0 * torch.randn(N, 6, generator=g)  # 30 cm goal jumps: the hands move
+        td = env.step(td)["next"]
+    z, vz = torch.stack(z), torch.stack(vz)
+    rate = (z[1:] - z[:-1]) / base.step_dt_s
+    mean_v = (vz[1:] + vz[:-1]) / 2
+    assert rate.abs().mean() > 0.05  # the hands really moved vertically
+    assert (rate - mean_v).square().mean().sqrt() < 0.3 * rate.square().mean().sqrt()
+    v = base.state.hand_lin_vel_w()[..., 2]
+    torch.testing.assert_close(REWARDS["hand_vel_z_l2"](base), v.square().sum(-1))
+    cfg = to_typed(compose(["stage=delta", "experiment=delta_fine_fb_vz_std"]))
+    assert cfg.stage.rewards["hand_vel_z"].func == "hand_vel_z_l2" and cfg.stage.rewards["hand_vel_z"].weight == -10.0
+    assert cfg.algo.max_std == 0.2
