@@ -274,6 +274,9 @@ class Config:
     save_every: int = 50
     milestone_every: int = 500
     resume: str | None = None
+    # a fresh run whose actor and critic start from this checkpoint's, input key by input key
+    # (new inputs get zero weights; locomanip/rl/init_from.py)
+    init_from: str | None = None
     checkpoint: str | None = None  # eval: run folder, .pt file or pretrained:<stage>
     eval: EvalConfig = field(default_factory=EvalConfig)
     run_dir: str | None = None  # set by train(); Hydra's output dir by default

@@ -95,6 +95,10 @@ class Trainer:
         if cfg.algo.torch_threads > 0:
             torch.set_num_threads(cfg.algo.torch_threads)
         resume = ckpt_io.load(cfg.resume) if cfg.resume else None  # fail before building
+        if cfg.resume and cfg.init_from:
+            raise ValueError(f"resume={cfg.resume!r} and init_from={cfg.init_from!r}: a resumed run keeps its own "
+                             "weights; give one of them")  # fmt: skip
+        init = ckpt_io.load(cfg.init_from) if cfg.init_from else None
         device = check_device(cfg.device, cfg.env.backend)
         if device.type != "cpu":
             # every tensor the env, its terms, the networks and the buffers create without a
@@ -109,11 +113,16 @@ class Trainer:
         self.wandb_id = None
         self.resume_changes: list[str] = []  # reward terms a resume's config changed (train.log)
         self.config_changes: list[str] = []  # every other key it changed (train.log)
+        self.init_lines: list[str] = []  # what init_from copied (train.log)
         if resume is not None:
             self._restore(resume)
         else:
             self.ppo.td = self.env.reset()
             self.ppo.warm_start_normalizers(self.ppo.td)
+            if init is not None:  # after the warm start: new inputs keep the statistics it measured
+                from locomanip.rl.init_from import load_expanded
+
+                self.init_lines = [f"{line} from {init['path']}" for line in load_expanded(self.ppo, init)]
             if cfg.algo.normalize_obs and cfg.algo.obs_norm_warm_start == "rollout":
                 self.env_steps += self.env.num_envs * cfg.algo.steps_per_env  # simulated, not trained on
             self.env.stagger_episodes()
@@ -257,6 +266,8 @@ class Trainer:
             f"{self.total}: stage={cfg.stage.name} ablation={cfg.ablation} seed={cfg.seed} "
             f"num_envs={self.env.num_envs}\n"
         )
+        for line in self.init_lines:
+            log_file.write(f"init_from: {line}\n")
         for line in self.resume_changes:
             log_file.write(f"resume: reward {line} (this run's config against the checkpoint's)\n")
         for line in self.config_changes:

@@ -158,3 +158,43 @@ def test_max_std_must_be_positive():
 
     with pytest.raises(ValueError, match=r"algo.max_std=0.0: must be > 0"):
         to_typed(compose(["stage=upper", "algo.max_std=0.0"]))
+
+
+def test_init_from_adds_an_input_with_zero_weights_and_keeps_the_policy(tmp_path):
+    """init_from=<ckpt> (a fresh run from a policy trained without one input): the start
+    actor and critic give the checkpoint's outputs whatever the new input holds, the kept
+    inputs keep their normaliser statistics, and train.log names what was added."""
+    from locomanip.rl.trainer import Trainer
+
+    full = smoke_cfg(tmp_path / "x").stage.policy_obs
+    fewer = [k for k in full if k != "last_action"]
+    src = train(smoke_cfg(tmp_path / "src", "iterations=2", f"stage.policy_obs=[{','.join(fewer)}]"))
+    old = ckpt_io.load(str(src))
+    t = Trainer(smoke_cfg(tmp_path / "dst", "iterations=1", f"init_from={src}"))
+    assert t.ppo.policy_keys == list(full) and t.start_iteration == 0
+    d = dict(zip(t.ppo.policy_keys, t.ppo.obs_dims["policy"]))
+    g = torch.Generator().manual_seed(0)
+    obs = {k: torch.randn(5, n, generator=g) for k, n in d.items()}
+    new_in = torch.cat([obs[k] for k in t.ppo.policy_keys], -1)
+    old_in = torch.cat([obs[k] for k in old["obs_dims"]["policy_keys"]], -1)
+    from locomanip.rl.models import ActorNet
+
+    ref = ActorNet(old_in.shape[-1], t.ppo.num_actions, t.cfg.algo.actor_hidden, t.cfg.algo.activation, 1.0)
+    ref.load_state_dict(old["ppo"]["actor"])
+    with torch.no_grad():
+        torch.testing.assert_close(t.ppo.actor_net(new_in)[0], ref(old_in)[0])
+        torch.testing.assert_close(t.ppo.actor_net.log_std, ref.log_std)
+        obs["last_action"] = obs["last_action"] + 100.0  # the new input does not move the start policy
+        moved = torch.cat([obs[k] for k in t.ppo.policy_keys], -1)
+        torch.testing.assert_close(t.ppo.actor_net(moved)[0], ref(old_in)[0])
+    i = t.ppo.policy_keys.index("joint_vel")
+    start = sum(t.ppo.obs_dims["policy"][:i])
+    j = old["obs_dims"]["policy_keys"].index("joint_vel")
+    ostart = sum(old["obs_dims"]["policy"][:j])
+    n = d["joint_vel"]
+    torch.testing.assert_close(t.ppo.actor_net.norm.mean[start:start + n], old["ppo"]["actor"]["norm.mean"][ostart:ostart + n])
+    run = t.run()
+    assert "init_from: actor: kept" in (run / "train.log").read_text()
+    assert "added (zero weights) ['last_action']" in (run / "train.log").read_text()
+    with pytest.raises(ValueError, match="resume=.* and init_from="):
+        train(smoke_cfg(tmp_path / "both", f"resume={src}", f"init_from={src}"))
