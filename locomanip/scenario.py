@@ -4,6 +4,7 @@
     python -m locomanip.scenario payload delta=<ref> [mass_kg=4] [duration_s=12]
     python -m locomanip.scenario letters lower=<ref> [upper=pretrained:upper]
     python -m locomanip.scenario cart_push delta=<ref> [duration_s=20]   (and cart_pull)
+    python -m locomanip.scenario squat   delta=<ref> [lower=<height-commanded lower>] [duration_s=10]
 
 ``walk`` and ``payload`` run the delta stage's loop (frozen ``pretrained:upper`` and the lower
 policy the delta checkpoint was trained with) twice: with the delta policy and with a^h = 0.
@@ -24,7 +25,8 @@ half the 5-95 % spread of the mean of both hands' world height (robust to single
 mass, bar, rolling resistance and the weld grip), commands from the paper's control-signal
 figure (``_cart_commands``), the force on the robot from the cart through its hands (no torso
 wrench). ``squat``: the hands hold 0.9 m while the pelvis command h* (the lower stage's squat
-extension, ``experiment=lower_squat``; the paper's G^l has no height) lowers by 10 cm.
+extension, ``experiment=lower_squat_ft``; the paper's G^l has no height) lowers by 10 cm; ``lower=``
+runs the delta on such a lower policy in place of the one it was trained with.
 """
 
 from __future__ import annotations
@@ -76,12 +78,16 @@ class _DeltaEpisode:
     """One env of the delta stage's loop on the nominal model (``_env``), its trained delta
     policy, and its force command; ``act`` runs one policy step (a^h = 0 without the delta)."""
 
-    def __init__(self, delta_ref: str, duration_s: float, variant: str | None = None) -> None:
+    def __init__(self, delta_ref: str, duration_s: float, variant: str | None = None, lower: str | None = None) -> None:
+        """``lower``: a lower policy in place of the one the delta was trained with (the squat's
+        height-commanded lower; the delta policy's inputs do not include the lower's)."""
         from locomanip.rl.policy import load_actor
 
         cfg, ckpt, make = _env(delta_ref, [])
         if variant is not None:
             cfg.stage.model_variant = variant
+        if lower is not None:
+            cfg.stage.lower_policy = lower
         cfg.stage.episode_length_s = duration_s + 1.0
         self.env = make(cfg, seed=0)
         self.base = self.env.base_env
@@ -105,12 +111,13 @@ class _DeltaEpisode:
         return bool(self.td["terminated"][0])
 
 
-def commanded_episode(delta_ref: str, vx: float, duration_s: float, hold_goal: bool = False) -> _DeltaEpisode:
+def commanded_episode(delta_ref: str, vx: float, duration_s: float, hold_goal: bool = False,
+                      lower: str | None = None) -> _DeltaEpisode:  # fmt: skip
     """A reset ``_DeltaEpisode`` under the scenarios' commands: v*_x = ``vx``, w* = 0, f* = 0,
     both hands' targets at HAND_HEIGHT_M with zero roll and pitch. ``hold_goal``: G^u_ref's x, y
     and yaw are the hands' default-pose values and never resampled (as ``deploy sim2sim``
     commands them)."""
-    ep = _DeltaEpisode(delta_ref, duration_s)
+    ep = _DeltaEpisode(delta_ref, duration_s, lower=lower)
     base = ep.base
     base.task.command("velocity").fixed = (vx, 0.0)
     base.task.command("delta").fixed = (HAND_HEIGHT_M, 0.0, 0.0)
@@ -127,7 +134,7 @@ def commanded_episode(delta_ref: str, vx: float, duration_s: float, hold_goal: b
 
 
 def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: bool, payload=None, squat=False,
-                    hold_goal: bool = False, torso_frame_goal: bool = False) -> dict:  # fmt: skip
+                    hold_goal: bool = False, torso_frame_goal: bool = False, lower: str | None = None) -> dict:  # fmt: skip
     """One episode of the delta stage's loop (``commanded_episode``).
     ``torso_frame_goal`` (with a^h = 0): from the end of the start transient on, the upper
     policy's goal is held in the torso frame (``HeadingGoalToTorso.torso_frame_height_m`` at
@@ -135,13 +142,13 @@ def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: boo
     from locomanip.mdp.math import quat_rotate_inv
     from locomanip.transforms import HeadingGoalToTorso
 
-    ep = commanded_episode(delta_ref, vx, duration_s, hold_goal)
+    ep = commanded_episode(delta_ref, vx, duration_s, hold_goal, lower=lower)
     env, base = ep.env, ep.base
     to_torso = next(t for t in env.transform.transforms if isinstance(t, HeadingGoalToTorso))
     height = base.task.command_manager.terms.get("height") if squat else None
     if squat and height is None:
-        raise ValueError("scenario squat: the delta checkpoint's lower policy has no height command; "
-                         "train the lower stage with experiment=lower_squat (stage.height.enabled=true)")  # fmt: skip
+        raise ValueError("scenario squat: the lower policy has no height command; give lower=<ref> of one "
+                         "trained with stage.height.enabled=true (experiment=lower_squat_ft)")  # fmt: skip
     tr = {"t": [], "torso_z": [], "hand_z": [], "v_x": [], "v_err": []}
     fell = False
     with torch.no_grad():
@@ -220,10 +227,11 @@ def payload(args: dict) -> dict:
 def squat(args: dict) -> dict:
     ref = _require(args, "delta")
     duration = float(args.get("duration_s", 10.0))
-    out = {"scenario": "squat", "pelvis_command_m": [SQUAT_FROM_M, SQUAT_FROM_M - SQUAT_BY_M], "hand_height_m": HAND_HEIGHT_M}
+    out = {"scenario": "squat", "lower": args.get("lower"), "pelvis_command_m": [SQUAT_FROM_M, SQUAT_FROM_M - SQUAT_BY_M], "hand_height_m": HAND_HEIGHT_M}
     traces = {}
     for mode, use in MODES:
-        r = _run_delta_loop(ref, 0.0, duration, use, squat=True, torso_frame_goal=mode == "torso_frame_goal")
+        r = _run_delta_loop(ref, 0.0, duration, use, squat=True, torso_frame_goal=mode == "torso_frame_goal",
+                            lower=args.get("lower"))  # fmt: skip
         tr = r.pop("trace")
         low = tr["t"] >= SQUAT_AT_S + SQUAT_OVER_S + 1.0
         before = (tr["t"] >= TRANSIENT_S) & (tr["t"] < SQUAT_AT_S)

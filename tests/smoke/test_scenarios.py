@@ -62,12 +62,15 @@ def test_squat_needs_a_lower_policy_with_a_height_command(tmp_path, tiny_delta):
         scenario.main(["squat", f"delta={tiny_delta}", "duration_s=1", f"out={tmp_path}"])
 
 
-def test_squat_scenario_with_the_height_extension(tmp_path):
+def test_squat_scenario_with_the_height_extension(tmp_path, tiny_delta):
     # experiment=lower_squat sets 15000 iterations: a smoke run must name its own
     squat_lower = train(smoke_cfg(tmp_path / "lower", "experiment=lower_squat", "iterations=3", stage="lower"))
     delta = train(smoke_cfg(tmp_path / "delta", f"stage.lower_policy={squat_lower}", stage="delta"))
     r = scenario.main(["squat", f"delta={delta}", "duration_s=2", f"out={tmp_path / 'out'}"])
     assert {"torso_drop_m", "hand_height_error_m", "fell"} <= set(r["with_delta"])
+    # lower=: a delta trained on a lower policy without the height command squats on one with it
+    r = scenario.main(["squat", f"delta={tiny_delta}", f"lower={squat_lower}", "duration_s=2", f"out={tmp_path / 'o2'}"])
+    assert r["lower"] == str(squat_lower) and {"torso_drop_m", "fell"} <= set(r["with_delta"])
 
 
 @pytest.mark.parametrize("name", ["cart_push", "cart_pull"])
