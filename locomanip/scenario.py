@@ -3,7 +3,7 @@
     python -m locomanip.scenario walk    delta=<ref> [duration_s=20] [out=<dir>]
     python -m locomanip.scenario payload delta=<ref> [mass_kg=4] [duration_s=12]
     python -m locomanip.scenario letters lower=<ref> [upper=pretrained:upper]
-    python -m locomanip.scenario cart_push delta=<ref> [duration_s=20]   (and cart_pull)
+    python -m locomanip.scenario cart_push delta=<ref> [lower=<ref>] [duration_s=20]   (and cart_pull)
     python -m locomanip.scenario squat   delta=<ref> [lower=<height-commanded lower>] [duration_s=10]
 
 ``walk`` and ``payload`` run the delta stage's loop (frozen ``pretrained:upper`` and the lower
@@ -26,7 +26,8 @@ mass, bar, rolling resistance and the weld grip), commands from the paper's cont
 figure (``_cart_commands``), the force on the robot from the cart through its hands (no torso
 wrench). ``squat``: the hands hold 0.9 m while the pelvis command h* (the lower stage's squat
 extension, ``experiment=lower_squat_ft``; the paper's G^l has no height) lowers by 10 cm; ``lower=``
-runs the delta on such a lower policy in place of the one it was trained with.
+runs the delta on such a lower policy in place of the one it was trained with (the cart
+scenarios take it too: a lower policy trained against a cart-like load, ``experiment=lower_cart_ft``).
 """
 
 from __future__ import annotations
@@ -349,10 +350,10 @@ def _cart_commands(kind: str, t: float, moving_since: float | None) -> tuple[flo
     return 0.0, (f if t < moving_since + DRIVE_S + 1.0 else 0.0)
 
 
-def _run_cart(kind: str, delta_ref: str, duration_s: float, use_delta: bool) -> dict:
+def _run_cart(kind: str, delta_ref: str, duration_s: float, use_delta: bool, lower: str | None = None) -> dict:
     from locomanip.robot import cart
 
-    ep = _DeltaEpisode(delta_ref, duration_s, variant="cart")
+    ep = _DeltaEpisode(delta_ref, duration_s, variant="cart", lower=lower)
     env, base, fc = ep.env, ep.base, ep.force
     if fc is None:
         raise ValueError(f"scenario {kind}: the delta checkpoint {delta_ref!r} was trained with stage.force.enabled=false; "
@@ -420,10 +421,10 @@ def cart_scenario(kind: str, args: dict) -> dict:
     out = {"scenario": kind, "cart": {"mass_kg": cart.MASS_KG, "bar_height_m": cart.BAR_HEIGHT_M,
                                       "rolling_resistance": cart.ROLLING_RESISTANCE, "resistance_n": cart.RESISTANCE_N,
                                       "hold": "weld of each palm to the cart at the grasp (t = 2 s)"},
-           "commands": CART[kind]}  # fmt: skip
+           "commands": CART[kind], "lower": args.get("lower")}  # fmt: skip
     traces = {}
     for mode, use in (("with_delta", True), ("without_delta", False)):
-        r = _run_cart(kind, ref, duration, use)
+        r = _run_cart(kind, ref, duration, use, lower=args.get("lower"))
         traces[mode] = r.pop("trace")
         out[mode] = r
     return out, traces

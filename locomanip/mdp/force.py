@@ -86,6 +86,16 @@ def reaction_wrench(force: torch.Tensor, sign: torch.Tensor, heading_w: torch.Te
     return w
 
 
+def cart_load(force: torch.Tensor, sign: torch.Tensor, resistance_scale: torch.Tensor, mass_kg: torch.Tensor,
+              accel_fwd: torch.Tensor) -> torch.Tensor:  # fmt: skip
+    """Ours (``stage.force.load_*``): the force [N] a held cart exerts against the robot along
+    its heading, for ``reaction_wrench`` with sign +1: its resistance s f* r (the commanded
+    force scaled by r, the share of f* the cart really resists with) plus its inertia m a (it
+    pushes back while the robot speeds up, pulls it on while it slows down). Where f* = 0 the
+    robot holds nothing: no load."""
+    return torch.where(force > 0, sign * force * resistance_scale + mass_kg * accel_fwd, torch.zeros_like(force))
+
+
 def heading_w(root_quat_w: torch.Tensor) -> torch.Tensor:
     """Unit xy direction [N, 2] of the pelvis' x-axis projected on the ground."""
     w, x, y, z = root_quat_w.unbind(-1)
@@ -104,7 +114,9 @@ class LowerForceRule:
 
     def __init__(self, env, velocity_command: str = "velocity", eps_lin: float = 0.3, eps_ang: float = 0.45,
                  eps_dis_m: float = 4.0, step_n: float = 2.0, cap_n: float = 50.0, sampling: str = "paper",
-                 curriculum: bool = True, mix_prob: float = 0.0, zero_prob: float = 0.0) -> None:  # fmt: skip
+                 curriculum: bool = True, mix_prob: float = 0.0, zero_prob: float = 0.0,
+                 load_mass_kg: tuple[float, float] = (0.0, 0.0), load_resistance_scale: tuple[float, float] = (1.0, 1.0),
+                 load_filter_s: float = 0.1) -> None:  # fmt: skip
         """``sampling``: ``paper`` (Eq. force sampling), ``max`` (f* = f_max always: the
         no-sampling ablation), ``uniform`` (f* ~ U(0, f_max): with ``curriculum=False`` and
         f_max at the cap, the no-curriculum ablation). ``curriculum=False`` never moves f_max.
@@ -119,6 +131,17 @@ class LowerForceRule:
             raise ValueError(f"stage.force.mix_prob={mix_prob!r}; allowed: a probability in [0, 1]")
         if not 0.0 <= zero_prob <= 1.0:
             raise ValueError(f"stage.force.zero_prob={zero_prob!r}; allowed: a probability in [0, 1]")
+        for key, (lo, hi), least in (("load_mass_kg", load_mass_kg, 0.0),
+                                     ("load_resistance_scale", load_resistance_scale, 0.0)):  # fmt: skip
+            if not least <= lo <= hi:
+                raise ValueError(f"stage.force.{key}={[lo, hi]!r}; allowed: [lo, hi] with {least} <= lo <= hi")
+        if not load_filter_s > 0:
+            raise ValueError(f"stage.force.load_filter_s={load_filter_s!r}; allowed: > 0 (seconds)")
+        self.load_mass_range, self.load_scale_range = tuple(load_mass_kg), tuple(load_resistance_scale)
+        # the cart load is on when it can differ from the paper's constant reaction; off, no
+        # draws are made, so the paper's runs keep their random stream
+        self.cart = self.load_mass_range != (0.0, 0.0) or self.load_scale_range != (1.0, 1.0)
+        self.load_filter_s = float(load_filter_s)
         self.mix_prob, self.zero_prob = float(mix_prob), float(zero_prob)
         self.sampling, self.curriculum = sampling, curriculum
         self.fixed: tuple[float, float] | None = None  # eval: (f* [N], sign) for every env
@@ -129,6 +152,9 @@ class LowerForceRule:
         self.sign = torch.ones(n)
         self.lin_sum, self.ang_sum, self.steps = torch.zeros(n), torch.zeros(n), torch.zeros(n)
         self.start_xy = torch.zeros(n, 2)
+        # the cart load's per-cycle draws and its acceleration filter state
+        self.load_mass, self.load_scale = torch.zeros(n), torch.ones(n)
+        self.v_fwd_prev, self.accel_fwd = torch.zeros(n), torch.zeros(n)
         self.counts = {k: 0 for k in ("cycles", "lin", "ang", "dis", "force", "all")}
 
     def _vel_cmd(self):
@@ -155,9 +181,30 @@ class LowerForceRule:
             self.sign[ids] = float(self.fixed[1])
         self.lin_sum[ids] = self.ang_sum[ids] = self.steps[ids] = 0.0
         self.start_xy[ids] = self.env.state.root_pos_w[ids, :2]
+        if self.cart:
+            n = ids.numel()
+            (m0, m1), (r0, r1) = self.load_mass_range, self.load_scale_range
+            self.load_mass[ids] = m0 + (m1 - m0) * torch.rand(n, generator=gen)
+            self.load_scale[ids] = r0 + (r1 - r0) * torch.rand(n, generator=gen)
+            fresh = ids[self.env.episode_step[ids] == 0]  # a reset, not a new cycle mid-episode
+            s = self.env.state
+            self.v_fwd_prev[fresh] = (s.root_lin_vel_w[fresh, :2] * heading_w(s.root_quat_w[fresh])).sum(-1)
+            self.accel_fwd[fresh] = 0.0
 
     def wrench(self, td, force):
-        return reaction_wrench(force, self.sign, heading_w(self.env.state.root_quat_w))
+        h = heading_w(self.env.state.root_quat_w)
+        if not self.cart:
+            return reaction_wrench(force, self.sign, h)
+        # the pelvis' forward acceleration over the last policy step, low-passed: the stepping
+        # sways the pelvis at the gait frequency, which a cart on a compliant grip only partly
+        # returns (and an unfiltered m a fed back one step late would be unstable for m >> M)
+        v = (self.env.state.root_lin_vel_w[:, :2] * h).sum(-1)
+        dt = self.env.step_dt_s
+        a = (v - self.v_fwd_prev) / dt
+        self.v_fwd_prev = v
+        self.accel_fwd += min(1.0, dt / self.load_filter_s) * (a - self.accel_fwd)
+        load = cart_load(force, self.sign, self.load_scale, self.load_mass, self.accel_fwd)
+        return reaction_wrench(load, torch.ones_like(load), h)
 
     def on_step(self, next_td, command) -> None:
         vx, wz = self._vel_cmd()
@@ -184,10 +231,11 @@ class LowerForceRule:
         return update_f_max(command.f_max[ids], c["all"], self.step_n, self.cap_n)
 
     def state_dict(self) -> dict:
-        return {k: getattr(self, k).clone() for k in ("sign", "lin_sum", "ang_sum", "steps", "start_xy")}
+        return {k: getattr(self, k).clone() for k in ("sign", "lin_sum", "ang_sum", "steps", "start_xy", "load_mass",
+                                                       "load_scale", "v_fwd_prev", "accel_fwd")}  # fmt: skip
 
     def load_state_dict(self, state: dict) -> None:
-        for k, v in state.items():
+        for k, v in state.items():  # (checkpoints from before the cart load lack its keys)
             getattr(self, k).copy_(v)
 
     def metrics(self) -> dict[str, float]:

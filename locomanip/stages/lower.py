@@ -57,6 +57,16 @@ class ForceConfig:
     # runs/lower/walk_global: at f* = 0 the input alone moved the standing robot at +0.19 m/s
     # (s = +1) or -0.19 m/s (s = -1), and at s = 0 it drifted 0.02 (docs/results.md)
     sign_obs: str = "always"
+    # ours (0 / (1, 1) = the paper's constant reaction): a cart-like load while f* > 0. The
+    # reaction along the heading becomes -(s f* r + m a), with a load mass m ~ U(load_mass_kg)
+    # and a resistance scale r ~ U(load_resistance_scale) drawn per cycle, and a the pelvis'
+    # forward acceleration low-passed with load_filter_s (mdp/force.py, ``cart_load``). The
+    # constant reaction taught a lean for f* that a cart does not return: it resists with
+    # m a + its rolling resistance (22-24 N at a steady 0.8 m/s under f* = 40 N, 97-123 N in
+    # the impulses when stepping starts; docs/results.md).
+    load_mass_kg: tuple[float, float] = (0.0, 0.0)
+    load_resistance_scale: tuple[float, float] = (1.0, 1.0)
+    load_filter_s: float = 0.1
 
 
 @dataclass
@@ -211,7 +221,8 @@ def force_command(cfg, base_env, sign_obs: str | None = None):
     f = cfg.stage.force
     rule = LowerForceRule(base_env, eps_lin=f.eps_lin, eps_ang=f.eps_ang, eps_dis_m=f.eps_dis_m,
                           step_n=f.step_n, cap_n=f.cap_n, sampling=f.sampling, curriculum=f.curriculum,
-                          mix_prob=f.mix_prob, zero_prob=f.zero_prob)  # fmt: skip
+                          mix_prob=f.mix_prob, zero_prob=f.zero_prob, load_mass_kg=tuple(f.load_mass_kg),
+                          load_resistance_scale=tuple(f.load_resistance_scale), load_filter_s=f.load_filter_s)  # fmt: skip
     cycle = base_env.task.command("velocity").period_steps
     return ForceCommand(rule, base_env.num_envs, cycle, f.f_max_init_n, seed=cfg.seed + 7919, scope=f.scope,
                         sign_obs=f.sign_obs if sign_obs is None else sign_obs)  # fmt: skip

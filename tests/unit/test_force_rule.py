@@ -183,3 +183,51 @@ def test_sign_input_reads_zero_without_force_and_the_reaction_keeps_its_sign():
     assert (env.reset()["force_sign"] == -1).all()
     with pytest.raises(ValueError, match=r"stage.force.sign_obs='never'.*with_force"):
         _lower_force_env(sign_obs="never")
+
+
+def test_cart_load_against_hand_computations():
+    from locomanip.mdp.force import cart_load
+
+    f, s = torch.tensor([40.0, 35.0, 0.0]), torch.tensor([1.0, -1.0, 1.0])
+    r, m, a = torch.tensor([0.5, 1.0, 1.0]), torch.tensor([100.0, 100.0, 100.0]), torch.tensor([0.3, -0.2, 1.0])
+    # push: 0.5 x 40 resisted + 100 kg x 0.3 m/s^2 = 50 N against the robot; pull (walking back,
+    # speeding up backwards): -35 - 20 = -55 N, the cart pulls the robot forward; f* = 0: nothing held
+    torch.testing.assert_close(cart_load(f, s, r, m, a), torch.tensor([50.0, -55.0, 0.0]))
+    w = reaction_wrench(cart_load(f, s, r, m, a), torch.ones(3), torch.tensor([[1.0, 0.0]] * 3))
+    torch.testing.assert_close(w[:, 0, 0], torch.tensor([-50.0, 55.0, 0.0]))
+
+
+def test_lower_rule_with_a_cart_load_applies_resistance_and_filtered_inertia():
+    """stage.force.load_*: the torso reaction is -(s f* r + m a~) along the heading, a~ the
+    pelvis' forward acceleration low-passed with load_filter_s, recomputed here by hand from
+    the velocities; the draws stay in their ranges; the paper's defaults make no draws."""
+    import pytest
+
+    from locomanip.mdp.force import LowerForceRule
+
+    env, rule = _lower_force_env()
+    base = env.base_env
+    cart = LowerForceRule(base, load_mass_kg=(50.0, 120.0), load_resistance_scale=(0.5, 1.0), load_filter_s=0.1)
+    env.transform.rule = cart
+    cart.fixed = (40.0, 1.0)
+    td = env.reset()
+    assert ((cart.load_mass >= 50) & (cart.load_mass <= 120)).all() and (cart.load_mass.std() > 0)
+    assert ((cart.load_scale >= 0.5) & (cart.load_scale <= 1.0)).all()
+    h = heading_w(base.state.root_quat_w)
+    v_prev = (base.state.root_lin_vel_w[:, :2] * h).sum(-1)
+    a_f = torch.zeros(8)
+    torso = base.model.body("torso_link").id
+    g = torch.Generator().manual_seed(0)
+    for _ in range(5):
+        h = heading_w(base.state.root_quat_w)
+        v = (base.state.root_lin_vel_w[:, :2] * h).sum(-1)
+        a_f = a_f + (base.step_dt_s / 0.1) * ((v - v_prev) / base.step_dt_s - a_f)
+        v_prev = v
+        want = -(40.0 * cart.load_scale + cart.load_mass * a_f)[:, None] * h
+        td["action"] = 0.5 * torch.randn(8, 29, generator=g)
+        td = env.step(td)["next"]
+        torch.testing.assert_close(base.sim.field("xfrc_applied")[:, torso, :2].float(), want, atol=1e-2, rtol=1e-4)
+    assert a_f.abs().max() > 0.01  # the inertia term really acted
+    assert not rule.cart and cart.cart
+    with pytest.raises(ValueError, match=r"stage.force.load_mass_kg=\[10.0, 5.0\]"):
+        LowerForceRule(base, load_mass_kg=(10.0, 5.0))
