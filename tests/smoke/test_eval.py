@@ -84,10 +84,25 @@ def test_eval_rejects_wrong_stage_checkpoint(tmp_path):
     run = train(smoke_cfg(tmp_path / "wb", "iterations=1"))
     with pytest.raises(ckpt_io.CheckpointError, match="stage 'whole_body'"):
         eval_mod.main(["stage=upper", f"checkpoint={run}", f"run_dir={tmp_path / 'e'}"])
-    with pytest.raises(ckpt_io.CheckpointError, match="no shipped policy 'delta'"):
-        eval_mod.main(["stage=upper", "checkpoint=pretrained:delta", f"run_dir={tmp_path / 'e'}"])
+    with pytest.raises(ckpt_io.CheckpointError, match="no shipped policy 'squat'"):
+        eval_mod.main(["stage=upper", "checkpoint=pretrained:squat", f"run_dir={tmp_path / 'e'}"])
     with pytest.raises(ckpt_io.CheckpointError, match="stage 'lower'"):
         eval_mod.main(["stage=upper", "checkpoint=pretrained:lower", f"run_dir={tmp_path / 'e'}"])
+
+
+def test_pretrained_delta_is_shipped_with_its_feedback_inputs_on_the_shipped_base_policies():
+    """The shipped delta policy (issue 11): runs/delta/fine_fb_vz30_std at iteration 979, whose
+    walk, cart_push and cart_pull numbers are docs/results.md's; it reads the gait clock and the
+    hands' height errors, and was trained on the shipped upper and lower policies."""
+    from omegaconf import OmegaConf
+
+    ckpt = ckpt_io.load("pretrained:delta")
+    assert ckpt["stage"] == "delta" and ckpt["iteration"] == 979 and ckpt["env_steps"] == 24_109_056
+    assert {"gait_phase", "delta_height_error"} <= set(ckpt["obs_dims"]["policy_keys"]) and ckpt["act_dim"] == 6
+    st = OmegaConf.create(ckpt["config_yaml"]).stage
+    assert st.upper_policy == "pretrained:upper" and st.lower_policy == "pretrained:lower"
+    assert st.rewards.hand_vel_z.weight == -30.0
+    assert "optimizer" not in ckpt["ppo"] and set(ckpt["ppo"]) == {"actor", "critic"}
 
 
 def test_pretrained_lower_is_shipped_with_its_curriculum_at_the_cap():

@@ -110,6 +110,13 @@ stage:
     mix_prob: 0.0
     zero_prob: 0.0
     sign_obs: always
+    load_mass_kg:
+    - 0.0
+    - 0.0
+    load_resistance_scale:
+    - 1.0
+    - 1.0
+    load_filter_s: 0.1
   randomization:
     enabled: true
     static_friction:
@@ -203,9 +210,10 @@ logger:
 ablation: none
 seed: 0
 iterations: null
-save_every: 50
+save_every: 10
 milestone_every: 500
 resume: runs/delta/fine_fb_vz30_std
+init_from: null
 checkpoint: null
 eval:
   num_goals: 1000
