@@ -32,5 +32,11 @@ def test_format1_upper_checkpoint_upgrades_and_resumes_identically(tmp_path):
     new = metrics_without_timing(resumed)
     # the resumed run writes iterations 2 and 3, equal to the old code's in every value
     assert [r["iteration"] for r in new] == [2, 3]
+    # equal to float32 precision: the recorded file came from another machine, and torch's CPU
+    # kernels round differently across instruction sets (on a 2-core AVX2 EPYC the values differ
+    # from the recording by up to ~6e-6 relative, 2e-8 absolute in approx_kl). Bitwise equality
+    # on one machine is test_resume_after_2_equals_4_uninterrupted's.
     for o, n in zip(old[2:], new):
-        assert n == o
+        assert n.keys() == o.keys()
+        for k, v in o.items():
+            assert n[k] == (pytest.approx(v, rel=1e-5, abs=1e-7) if isinstance(v, float) else v), k
