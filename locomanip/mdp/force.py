@@ -187,9 +187,13 @@ class LowerForceRule:
             self.load_mass[ids] = m0 + (m1 - m0) * torch.rand(n, generator=gen)
             self.load_scale[ids] = r0 + (r1 - r0) * torch.rand(n, generator=gen)
             fresh = ids[self.env.episode_step[ids] == 0]  # a reset, not a new cycle mid-episode
-            s = self.env.state
-            self.v_fwd_prev[fresh] = (s.root_lin_vel_w[fresh, :2] * heading_w(s.root_quat_w[fresh])).sum(-1)
+            self.v_fwd_prev[fresh] = self._forward_speed()[fresh]
             self.accel_fwd[fresh] = 0.0
+
+    def _forward_speed(self) -> torch.Tensor:
+        """[N] the pelvis' world velocity along its heading [m/s]."""
+        s = self.env.state
+        return (s.root_lin_vel_w[:, :2] * heading_w(s.root_quat_w)).sum(-1)
 
     def wrench(self, td, force):
         h = heading_w(self.env.state.root_quat_w)
@@ -198,7 +202,7 @@ class LowerForceRule:
         # the pelvis' forward acceleration over the last policy step, low-passed: the stepping
         # sways the pelvis at the gait frequency, which a cart on a compliant grip only partly
         # returns (and an unfiltered m a fed back one step late would be unstable for m >> M)
-        v = (self.env.state.root_lin_vel_w[:, :2] * h).sum(-1)
+        v = self._forward_speed()
         dt = self.env.step_dt_s
         a = (v - self.v_fwd_prev) / dt
         self.v_fwd_prev = v

@@ -38,8 +38,8 @@ def _expand_net(new: dict, old: dict, new_keys, new_dims, old_keys, old_dims, wh
     for name, tensor in old.items():
         if name not in new:
             raise CheckpointError(f"init_from: {what} tensor {name!r} is not in this run's network")
-        if name == first or name.startswith("norm.") and name not in ("norm.count",):
-            continue
+        if name == first or (name.startswith("norm.") and name != "norm.count"):
+            continue  # mapped by input key below (std_floor: the config's, set by the caller)
         if new[name].shape != tensor.shape:
             raise CheckpointError(f"init_from: {what} tensor {name!r} is {tuple(tensor.shape)} in the checkpoint "
                                   f"and {tuple(new[name].shape)} in this run (hidden sizes and actions must match)")  # fmt: skip
@@ -47,7 +47,7 @@ def _expand_net(new: dict, old: dict, new_keys, new_dims, old_keys, old_dims, wh
     w = torch.zeros_like(new[first])
     for k in set(ns) & set(os_):
         w[:, ns[k]] = old[first][:, os_[k]]
-        for stat in ("norm.mean", "norm.var", "norm.std_floor"):
+        for stat in ("norm.mean", "norm.var"):
             if stat in old:
                 new[stat][ns[k]] = old[stat][os_[k]]
     new[first] = w
