@@ -54,9 +54,19 @@ def heuristic_pose(env, command: str = "hand_goal") -> torch.Tensor:
     return pos_err.sum(-1) + 0.5 * ori_err.sum(-1)
 
 
+def hand_position_exp(env, std: float = 0.04, command: str = "hand_goal") -> torch.Tensor:
+    """Ours (``experiment=upper_precise``): sum_i exp(-||d*_i - d_i||^2 / std^2) over both hands,
+    torso frame. The paper's pose term is an L1 distance with weight alpha_pose: its slope is
+    the same at 8 cm as at 1 cm. This kernel's slope peaks at std / sqrt(2) (2.8 cm at 4 cm),
+    so it pays most for the last few centimetres, where the shipped policy stops (4 cm)."""
+    pos_err, _ = env.task.command(command).tracking_errors()
+    return torch.exp(-(pos_err / std) ** 2).sum(-1)
+
+
 REWARDS = {
     "alive": alive, "upright": upright, "action_rate": action_rate, "joint_vel": joint_vel_l2,
     "collision": self_collision, "heuristic_joint": heuristic_joint, "heuristic_pose": heuristic_pose,
+    "hand_position_exp": hand_position_exp,
 }  # fmt: skip
 
 

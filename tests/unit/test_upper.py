@@ -14,7 +14,7 @@ from locomanip.mdp.math import quat_error_angle
 from locomanip.mdp.schedule import PlateauSchedule
 from locomanip.robot import g1
 from locomanip.robot.model import build_model
-from locomanip.mdp.rewards import heuristic_joint, heuristic_pose
+from locomanip.mdp.rewards import hand_position_exp, heuristic_joint, heuristic_pose
 
 
 @pytest.fixture(scope="module")
@@ -121,6 +121,22 @@ def test_joint_reward_follows_the_paper_formula():
     assert term.params["sigma"] == sigma  # the phase curriculum set it
     expected = math.exp(-delta.norm().item() / sigma**2)
     torch.testing.assert_close(term.fn(env, **term.params), torch.full((4,), expected), rtol=1e-5, atol=1e-6)
+
+
+def test_hand_position_kernel_against_a_hand_computation():
+    """upper_precise's term: sum over hands of exp(-(|d* - d| / std)^2), the palms' distances
+    recomputed here from MuJoCo's site positions in the torso frame."""
+    env = _env_at_goal()
+    torch.testing.assert_close(hand_position_exp(env, std=0.04), torch.full((4,), 2.0), atol=1e-4, rtol=0)
+    qpos = env.sim.field("qpos")
+    qpos[:, torch.as_tensor(env.info.qpos_adr)] += 0.1
+    env.sim.forward()
+    goal = env.task.command("hand_goal").pos.double().numpy()
+    pos, _, _ = _mujoco_palm_poses(env.sim.field("qpos")[:, torch.as_tensor(env.info.qpos_adr)].numpy())
+    dist = np.linalg.norm(pos - goal, axis=-1)  # [4, 2]
+    assert (dist > 0.01).all() and (dist < 0.2).all()  # the kernel is neither flat nor saturated here
+    expected = np.exp(-((dist / 0.04) ** 2)).sum(-1)
+    torch.testing.assert_close(hand_position_exp(env, std=0.04).double(), torch.as_tensor(expected), rtol=1e-4, atol=1e-5)
 
 
 STAGES = [ScheduleStage(1, 0, 2), ScheduleStage(1, -0.2, 1), ScheduleStage(1, -2, 0.8)]
