@@ -2,7 +2,7 @@
 
     python -m locomanip.scenario walk    delta=<ref> [duration_s=20] [out=<dir>]
     python -m locomanip.scenario payload delta=<ref> [mass_kg=4] [duration_s=12]
-    python -m locomanip.scenario letters lower=<ref> [upper=pretrained:upper]
+    python -m locomanip.scenario letters lower=<ref> [upper=pretrained:upper] [orientation=forward|reset]
     python -m locomanip.scenario cart_push delta=<ref> [lower=<ref>] [duration_s=20]   (and cart_pull)
     python -m locomanip.scenario squat   delta=<ref> [lower=<height-commanded lower>] [duration_s=10]
 
@@ -280,12 +280,35 @@ def path_errors(hand: np.ndarray, letter: np.ndarray) -> tuple[float, float]:
     return float(np.sqrt((d**2).mean())), float(np.sqrt((c**2).mean()))
 
 
+LETTER_ORIENTATIONS = ("forward", "reset")
+
+
+def letter_goal_quat(reset_quat: torch.Tensor, orientation: str = "forward") -> torch.Tensor:
+    """Both palms' goal orientation [2, 4] (w, x, y, z, torso frame) while tracing the letters.
+    ``reset``: the reset pose's (the palms point 45 deg down). ``forward``: that orientation
+    turned by the smallest rotation that points the palm's x-axis (the direction the hand points,
+    where the paper's LED sits) along the torso's forward axis, so the light faces the camera in
+    front of the robot."""
+    if orientation == "reset":
+        return reset_quat.clone()
+    from locomanip.mdp.math import quat_mul, quat_rotate
+
+    x = quat_rotate(reset_quat, torch.tensor([[1.0, 0.0, 0.0]]).expand(reset_quat.shape[0], 3))
+    fwd = torch.tensor([1.0, 0.0, 0.0]).expand_as(x)
+    q_align = torch.cat(((1.0 + (x * fwd).sum(-1, keepdim=True)), torch.cross(x, fwd, dim=-1)), -1)
+    q_align = q_align / q_align.norm(dim=-1, keepdim=True)
+    return quat_mul(q_align, reset_quat)
+
+
 def letters(args: dict) -> dict:
     from locomanip.rl.policy import load_actor
     from locomanip.transforms import POLICY_OBS_KEY
 
     ref = _require(args, "lower")
     upper = args.get("upper", "pretrained:upper")
+    orientation = args.get("orientation", "forward")
+    if orientation not in LETTER_ORIENTATIONS:
+        raise ValueError(f"scenario letters: orientation={orientation!r}; allowed: {list(LETTER_ORIENTATIONS)}")
     cfg, ckpt, make = _env(ref, [])
     cfg.stage.upper_policy = upper
     trace_s = float(args.get("trace_s", 8.0))
@@ -301,7 +324,7 @@ def letters(args: dict) -> dict:
     actor = load_actor(ckpt)
     paths = letter_paths()
     td = env.reset()
-    quat0 = base.state.hand_quat_torso().clone()  # a reachable orientation: the reset pose's
+    quat0 = letter_goal_quat(base.state.hand_quat_torso()[0], orientation)[None]
     steps_settle = round(TRANSIENT_S / base.step_dt_s)
     steps_trace = round(trace_s / base.step_dt_s)
     hand = {"T": [], "J": []}
@@ -323,7 +346,8 @@ def letters(args: dict) -> dict:
                 fell = True
                 break
     env.close()
-    res = {"scenario": "letters", "fell": fell, "height_m": 0.2, "width_m": 0.1, "plane_x_torso_m": 0.35}
+    res = {"scenario": "letters", "upper": upper, "orientation": orientation, "fell": fell, "height_m": 0.2,
+           "width_m": 0.1, "plane_x_torso_m": 0.35}
     for name, side in (("T", "left"), ("J", "right")):
         res[f"{side}_rms_m"], res[f"{side}_coverage_rms_m"] = path_errors(np.asarray(hand[name]).reshape(-1, 3), paths[name])
     return res, {"paths": paths, "hand": {k: np.asarray(v).reshape(-1, 3) for k, v in hand.items()}}

@@ -65,7 +65,8 @@ LOWER_KEYS = {"joint_pos_rel": "lower_joint_pos_rel", "joint_vel": "lower_joint_
               "force_command": "force_command", "force_sign": "force_sign",
               "gait_phase": "gait_phase", "height_command": "height_command"}  # fmt: skip
 UPPER_KEYS = {"joint_pos_rel": "upper_joint_pos_rel", "joint_vel": "upper_joint_vel",
-              "last_action": "upper_last_action", "hand_goal_torso": "upper_hand_goal_torso"}  # fmt: skip
+              "last_action": "upper_last_action", "hand_goal_torso": "upper_hand_goal_torso",
+              "hand_pose_torso": "upper_hand_pose_torso"}  # fmt: skip
 
 
 _FROZEN: dict[tuple, dict] = {}
@@ -134,6 +135,8 @@ def build(cfg: Config):
         "lower_last_action": (O["last_action"], lo), "velocity_command": (O["velocity_command"], {}),
         "upper_joint_pos_rel": (O["joint_pos_rel"], up), "upper_joint_vel": (O["joint_vel"], up),
         "upper_last_action": (O["last_action"], up),
+        # read only by an upper policy trained with it (experiment=upper_handpose)
+        "upper_hand_pose_torso": (O["hand_pose_torso"], {}),
     })  # fmt: skip
     r = cfg.randomization
     events = {"feet": ev.FeetContactTracker()}

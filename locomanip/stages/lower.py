@@ -172,6 +172,8 @@ def build(cfg: Config):
         # the frozen upper policy's own inputs
         "upper_joint_pos_rel": (O["joint_pos_rel"], up), "upper_joint_vel": (O["joint_vel"], up),
         "upper_last_action": (O["last_action"], up), "hand_goal_torso": (O["hand_goal_torso"], {}),
+        # read only by an upper policy trained with it (experiment=upper_handpose)
+        "upper_hand_pose_torso": (O["hand_pose_torso"], {}),
     })  # fmt: skip
     r = cfg.randomization
     events = {"feet": ev.FeetContactTracker()}
@@ -208,7 +210,8 @@ def build(cfg: Config):
 
 
 UPPER_KEYS = {"joint_pos_rel": "upper_joint_pos_rel", "joint_vel": "upper_joint_vel",
-              "last_action": "upper_last_action", "hand_goal_torso": "hand_goal_torso"}  # fmt: skip
+              "last_action": "upper_last_action", "hand_goal_torso": "hand_goal_torso",
+              "hand_pose_torso": "upper_hand_pose_torso"}  # fmt: skip
 
 
 def force_command(cfg, base_env, sign_obs: str | None = None):

@@ -129,3 +129,26 @@ def test_upper_action_ema_low_passes_the_frozen_arm_action():
 def test_upper_action_ema_out_of_range_is_refused_before_any_work():
     with pytest.raises(ValueError, match=r"stage.upper_action_ema=0.0.*\(0, 1\]"):
         to_typed(compose(["stage=lower", "stage.upper_action_ema=0.0"]))
+
+
+def test_an_upper_policy_that_reads_its_hand_pose_runs_frozen_in_the_lower_stage(tmp_path):
+    """experiment=upper_handpose adds hand_pose_torso to the upper policy's inputs: the lower
+    stage feeds it the palms' own torso-frame pose (the state's, as the upper stage does) and
+    the arms get that policy's action."""
+    run = train(smoke_cfg(tmp_path / "up", "iterations=1", "stage.policy_obs=[joint_pos_rel,joint_vel,last_action,hand_goal_torso,hand_pose_torso]",
+                          stage="upper"))  # fmt: skip
+    upper = load_actor(str(run))
+    assert upper.obs_keys[-1] == "hand_pose_torso" and upper.obs_dims[-1] == 18
+    cfg = to_typed(compose(["stage=lower", "env.num_envs=3", "stage.randomization.enabled=false", f"stage.upper_policy={run}"]))
+    env = make_training_env(cfg)
+    td = env.reset()
+    base = env.base_env
+    s = base.state
+    pose = td["upper_hand_pose_torso"]
+    torch.testing.assert_close(pose[:, :6], s.hand_pos_torso().flatten(1))
+    obs = torch.cat([td[k] for k in ("upper_joint_pos_rel", "upper_joint_vel", "upper_last_action", "hand_goal_torso",
+                                     "upper_hand_pose_torso")], -1)  # fmt: skip
+    expected = upper.net(obs)[0].detach()
+    td["action"] = torch.zeros(3, 15)
+    env.step(td)
+    torch.testing.assert_close(base.sim.field("ctrl")[:, 15:], base.default_ctrl[15:] + 0.5 * expected.double().clamp(-10, 10))

@@ -94,3 +94,22 @@ def test_cart_commands_follow_the_control_signal_figure():
     assert scenario._cart_commands("cart_push", 16.8, 6.5) == (0.0, 40.0)  # stop: v first
     assert scenario._cart_commands("cart_push", 17.6, 6.5) == (0.0, 0.0)  # then the force
     assert scenario._cart_commands("cart_pull", 8.0, 6.3) == (-0.4, 35.0)
+
+
+def test_letter_goal_points_the_palms_forward_by_the_smallest_rotation():
+    import torch
+
+    from locomanip.mdp.math import quat_error_angle, quat_rotate
+
+    # the fixed-torso reset pose's palm orientations (left, right), as the scenario reads them
+    reset = torch.tensor([[0.9168, 0.0897, 0.3864, 0.0463], [0.9168, -0.0897, 0.3864, -0.0463]])
+    reset = reset / reset.norm(dim=-1, keepdim=True)
+    ex = torch.tensor([[1.0, 0.0, 0.0]]).expand(2, 3)
+    fwd = scenario.letter_goal_quat(reset, "forward")
+    torch.testing.assert_close(quat_rotate(fwd, ex), ex, atol=1e-6, rtol=0)  # the hands point forward
+    # the turn is the angle between the old pointing direction and forward: nothing more (no roll)
+    x_reset = quat_rotate(reset, ex)
+    torch.testing.assert_close(quat_error_angle(fwd, reset), torch.acos(x_reset[:, 0]), atol=1e-5, rtol=0)
+    torch.testing.assert_close(scenario.letter_goal_quat(reset, "reset"), reset)
+    with pytest.raises(ValueError, match="orientation='up'.*forward"):
+        scenario.main(["letters", f"lower={smoke_lower_policy()}", "orientation=up", "trace_s=0.1"])
