@@ -300,6 +300,16 @@ def letter_goal_quat(reset_quat: torch.Tensor, orientation: str = "forward") -> 
     return quat_mul(q_align, reset_quat)
 
 
+def plane_rms(hand: np.ndarray, letter: np.ndarray) -> float:
+    """The path error of ``hand`` projected onto the letter's plane x = const [m]: what a
+    long-exposure photo from the front sees (the depth error left out). The gate is the 3-D
+    ``path_errors``; this says how much of it is depth."""
+    if len(hand) < 2:
+        return float("nan")
+    flat = np.column_stack([np.full(len(hand), letter[0, 0]), hand[:, 1:]])
+    return path_errors(flat, letter)[0]
+
+
 def letters(args: dict) -> dict:
     from locomanip.rl.policy import load_actor
     from locomanip.transforms import POLICY_OBS_KEY
@@ -349,7 +359,9 @@ def letters(args: dict) -> dict:
     res = {"scenario": "letters", "upper": upper, "orientation": orientation, "fell": fell, "height_m": 0.2,
            "width_m": 0.1, "plane_x_torso_m": 0.35}
     for name, side in (("T", "left"), ("J", "right")):
-        res[f"{side}_rms_m"], res[f"{side}_coverage_rms_m"] = path_errors(np.asarray(hand[name]).reshape(-1, 3), paths[name])
+        h = np.asarray(hand[name]).reshape(-1, 3)
+        res[f"{side}_rms_m"], res[f"{side}_coverage_rms_m"] = path_errors(h, paths[name])
+        res[f"{side}_plane_rms_m"] = plane_rms(h, paths[name])
     return res, {"paths": paths, "hand": {k: np.asarray(v).reshape(-1, 3) for k, v in hand.items()}}
 
 

@@ -36,6 +36,7 @@ def test_delta_scenarios_write_both_arms(tmp_path, tiny_delta, name, extra):
 def test_letters_scenario(tmp_path):
     r = scenario.main(["letters", f"lower={smoke_lower_policy()}", "trace_s=0.5", f"out={tmp_path}"])
     assert set(r) >= {"left_rms_m", "right_rms_m", "left_coverage_rms_m", "right_coverage_rms_m", "fell"}
+    assert {"left_plane_rms_m", "right_plane_rms_m"} <= set(r)
 
 
 def test_letter_errors_see_a_hand_that_stays_on_one_stroke():
@@ -94,6 +95,15 @@ def test_cart_commands_follow_the_control_signal_figure():
     assert scenario._cart_commands("cart_push", 16.8, 6.5) == (0.0, 40.0)  # stop: v first
     assert scenario._cart_commands("cart_push", 17.6, 6.5) == (0.0, 0.0)  # then the force
     assert scenario._cart_commands("cart_pull", 8.0, 6.3) == (-0.4, 35.0)
+
+
+def test_in_plane_letter_error_leaves_out_the_depth_alone():
+    t = scenario.letter_paths()["T"]
+    deep = t + np.array([0.015, 0.0, 0.0])  # the letter drawn exactly, 1.5 cm too far forward
+    assert scenario.path_errors(deep, t)[0] == pytest.approx(0.015, abs=1e-9)
+    assert scenario.plane_rms(deep, t) == pytest.approx(0.0, abs=1e-9)
+    side = t + np.array([0.015, 0.01, 0.0])  # and 1 cm sideways as well: only that is left
+    assert scenario.plane_rms(side, t) <= 0.01 + 1e-9 and scenario.plane_rms(side, t) > 0.005
 
 
 def test_letter_goal_points_the_palms_forward_by_the_smallest_rotation():
