@@ -5,6 +5,7 @@ name: upper
 action_scale: 0.5            # Table I
 episode_length_s: 10.0
 goal_period_s: 5.0           # a fresh goal twice per episode
+goal_move_s: [0.0, 0.0]  # ours: a new goal moves there over U(lo, hi) s ([0, 0] = jumps, the paper)
 orientation_encoding: rot6d  # continuous for the network; `euler` is the paper's
 iterations: 3000             # Table I
 policy_obs: [joint_pos_rel, joint_vel, last_action, hand_goal_torso]

@@ -7,7 +7,7 @@ import torch
 from locomanip.config.schema import WorkspaceConfig
 from locomanip.managers.managers import TermBase
 from locomanip.mdp.goals import GoalSampler, HandGoals
-from locomanip.mdp.math import quat_error_angle, quat_to_euler_xyz
+from locomanip.mdp.math import quat_error_angle, quat_slerp, quat_to_euler_xyz
 
 
 class HandGoalCommand(TermBase):
@@ -15,9 +15,13 @@ class HandGoalCommand(TermBase):
     every ``period_s`` within an episode and at every reset; ``set_fixed_goals`` pins one
     goal per env for evaluation. Keeps the tracking-error statistics for metrics."""
 
-    def __init__(self, workspace: WorkspaceConfig, period_s: float) -> None:
+    def __init__(self, workspace: WorkspaceConfig, period_s: float, move_s: tuple[float, float] = (0.0, 0.0)) -> None:
         self.sampler = GoalSampler(workspace)
         self.period_s = period_s
+        # ours (0 = the paper: a new goal is a jump): a goal resampled within an episode moves
+        # to the new one over T ~ U(move_s) [s], position linearly and orientation by slerp, so
+        # the policy also learns to follow a moving goal (tracing a path, the letters scenario)
+        self.move_s = (float(move_s[0]), float(move_s[1]))
         self.fixed_goals: HandGoals | None = None
 
     def bind(self, env) -> None:
@@ -28,6 +32,10 @@ class HandGoalCommand(TermBase):
         self.quat = torch.zeros(n, 2, 4)  # (w, x, y, z), torso frame
         self.quat[..., 0] = 1.0
         self.timer_s = torch.zeros(n)
+        if self.moving:  # the path of a moving goal: from (the goal when it was resampled) to (the new one)
+            self.from_pos, self.to_pos = self.pos.clone(), self.pos.clone()
+            self.from_quat, self.to_quat = self.quat.clone(), self.quat.clone()
+            self.move_dur_s = torch.zeros(n)
         self.period_steps = max(1, int(round(self.period_s / env.step_dt_s)))
         self._err_sum = torch.zeros(2, 2)  # [pos/ori, hand]
         self._err_count = 0
@@ -38,7 +46,7 @@ class HandGoalCommand(TermBase):
             raise ValueError(f"{goals.joint_pos.shape[0]} goals for {self.env.num_envs} envs")
         self.fixed_goals = goals
 
-    def _resample(self, ids: torch.Tensor) -> None:
+    def _resample(self, ids: torch.Tensor, move: bool = True) -> None:
         if ids.numel() == 0:
             return
         if self.fixed_goals is not None:
@@ -46,11 +54,31 @@ class HandGoalCommand(TermBase):
             g = HandGoals(f.joint_pos[ids], f.pos_torso[ids], f.quat_torso[ids])
         else:
             g = self.sampler.sample(ids.numel(), self.env.rng)
+        if self.moving:
+            start = self.fixed_goals is None and move
+            self.from_pos[ids] = self.pos[ids] if start else g.pos_torso
+            self.from_quat[ids] = self.quat[ids] if start else g.quat_torso
+            self.to_pos[ids], self.to_quat[ids] = g.pos_torso, g.quat_torso
+            lo, hi = self.move_s
+            self.move_dur_s[ids] = lo + (hi - lo) * torch.rand(ids.numel(), generator=self.env.rng) if start else 0.0
         self.joint_pos[ids], self.pos[ids], self.quat[ids] = g.joint_pos, g.pos_torso, g.quat_torso
         self.timer_s[ids] = 0.0
+        if self.moving:
+            self._interpolate()
+
+    @property
+    def moving(self) -> bool:
+        return self.move_s[1] > 0.0
+
+    def _interpolate(self) -> None:
+        """The commanded goal at each env's timer: from -> to over move_dur_s (there at once
+        when it is 0). q* (the joint-space term's target) is the new goal's from the start."""
+        frac = torch.where(self.move_dur_s > 0, self.timer_s / self.move_dur_s.clamp(min=1e-9), 1.0).clamp(0.0, 1.0)
+        self.pos.copy_(self.from_pos + frac[:, None, None] * (self.to_pos - self.from_pos))
+        self.quat.copy_(quat_slerp(self.from_quat, self.to_quat, frac[:, None].expand(-1, 2)))
 
     def reset(self, env_ids):
-        self._resample(env_ids)
+        self._resample(env_ids, move=False)  # an episode starts at its goal
 
     def post_physics(self):
         env = self.env
@@ -58,6 +86,8 @@ class HandGoalCommand(TermBase):
         if self.fixed_goals is None:
             due = (env.episode_step % self.period_steps == 0) & (env.episode_step > 0)
             self._resample(due.nonzero().flatten())
+        if self.moving:
+            self._interpolate()
         pos_err, ori_err = self.tracking_errors()
         self._err_sum[0] += pos_err.mean(0)
         self._err_sum[1] += ori_err.mean(0)
@@ -101,13 +131,26 @@ class HandGoalCommand(TermBase):
         points = {"hands/goal_torso": self.pos[env_id].numpy(), "hands/actual_torso": pos.numpy()}
         return scalars, points
 
+    MOVE_KEYS = ("from_pos", "to_pos", "from_quat", "to_quat", "move_dur_s")
+
     def state_dict(self) -> dict:
-        return {"joint_pos": self.joint_pos.clone(), "pos": self.pos.clone(), "quat": self.quat.clone(),
-                "timer_s": self.timer_s.clone(), "err": (self._err_sum.clone(), self._err_count)}  # fmt: skip
+        out = {"joint_pos": self.joint_pos.clone(), "pos": self.pos.clone(), "quat": self.quat.clone(),
+               "timer_s": self.timer_s.clone(), "err": (self._err_sum.clone(), self._err_count)}  # fmt: skip
+        if self.moving:
+            out.update({k: getattr(self, k).clone() for k in self.MOVE_KEYS})
+        return out
 
     def load_state_dict(self, state: dict) -> None:
         for k in ("joint_pos", "pos", "quat", "timer_s"):
             getattr(self, k).copy_(state[k])
+        if self.moving:
+            if "move_dur_s" in state:
+                for k in self.MOVE_KEYS:
+                    getattr(self, k).copy_(state[k])
+            else:  # a checkpoint of a run without moving goals: each goal is where it is
+                self.from_pos.copy_(self.pos), self.to_pos.copy_(self.pos)
+                self.from_quat.copy_(self.quat), self.to_quat.copy_(self.quat)
+                self.move_dur_s.zero_()
         self._err_sum.copy_(state["err"][0])
         self._err_count = state["err"][1]
 

@@ -44,6 +44,22 @@ def quat_error_angle(q: torch.Tensor, q_target: torch.Tensor) -> torch.Tensor:
     return 2.0 * torch.atan2(d[..., 1:].norm(dim=-1), d[..., 0].abs())
 
 
+def quat_slerp(q0: torch.Tensor, q1: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
+    """Spherical interpolation from q0 (t = 0) to q1 (t = 1) along the shorter arc; t [...]
+    broadcasts against the quaternions' leading dimensions."""
+    dot = (q0 * q1).sum(-1, keepdim=True)
+    q1 = torch.where(dot < 0, -q1, q1)
+    dot = dot.abs().clamp(max=1.0)
+    t = t[..., None]
+    theta = torch.acos(dot)
+    s = torch.sin(theta)
+    near = s < 1e-6  # (almost) the same orientation: linear, then normalised
+    w0 = torch.where(near, 1.0 - t, torch.sin((1.0 - t) * theta) / torch.where(near, 1.0, s))
+    w1 = torch.where(near, t, torch.sin(t * theta) / torch.where(near, 1.0, s))
+    q = w0 * q0 + w1 * q1
+    return q / q.norm(dim=-1, keepdim=True)
+
+
 def quat_to_euler_xyz(q: torch.Tensor) -> torch.Tensor:
     """Roll-pitch-yaw [rad] (extrinsic x-y-z, i.e. R = Rz(yaw) Ry(pitch) Rx(roll))."""
     w, x, y, z = q.unbind(-1)

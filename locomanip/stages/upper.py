@@ -30,10 +30,19 @@ class Config(StageConfig):
     action_scale: float = 0.5
     episode_length_s: float = 10.0
     goal_period_s: float = 5.0  # a new goal every goal_period_s within an episode
+    # ours ([0, 0] = the paper: each new goal is a jump): a new goal within an episode moves
+    # there over U(goal_move_s) seconds (HandGoalCommand), for tracing paths (experiment=upper_precise_moving)
+    goal_move_s: list[float] = field(default_factory=lambda: [0.0, 0.0])
     orientation_encoding: str = "rot6d"  # "rot6d" or "euler" (the paper's)
     curriculum: UpperCurriculumConfig = field(default_factory=UpperCurriculumConfig)
     workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
     randomization: RandomizationConfig = field(default_factory=RandomizationConfig)
+
+    def __post_init__(self) -> None:
+        m = list(self.goal_move_s)
+        if len(m) != 2 or not 0.0 <= m[0] <= m[1] or m[1] >= self.goal_period_s:
+            raise ValueError(f"stage.goal_move_s={m!r}: must be [lo, hi] seconds with 0 <= lo <= hi < "
+                             f"stage.goal_period_s={self.goal_period_s} ([0, 0]: goals jump, the paper)")
 
 
 UpperStageConfig = Config  # the name other modules import
@@ -78,7 +87,7 @@ def build(cfg: Config):
         episode_length_s=cfg.episode_length_s, observations=observations,
         rewards=reward_manager(cfg.rewards),
         events=EventManager(randomization_events(cfg.randomization)),
-        commands=CommandManager({"hand_goal": HandGoalCommand(cfg.workspace, cfg.goal_period_s)}),
+        commands=CommandManager({"hand_goal": HandGoalCommand(cfg.workspace, cfg.goal_period_s, tuple(cfg.goal_move_s))}),
         curricula=CurriculumManager(curricula),
     )  # fmt: skip
 

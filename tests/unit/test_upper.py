@@ -253,3 +253,37 @@ def test_domain_randomisation_of_table_iii():
         assert f.max() <= 35.0 + 1e-6
         seen = max(seen, float(f.max()))
     assert seen > 0.0
+
+
+def test_a_moving_goal_goes_from_the_last_goal_to_the_new_one_linearly_and_by_slerp():
+    """stage.goal_move_s (ours): a goal resampled within an episode moves over the drawn time;
+    at a reset the goal is there at once; [0, 0] keeps the paper's jumps."""
+    from locomanip.mdp.math import quat_slerp
+
+    env = make_env("upper", 2, stage__randomization__enabled=False, stage__goal_move_s=[1.0, 1.0], stage__goal_period_s=2.0)
+    env.reset()
+    g = env.task.command("hand_goal")
+    assert (g.pos == g.to_pos).all() and (g.move_dur_s == 0).all()  # a reset: no motion
+    from tensordict import TensorDict
+
+    zero = TensorDict({"action": torch.zeros(2, 14)}, batch_size=[2])
+    start_pos, start_quat = g.pos.clone(), g.quat.clone()
+    for _ in range(g.period_steps):  # up to the first resample
+        env.step(zero)
+    assert (g.from_pos == start_pos).all() and (g.move_dur_s == 1.0).all()
+    assert (g.to_pos - start_pos).norm(dim=-1).min() > 1e-3  # a new goal was drawn
+    torch.testing.assert_close(g.pos, start_pos)  # at the resample the goal is still the last one
+    steps = round(0.5 / env.step_dt_s)
+    for _ in range(steps):
+        env.step(zero)
+    frac = steps * env.step_dt_s / 1.0
+    torch.testing.assert_close(g.pos, start_pos + frac * (g.to_pos - start_pos))
+    torch.testing.assert_close(g.quat, quat_slerp(start_quat, g.to_quat, torch.full((2, 2), frac)))
+    # half-way by slerp: the angle to either end is half the whole turn
+    half = quat_slerp(start_quat, g.to_quat, torch.full((2, 2), 0.5))
+    torch.testing.assert_close(quat_error_angle(half, start_quat), 0.5 * quat_error_angle(g.to_quat, start_quat), atol=1e-5, rtol=1e-4)
+    for _ in range(steps + 2):
+        env.step(zero)
+    torch.testing.assert_close(g.pos, g.to_pos)  # arrived, and stays
+    with pytest.raises(ValueError, match=r"stage.goal_move_s=\[3.0, 1.0\]"):
+        make_env("upper", 1, stage__goal_move_s=[3.0, 1.0])
