@@ -64,6 +64,7 @@ workspace:
   aperture_rad: 3.141592653589793
   max_elbow_angle_rad: 1.5707963267948966
   collision_free: true
+  mirror: true           # Alg. 1: the right goal mirrors the left (false: independent, ours)
   max_tries: 200
 randomization:
   enabled: true

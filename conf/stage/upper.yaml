@@ -40,6 +40,7 @@ workspace:
   aperture_rad: 3.141592653589793   # delta = pi (Sec. IV-A)
   max_elbow_angle_rad: 1.5707963267948966
   collision_free: true   # our addition to Alg. 1: no goal whose q* self-collides
+  mirror: true           # Alg. 1: the right goal mirrors the left (false: independent, ours)
   max_tries: 200   # acceptance is ~17%: 200 rounds leave a 1e-16 chance per goal
 randomization:
   enabled: true

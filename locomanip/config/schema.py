@@ -70,6 +70,10 @@ class WorkspaceConfig:
     # our addition to Alg. 1: reject goals whose q* is in self-collision (MuJoCo contact check)
     collision_free: bool = True
     max_tries: int = 200
+    # Alg. 1 mirrors the left arm's joints onto the right (true). Ours, false: the right arm
+    # mirrors a second, independent left sample, so the two hands' goals differ (tracing a T and
+    # a J at once); collision_free then checks the pair
+    mirror: bool = True
 
 
 @dataclass

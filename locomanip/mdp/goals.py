@@ -7,7 +7,8 @@ pytorch-kinematics.
    the orientation cone (aperture delta around the torso's forward axis) and whose elbow-link
    direction makes an angle < 90 deg with the palm direction; redraw the rest (vectorised,
    bounded retries);
-4. mirror the left joints onto the right arm and run its FK;
+4. mirror the left joints onto the right arm and run its FK (ours, ``workspace.mirror=false``:
+   mirror a second, independent left sample, so the hands' goals differ);
 5. (our addition, ``workspace.collision_free``, on by default) reject goals whose two-arm
    configuration q* is in self-collision: MuJoCo's own collision detection on the
    fixed-torso model at q*. Without it 25.6 % of Alg. 1's goals collide (torso against
@@ -107,6 +108,18 @@ class GoalSampler:
         return torch.from_numpy(out)
 
     def sample(self, n: int, generator: torch.Generator) -> HandGoals:
+        q_left = self._sample_left(n, generator)
+        # Alg. 1: the right arm mirrors the left; workspace.mirror=false: it mirrors a second
+        # left sample, drawn so that the pair of arms is collision-free
+        q_right = (q_left if self.ws.mirror else self._sample_left(n, generator, partner=q_left)) * self.mirror
+        palms = [self.fk(0, q_left)[g1.HAND_SITES[0]], self.fk(1, q_right)[g1.HAND_SITES[1]]]
+        pos = torch.stack([p[:, :3, 3] for p in palms], dim=1)
+        quat = torch.stack([_matrix_to_quat(p[:, :3, :3]) for p in palms], dim=1)
+        return HandGoals(torch.cat([q_left, q_right], dim=1).float(), pos.float(), quat.float())
+
+    def _sample_left(self, n: int, generator: torch.Generator, partner: torch.Tensor | None = None) -> torch.Tensor:
+        """n left-arm joint samples passing Alg. 1's filters; the collision check is of the two
+        arms at (q, mirror(q)), or at (partner, mirror(q)) when a left partner is given."""
         q_left = torch.empty(n, 7, dtype=torch.float64)
         todo = torch.arange(n)
         for _ in range(self.ws.max_tries):
@@ -115,7 +128,8 @@ class GoalSampler:
             ok = self.accept(self.fk(0, q))
             if self.ws.collision_free and ok.any():
                 rows = ok.nonzero().flatten()
-                ok[rows[self.in_collision(torch.cat([q[rows], q[rows] * self.mirror], dim=1))]] = False
+                left = q[rows] if partner is None else partner[todo[rows]]
+                ok[rows[self.in_collision(torch.cat([left, q[rows] * self.mirror], dim=1))]] = False
             q_left[todo[ok]] = q[ok]
             todo = todo[~ok]
             if todo.numel() == 0:
@@ -127,11 +141,7 @@ class GoalSampler:
                 f"(x={self.ws.x}, y={self.ws.y}, z={self.ws.z}, aperture_rad={self.ws.aperture_rad}, "
                 f"collision_free={self.ws.collision_free})"
             )
-        q_right = q_left * self.mirror
-        palms = [self.fk(0, q_left)[g1.HAND_SITES[0]], self.fk(1, q_right)[g1.HAND_SITES[1]]]
-        pos = torch.stack([p[:, :3, 3] for p in palms], dim=1)
-        quat = torch.stack([_matrix_to_quat(p[:, :3, :3]) for p in palms], dim=1)
-        return HandGoals(torch.cat([q_left, q_right], dim=1).float(), pos.float(), quat.float())
+        return q_left
 
 
 def mirror_pose(pos: torch.Tensor, quat: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:

@@ -148,6 +148,7 @@ def _eval_env(cfg):
     cfg.env.nan_actions = "reset"
     cfg.stage.randomization.enabled = ev.randomization
     cfg.stage.workspace.collision_free = True  # the held-out set is collision-free for every run
+    cfg.stage.workspace.mirror = True  # and Alg. 1's mirrored pairs, whatever the run trained on
     step_dt = cfg.env.decimation * g1.PHYSICS_DT_S
     settle_steps, measure_steps = round(ev.settle_s / step_dt), max(1, round(ev.measure_s / step_dt))
     cfg.stage.episode_length_s = (settle_steps + measure_steps + 1) * step_dt  # no time-out inside

@@ -287,3 +287,20 @@ def test_a_moving_goal_goes_from_the_last_goal_to_the_new_one_linearly_and_by_sl
     torch.testing.assert_close(g.pos, g.to_pos)  # arrived, and stays
     with pytest.raises(ValueError, match=r"stage.goal_move_s=\[3.0, 1.0\]"):
         make_env("upper", 1, stage__goal_move_s=[3.0, 1.0])
+
+
+def test_independent_arm_goals_differ_and_keep_the_filters():
+    """workspace.mirror=false (ours): the right goal mirrors a second left sample; both pass
+    Alg. 1's filters, and the pair of arms is collision-free."""
+    s = GoalSampler(WorkspaceConfig(mirror=False))
+    g = s.sample(64, torch.Generator().manual_seed(0))
+    q = g.joint_pos.double()
+    right_as_left = q[:, 7:] * torch.as_tensor(g1.ARM_MIRROR_SIGN, dtype=torch.float64)
+    assert (right_as_left - q[:, :7]).abs().max(dim=1).values.min() > 1e-3  # no pair is mirrored
+    assert s.accept(s.fk(0, right_as_left)).all() and s.accept(s.fk(0, q[:, :7])).all()
+    assert not s.in_collision(q).any()
+    pos, _, _ = _mujoco_palm_poses(q.numpy())  # the goal poses are the FK of these joints
+    assert np.abs(pos - g.pos_torso.numpy()).max() < 1e-5
+    # mirrored, the default, stays Alg. 1 exactly
+    m = GoalSampler(WorkspaceConfig()).sample(8, torch.Generator().manual_seed(0))
+    torch.testing.assert_close(m.joint_pos[:, 7:], m.joint_pos[:, :7] * torch.as_tensor(g1.ARM_MIRROR_SIGN).float())
