@@ -38,6 +38,7 @@ workspace:
   max_elbow_angle_rad: 1.5707963267948966
   collision_free: true
   mirror: true           # Alg. 1: the right goal mirrors the left (false: independent, ours)
+  pair_spread_rad: null   # with mirror false: the pair within +-this [rad] per joint (null: independent)
   max_tries: 200
 randomization:               # Table III, delta column: every term
   enabled: true

@@ -41,6 +41,7 @@ workspace:
   max_elbow_angle_rad: 1.5707963267948966
   collision_free: true   # our addition to Alg. 1: no goal whose q* self-collides
   mirror: true           # Alg. 1: the right goal mirrors the left (false: independent, ours)
+  pair_spread_rad: null   # with mirror false: the pair within +-this [rad] per joint (null: independent)
   max_tries: 200   # acceptance is ~17%: 200 rounds leave a 1e-16 chance per goal
 randomization:
   enabled: true

@@ -74,6 +74,9 @@ class WorkspaceConfig:
     # mirrors a second, independent left sample, so the two hands' goals differ (tracing a T and
     # a J at once); collision_free then checks the pair
     mirror: bool = True
+    # with mirror=false: the second left sample's joints within +-pair_spread_rad of the first's
+    # (null: over their whole range), so the pair is near-mirrored, a milder step from Alg. 1
+    pair_spread_rad: float | None = None
 
 
 @dataclass

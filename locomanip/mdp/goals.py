@@ -111,20 +111,29 @@ class GoalSampler:
         q_left = self._sample_left(n, generator)
         # Alg. 1: the right arm mirrors the left; workspace.mirror=false: it mirrors a second
         # left sample, drawn so that the pair of arms is collision-free
-        q_right = (q_left if self.ws.mirror else self._sample_left(n, generator, partner=q_left)) * self.mirror
+        if self.ws.mirror:
+            q_right = q_left * self.mirror
+        else:
+            q_right = self._sample_left(n, generator, partner=q_left, spread=self.ws.pair_spread_rad) * self.mirror
         palms = [self.fk(0, q_left)[g1.HAND_SITES[0]], self.fk(1, q_right)[g1.HAND_SITES[1]]]
         pos = torch.stack([p[:, :3, 3] for p in palms], dim=1)
         quat = torch.stack([_matrix_to_quat(p[:, :3, :3]) for p in palms], dim=1)
         return HandGoals(torch.cat([q_left, q_right], dim=1).float(), pos.float(), quat.float())
 
-    def _sample_left(self, n: int, generator: torch.Generator, partner: torch.Tensor | None = None) -> torch.Tensor:
+    def _sample_left(self, n: int, generator: torch.Generator, partner: torch.Tensor | None = None,
+                     spread: float | None = None) -> torch.Tensor:
         """n left-arm joint samples passing Alg. 1's filters; the collision check is of the two
-        arms at (q, mirror(q)), or at (partner, mirror(q)) when a left partner is given."""
+        arms at (q, mirror(q)), or at (partner, mirror(q)) when a left partner is given. With
+        ``spread`` [rad], each joint is drawn within +-spread of the partner's (clipped to its
+        limits) instead of over its whole range."""
         q_left = torch.empty(n, 7, dtype=torch.float64)
         todo = torch.arange(n)
         for _ in range(self.ws.max_tries):
             u = torch.rand(todo.numel(), 7, generator=generator, dtype=torch.float64)
-            q = self.left_lo + u * (self.left_hi - self.left_lo)
+            if spread is None or partner is None:
+                q = self.left_lo + u * (self.left_hi - self.left_lo)
+            else:
+                q = torch.minimum(torch.maximum(partner[todo] + spread * (2 * u - 1), self.left_lo), self.left_hi)
             ok = self.accept(self.fk(0, q))
             if self.ws.collision_free and ok.any():
                 rows = ok.nonzero().flatten()

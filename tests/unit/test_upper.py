@@ -304,3 +304,15 @@ def test_independent_arm_goals_differ_and_keep_the_filters():
     # mirrored, the default, stays Alg. 1 exactly
     m = GoalSampler(WorkspaceConfig()).sample(8, torch.Generator().manual_seed(0))
     torch.testing.assert_close(m.joint_pos[:, 7:], m.joint_pos[:, :7] * torch.as_tensor(g1.ARM_MIRROR_SIGN).float())
+
+
+def test_near_mirrored_pairs_stay_within_the_spread():
+    """pair_spread_rad (ours): the right arm's joints, mirrored back, lie within +-spread of the
+    left's, still pass the filters and are collision-free as a pair."""
+    s = GoalSampler(WorkspaceConfig(mirror=False, pair_spread_rad=0.3))
+    g = s.sample(64, torch.Generator().manual_seed(1))
+    q = g.joint_pos.double()
+    right_as_left = q[:, 7:] * torch.as_tensor(g1.ARM_MIRROR_SIGN, dtype=torch.float64)
+    diff = (right_as_left - q[:, :7]).abs()
+    assert diff.max() <= 0.3 + 1e-6 and diff.max(dim=1).values.min() > 1e-3
+    assert s.accept(s.fk(0, right_as_left)).all() and not s.in_collision(q).any()
