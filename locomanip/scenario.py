@@ -2,7 +2,7 @@
 
     python -m locomanip.scenario walk    delta=<ref> [duration_s=20] [out=<dir>]
     python -m locomanip.scenario payload delta=<ref> [mass_kg=4] [duration_s=12]
-    python -m locomanip.scenario letters lower=<ref> [upper=pretrained:upper] [orientation=forward|reset]
+    python -m locomanip.scenario letters lower=<ref> [upper=pretrained:upper] [orientation=forward|reset] [query=per_arm|joint]
     python -m locomanip.scenario cart_push delta=<ref> [lower=<ref>] [duration_s=20]   (and cart_pull)
     python -m locomanip.scenario squat   delta=<ref> [lower=<height-commanded lower>] [duration_s=10]
 
@@ -319,8 +319,14 @@ def letters(args: dict) -> dict:
     orientation = args.get("orientation", "forward")
     if orientation not in LETTER_ORIENTATIONS:
         raise ValueError(f"scenario letters: orientation={orientation!r}; allowed: {list(LETTER_ORIENTATIONS)}")
+    from locomanip.rl.per_arm import QUERIES
+
+    query = args.get("query", "per_arm")
+    if query not in QUERIES:
+        raise ValueError(f"scenario letters: query={query!r}; allowed: {list(QUERIES)}")
     cfg, ckpt, make = _env(ref, [])
     cfg.stage.upper_policy = upper
+    cfg.stage.upper_query = query
     trace_s = float(args.get("trace_s", 8.0))
     cfg.stage.episode_length_s = TRANSIENT_S + trace_s + 2.0
     env = make(cfg, seed=0)
@@ -356,7 +362,7 @@ def letters(args: dict) -> dict:
                 fell = True
                 break
     env.close()
-    res = {"scenario": "letters", "upper": upper, "orientation": orientation, "fell": fell, "height_m": 0.2,
+    res = {"scenario": "letters", "upper": upper, "orientation": orientation, "query": query, "fell": fell, "height_m": 0.2,
            "width_m": 0.1, "plane_x_torso_m": 0.35}
     for name, side in (("T", "left"), ("J", "right")):
         h = np.asarray(hand[name]).reshape(-1, 3)

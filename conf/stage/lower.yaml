@@ -6,6 +6,7 @@ name: lower
 action_scale: 0.1            # Table I
 upper_action_scale: 0.5      # the frozen upper policy's own scale
 upper_action_ema: 1.0        # ours: low-pass on the frozen arm action (1 = off, the paper)
+upper_query: joint           # ours: per_arm asks the frozen upper policy once per arm, the other arm mirrored (joint = the paper)
 episode_length_s: 20.0
 iterations: 15000            # Table I
 upper_policy: pretrained:upper

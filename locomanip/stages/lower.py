@@ -117,6 +117,10 @@ class Config(StageConfig):
     # the gyro's |w_z|, which the angular-velocity error sees, is more than halved at ema 0.3
     # (0.55 -> 0.23 rad/s, hand error 5.1 -> 4.5 cm; docs/results.md, "From stepping to walking").
     upper_action_ema: float = 1.0
+    # Ours ("joint" = the paper: one query of the frozen upper policy for both arms).
+    # "per_arm": each arm's action from a query in which the other arm mirrors it
+    # (locomanip/rl/per_arm.py), for two different hand goals at once (the letters scenario)
+    upper_query: str = "joint"
     # Ours (legged_gym's only_positive_rewards; False = the paper as written): each step's
     # reward is clipped at 0 before the termination penalty is added (RewardManager).
     only_positive_rewards: bool = False
@@ -139,6 +143,10 @@ class Config(StageConfig):
     max_tilt_cos: float = 0.5
 
     def __post_init__(self) -> None:
+        from locomanip.rl.per_arm import QUERIES
+
+        if self.upper_query not in QUERIES:
+            raise ValueError(f"stage.upper_query={self.upper_query!r}: allowed {list(QUERIES)}")
         if not 0.0 < self.upper_action_ema <= 1.0:
             raise ValueError(f"stage.upper_action_ema={self.upper_action_ema!r}: must be in (0, 1] (1 = no filter, the paper)")
 
@@ -245,7 +253,16 @@ def transforms(cfg, base_env) -> list:
         raise ValueError(f"stage.upper_policy={st.upper_policy!r} reads {unknown}; the lower stage provides {sorted(UPPER_KEYS)}")
     check_obs_dims(actor, base_env.observation_spec, UPPER_KEYS)
     gain = base_env.task.curriculum("upper_gain")
-    out.append(FrozenPolicyAction(actor.net, [UPPER_KEYS[k] for k in actor.obs_keys], list(range(15, 29)),
+    net = actor.net
+    if st.upper_query == "per_arm":
+        from omegaconf import OmegaConf
+
+        from locomanip.rl import checkpoint as ckpt_io
+        from locomanip.rl.per_arm import PerArmQuery
+
+        encoding = OmegaConf.create(ckpt_io.load(st.upper_policy)["config_yaml"]).stage.get("orientation_encoding", "rot6d")
+        net = PerArmQuery(actor.net, actor.obs_keys, actor.obs_dims, encoding)
+    out.append(FrozenPolicyAction(net, [UPPER_KEYS[k] for k in actor.obs_keys], list(range(15, 29)),
                                   gain=lambda: gain.value, ema=st.upper_action_ema, prev_key="upper_last_action"))
     return out
 
