@@ -2,7 +2,7 @@
 
     python -m locomanip.scenario walk    delta=<ref> [duration_s=20] [out=<dir>]
     python -m locomanip.scenario payload delta=<ref> [mass_kg=4] [duration_s=12]
-    python -m locomanip.scenario letters lower=<ref> [upper=pretrained:upper] [orientation=forward|reset] [query=per_arm|joint]
+    python -m locomanip.scenario letters [lower=pretrained:lower] [upper=pretrained:upper_precise] [orientation=forward|reset] [query=per_arm|joint]
     python -m locomanip.scenario cart_push delta=<ref> [lower=<ref>] [duration_s=20]   (and cart_pull)
     python -m locomanip.scenario squat   delta=<ref> [lower=<height-commanded lower>] [duration_s=10]
 
@@ -14,7 +14,9 @@ already moves the goal with the torso's measured pose, so a^h = 0 is a stronger 
 ``walk`` holds G^u_ref's x, y and yaw at the hands' default-pose values, as ``deploy sim2sim``
 does (Alg. 1's resampling every 5 s moves the hands' mean height, which the spread would count).
 ``letters`` runs the lower stage's loop (the upper policy on the robot standing under the lower
-policy at a zero command, no delta) with the hands' goals tracing a "T" (left) and a "J" (right).
+policy at a zero command, no delta) with the hands' goals tracing a "T" (left) and a "J" (right),
+the palms pointing forward (``orientation``), each arm driven by a per-arm mirrored query of the
+upper policy (``query=per_arm``, ``locomanip/rl/per_arm.py``; ``joint`` is the plain query).
 Each writes ``scenario.json`` ({"scenario", "with_delta", "without_delta", ...}), a Rerun trace
 and a PNG into its run folder; the last line is ``run dir: <path>``.
 
@@ -314,8 +316,10 @@ def letters(args: dict) -> dict:
     from locomanip.rl.policy import load_actor
     from locomanip.transforms import POLICY_OBS_KEY
 
-    ref = _require(args, "lower")
-    upper = args.get("upper", "pretrained:upper")
+    ref = args.get("lower", "pretrained:lower")
+    # the precision fine-tune of pretrained:upper (experiment=upper_precise); the lower and delta
+    # stages keep pretrained:upper, the policy they were trained with
+    upper = args.get("upper", "pretrained:upper_precise")
     orientation = args.get("orientation", "forward")
     if orientation not in LETTER_ORIENTATIONS:
         raise ValueError(f"scenario letters: orientation={orientation!r}; allowed: {list(LETTER_ORIENTATIONS)}")

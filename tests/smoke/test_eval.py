@@ -105,6 +105,25 @@ def test_pretrained_delta_is_shipped_with_its_feedback_inputs_on_the_shipped_bas
     assert "optimizer" not in ckpt["ppo"] and set(ckpt["ppo"]) == {"actor", "critic"}
 
 
+def test_pretrained_upper_precise_is_shipped_and_is_the_letters_default(tmp_path):
+    """The letters policy (issue 11): runs/upper/precise at iteration 4859, pretrained:upper's run
+    fine-tuned with the 4 cm hand-position kernel and the std cap; same inputs as pretrained:upper.
+    Its gate numbers are docs/results.md's (python -m locomanip.scenario letters)."""
+    from omegaconf import OmegaConf
+
+    from locomanip import scenario
+
+    ckpt = ckpt_io.load("pretrained:upper_precise")
+    assert ckpt["stage"] == "upper" and ckpt["iteration"] == 4859 and ckpt["env_steps"] == 59_731_968
+    assert ckpt["obs_dims"] == ckpt_io.load("pretrained:upper")["obs_dims"]
+    cfg = OmegaConf.create(ckpt["config_yaml"])
+    assert cfg.stage.rewards.hand_position_exp.weight == 1.0 and cfg.stage.rewards.hand_position_exp.params.std == 0.04
+    assert cfg.algo.max_std == 0.1 and cfg.stage.workspace.get("mirror", True)
+    assert "optimizer" not in ckpt["ppo"] and set(ckpt["ppo"]) == {"actor", "critic"}
+    r = scenario.main(["letters", "trace_s=0.2", f"out={tmp_path}"])
+    assert (r["upper"], r["query"], r["orientation"]) == ("pretrained:upper_precise", "per_arm", "forward")
+
+
 def test_pretrained_lower_is_shipped_with_its_curriculum_at_the_cap():
     """The shipped walking policy: a lower-stage checkpoint whose force curriculum reached
     50 N. Its gate (100 episodes per cell) is docs/results.md's eval command, ~23 min on a core."""
