@@ -255,8 +255,22 @@ def track_base_height(env, std: float = 0.05, command: str = "height") -> torch.
     return torch.exp(-(env.task.command(command).height_m - h).square() / std**2)
 
 
+def squat_knee_l2(env, gain_rad_per_m: float = 9.0, nominal_m: float = 0.76, max_drop_m: float = 0.12,
+                  command: str = "height") -> torch.Tensor:
+    """(mean knee angle - k*(h*))^2 [rad^2], k* = k_default + gain * clamp(nominal - h*, 0, max_drop):
+    joint-space guidance for the squat (ours). A lower pelvis needs bent knees, and a knee
+    follows the action at once, while the height term alone pays only after hips, knees and
+    ankles have moved together (the policy kept its 0.76 m for any h*; docs/results.md). The
+    gain is a straight-legged two-link estimate for 0.3 m links: ~0.9 rad of knee for 10 cm."""
+    idx, q0 = _swing_joints()
+    knees = env.state.joint_pos[:, [idx[1], idx[4]]].mean(-1)
+    drop = (nominal_m - env.task.command(command).height_m).clamp(0.0, max_drop_m)
+    return (knees - (float(q0[0, 1]) + gain_rad_per_m * drop)).square()
+
+
 REWARDS.update({"gait_contact": gait_contact, "feet_swing_height": feet_swing_height,
-                "feet_phase": feet_phase, "swing_joint_ref": swing_joint_ref, "track_base_height": track_base_height})  # fmt: skip
+                "feet_phase": feet_phase, "swing_joint_ref": swing_joint_ref, "track_base_height": track_base_height,
+                "squat_knee_l2": squat_knee_l2})  # fmt: skip
 
 # the delta-command stage's terms (locomanip/mdp/delta.py)
 from locomanip.mdp import delta as _delta  # noqa: E402

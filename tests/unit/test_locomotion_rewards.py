@@ -102,3 +102,22 @@ def test_standing_robot_touches_the_floor_with_its_feet_only(whole_body_env):
     assert (env.state.foot_force_w()[..., 2] > 50).all()  # standing on both feet
     assert (R.undesired_contacts(env) == 0).all()
     assert R.is_terminated(env).shape == (env.num_envs,) and not R.is_terminated(env).any()
+
+
+def test_squat_knee_guidance_against_a_hand_computation():
+    """squat_knee_l2 (ours): (mean knee - (k_default + gain * clamp(nominal - h*, 0, max)))^2."""
+    from locomanip.mdp.rewards import squat_knee_l2
+    from locomanip.robot import g1
+
+    n = len(g1.JOINT_NAMES)
+    q = torch.zeros(3, n)
+    lk, rk = g1.JOINT_NAMES.index("left_knee_joint"), g1.JOINT_NAMES.index("right_knee_joint")
+    q[:, lk] = torch.tensor([0.3, 1.0, 0.9])
+    q[:, rk] = torch.tensor([0.3, 0.6, 1.5])
+    h = torch.tensor([0.76, 0.70, 0.50])  # no drop; 6 cm; past the 12 cm clamp
+    cmd = SimpleNamespace(height_m=h)
+    env = SimpleNamespace(state=SimpleNamespace(joint_pos=q), task=SimpleNamespace(command=lambda name: cmd))
+    k0 = g1.DEFAULT_JOINT_POS[lk]
+    expected = torch.tensor([(0.3 - k0) ** 2, (0.8 - (k0 + 9.0 * 0.06)) ** 2, (1.2 - (k0 + 9.0 * 0.12)) ** 2])
+    torch.testing.assert_close(squat_knee_l2(env, gain_rad_per_m=9.0, nominal_m=0.76, max_drop_m=0.12), expected.float(),
+                               rtol=1e-5, atol=1e-6)  # fmt: skip
