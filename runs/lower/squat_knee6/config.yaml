@@ -281,7 +281,7 @@ stage:
 device: cpu
 env:
   num_envs: 1024
-  num_threads: 1
+  num_threads: 2
   decimation: 4
   action_clip: 10.0
   nan_actions: reset
@@ -320,7 +320,7 @@ algo:
   activation: elu
   normalize_obs: true
   obs_norm_warm_start: rollout
-  torch_threads: 1
+  torch_threads: 2
 logger:
   wandb:
     mode: offline
