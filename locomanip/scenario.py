@@ -264,6 +264,22 @@ def letter_paths(n: int = 200) -> dict[str, np.ndarray]:
     return {"T": t, "J": j}
 
 
+def letter_goal_pos(paths: dict[str, np.ndarray], frac: float) -> torch.Tensor:
+    """Both hands' goal positions [2, 3] (torso frame) a fraction ``frac`` of the way along
+    their letters: the T's point for the left hand, the J's for the right."""
+    pts = [paths[k][min(int(frac * len(paths[k])), len(paths[k]) - 1)] for k in ("T", "J")]
+    return torch.as_tensor(np.stack(pts), dtype=torch.float32)
+
+
+def stand_still(env) -> None:
+    """Pin a lower-stage env's commands to standing: v* = 0 and, with a force command, f* = 0
+    (push sign)."""
+    env.base_env.task.command("velocity").fixed = (0.0, 0.0)
+    fc = next((t for t in env.transform.transforms if hasattr(t, "rule")), None)
+    if fc is not None:
+        fc.rule.fixed = (0.0, 1.0)
+
+
 def _dist_to_polyline(p: np.ndarray, line: np.ndarray) -> np.ndarray:
     a, b = line[:-1], line[1:]
     ab = b - a
@@ -335,27 +351,21 @@ def letters(args: dict) -> dict:
     cfg.stage.episode_length_s = TRANSIENT_S + trace_s + 2.0
     env = make(cfg, seed=0)
     base = env.base_env
-    base.task.command("velocity").fixed = (0.0, 0.0)
-    fc = next((t for t in env.transform.transforms if hasattr(t, "rule")), None)
-    if fc is not None:
-        fc.rule.fixed = (0.0, 1.0)
+    stand_still(env)
     goal = base.task.command("hand_goal")
     goal.period_steps = 10**9
     actor = load_actor(ckpt)
     paths = letter_paths()
     td = env.reset()
-    quat0 = letter_goal_quat(base.state.hand_quat_torso()[0], orientation)[None]
+    quat = letter_goal_quat(base.state.hand_quat_torso()[0], orientation)
     steps_settle = round(TRANSIENT_S / base.step_dt_s)
     steps_trace = round(trace_s / base.step_dt_s)
     hand = {"T": [], "J": []}
     fell = False
     with torch.no_grad():
         for k in range(steps_settle + steps_trace):
-            frac = max(0, k - steps_settle) / max(1, steps_trace)
-            for h, letter in enumerate(("T", "J")):
-                pts = paths[letter]
-                goal.pos[0, h] = torch.as_tensor(pts[min(int(frac * len(pts)), len(pts) - 1)], dtype=torch.float32)
-            goal.quat[0] = quat0[0]
+            goal.pos[0] = letter_goal_pos(paths, max(0, k - steps_settle) / max(1, steps_trace))
+            goal.quat[0] = quat
             td["action"] = actor.net(td[POLICY_OBS_KEY])[0]
             td = env.step(td)["next"]
             if k >= steps_settle:

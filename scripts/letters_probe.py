@@ -41,10 +41,7 @@ def main(argv: list[str]) -> dict:
     hand = {"T": [], "J": []}
     with torch.no_grad():
         for k in range(ns + nt):
-            frac = max(0, k - ns) / nt
-            for h, letter in enumerate(("T", "J")):
-                p = paths[letter]
-                goal.pos[0, h] = torch.as_tensor(p[min(int(frac * len(p)), len(p) - 1)], dtype=torch.float32)
+            goal.pos[0] = sc.letter_goal_pos(paths, max(0, k - ns) / nt)
             goal.quat[0] = quat
             td["action"] = net(td[POLICY_OBS_KEY])[0]
             td = env.step(td)["next"]

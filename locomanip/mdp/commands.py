@@ -62,9 +62,7 @@ class HandGoalCommand(TermBase):
             lo, hi = self.move_s
             self.move_dur_s[ids] = lo + (hi - lo) * torch.rand(ids.numel(), generator=self.env.rng) if start else 0.0
         self.joint_pos[ids], self.pos[ids], self.quat[ids] = g.joint_pos, g.pos_torso, g.quat_torso
-        self.timer_s[ids] = 0.0
-        if self.moving:
-            self._interpolate()
+        self.timer_s[ids] = 0.0  # a moving goal is placed on its path by post_physics' _interpolate
 
     @property
     def moving(self) -> bool:

@@ -27,6 +27,12 @@ def algo_config(ckpt: dict) -> PPOConfig:
     return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(PPOConfig), saved.algo))
 
 
+def orientation_encoding(ckpt: dict) -> str:
+    """How the checkpoint's policy encodes orientations (its stage's ``orientation_encoding``;
+    checkpoints from before that option read rot6d)."""
+    return str(OmegaConf.create(ckpt["config_yaml"]).stage.get("orientation_encoding", "rot6d"))
+
+
 def load_actor(ref: str | dict, *, frozen: bool = True) -> LoadedActor:
     """``ref``: a run folder, a .pt file, ``pretrained:<name>``, or an already loaded
     checkpoint dict. A frozen actor is in eval mode with ``requires_grad=False``."""

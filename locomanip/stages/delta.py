@@ -196,7 +196,6 @@ def _frozen(ref: str, keys: dict, spec, action_ids: list[int], what: str, ema: f
 def transforms(cfg, base_env) -> list:
     """Innermost first: force command, frozen lower (joints 0..14), frozen upper (the
     remaining 14), the goal in the torso frame, F."""
-    from omegaconf import OmegaConf
     from torchrl.data import Unbounded
 
     from locomanip.stages.lower import force_command
@@ -216,8 +215,10 @@ def transforms(cfg, base_env) -> list:
     # the upper policy reads its goal after HeadingGoalToTorso: check it as the env's goal
     up_spec = spec.clone()
     upper_ckpt = _load_frozen(st.upper_policy, "upper_policy")
-    encoding = OmegaConf.create(upper_ckpt["config_yaml"]).stage.get("orientation_encoding", "rot6d")
     from locomanip.mdp.observations import ORIENTATION_ENCODINGS
+    from locomanip.rl.policy import orientation_encoding
+
+    encoding = orientation_encoding(upper_ckpt)
 
     up_spec["upper_hand_goal_torso"] = Unbounded(shape=(*spec.shape, 6 + 2 * ORIENTATION_ENCODINGS[encoding]))
     # the arms move as they did while the frozen lower policy learned: with its stage's

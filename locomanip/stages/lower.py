@@ -242,12 +242,14 @@ def force_command(cfg, base_env, sign_obs: str | None = None):
 def transforms(cfg, base_env) -> list:
     """Innermost first: the force command (its wrench and observation), then the frozen upper
     policy filling the arm joints 15..28 of the action."""
-    from locomanip.rl.policy import check_obs_dims, load_actor
+    from locomanip.rl import checkpoint as ckpt_io
+    from locomanip.rl.policy import check_obs_dims, load_actor, orientation_encoding
     from locomanip.transforms import FrozenPolicyAction
 
     st = cfg.stage
     out = [force_command(cfg, base_env)] if st.force.enabled else []
-    actor = load_actor(st.upper_policy)
+    upper_ckpt = ckpt_io.load(st.upper_policy)
+    actor = load_actor(upper_ckpt)
     unknown = [k for k in actor.obs_keys if k not in UPPER_KEYS]
     if unknown:
         raise ValueError(f"stage.upper_policy={st.upper_policy!r} reads {unknown}; the lower stage provides {sorted(UPPER_KEYS)}")
@@ -255,13 +257,9 @@ def transforms(cfg, base_env) -> list:
     gain = base_env.task.curriculum("upper_gain")
     net = actor.net
     if st.upper_query == "per_arm":
-        from omegaconf import OmegaConf
-
-        from locomanip.rl import checkpoint as ckpt_io
         from locomanip.rl.per_arm import PerArmQuery
 
-        encoding = OmegaConf.create(ckpt_io.load(st.upper_policy)["config_yaml"]).stage.get("orientation_encoding", "rot6d")
-        net = PerArmQuery(actor.net, actor.obs_keys, actor.obs_dims, encoding)
+        net = PerArmQuery(actor.net, actor.obs_keys, actor.obs_dims, orientation_encoding(upper_ckpt))
     out.append(FrozenPolicyAction(net, [UPPER_KEYS[k] for k in actor.obs_keys], list(range(15, 29)),
                                   gain=lambda: gain.value, ema=st.upper_action_ema, prev_key="upper_last_action"))
     return out
