@@ -27,7 +27,8 @@ half the 5-95 % spread of the mean of both hands' world height (robust to single
 mass, bar, rolling resistance and the weld grip), commands from the paper's control-signal
 figure (``_cart_commands``), the force on the robot from the cart through its hands (no torso
 wrench). ``squat``: the hands hold 0.9 m while the pelvis command h* (the lower stage's squat
-extension, ``experiment=lower_squat_ft``; the paper's G^l has no height) lowers by 10 cm; ``lower=``
+extension with its posture prior, ``experiment=lower_squat_posture``; the paper's G^l has no
+height) lowers by 10 cm, G^u_ref's x, y and yaw held as in ``walk``; ``lower=``
 runs the delta on such a lower policy in place of the one it was trained with (the cart
 scenarios take it too: a lower policy trained against a cart-like load, ``experiment=lower_cart_ft``).
 """
@@ -151,7 +152,7 @@ def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: boo
     height = base.task.command_manager.terms.get("height") if squat else None
     if squat and height is None:
         raise ValueError("scenario squat: the lower policy has no height command; give lower=<ref> of one "
-                         "trained with stage.height.enabled=true (experiment=lower_squat_ft)")  # fmt: skip
+                         "trained with stage.height.enabled=true (experiment=lower_squat_posture)")  # fmt: skip
     tr = {"t": [], "torso_z": [], "hand_z": [], "v_x": [], "v_err": []}
     fell = False
     with torch.no_grad():
@@ -163,8 +164,7 @@ def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: boo
                 base.sim.set_const()
             if height is not None:  # the pelvis lowers by 10 cm over 2 s from t = 4 s
                 frac = min(1.0, max(0.0, (t - SQUAT_AT_S) / SQUAT_OVER_S))
-                height.fixed = SQUAT_FROM_M - SQUAT_BY_M * frac
-                height.height_m[:] = height.fixed
+                height.pin(SQUAT_FROM_M - SQUAT_BY_M * frac)
             if torso_frame_goal and to_torso.torso_frame_height_m is None and t >= TRANSIENT_S:
                 to_torso.torso_frame_height_m = float(base.state.torso_pos_w[0, 2])
             fell = ep.act(use_delta)
@@ -233,8 +233,9 @@ def squat(args: dict) -> dict:
     out = {"scenario": "squat", "lower": args.get("lower"), "pelvis_command_m": [SQUAT_FROM_M, SQUAT_FROM_M - SQUAT_BY_M], "hand_height_m": HAND_HEIGHT_M}
     traces = {}
     for mode, use in MODES:
-        r = _run_delta_loop(ref, 0.0, duration, use, squat=True, torso_frame_goal=mode == "torso_frame_goal",
-                            lower=args.get("lower"))  # fmt: skip
+        # hold_goal as in walk: Alg. 1's resampling at 5 s would move the hands mid-squat
+        r = _run_delta_loop(ref, 0.0, duration, use, squat=True, hold_goal=True,
+                            torso_frame_goal=mode == "torso_frame_goal", lower=args.get("lower"))  # fmt: skip
         tr = r.pop("trace")
         low = tr["t"] >= SQUAT_AT_S + SQUAT_OVER_S + 1.0
         before = (tr["t"] >= TRANSIENT_S) & (tr["t"] < SQUAT_AT_S)

@@ -33,7 +33,7 @@ def main(ref: str) -> list[float]:
     pelvis = []
     with torch.no_grad():
         for k in range(300):
-            height.height_m[:] = pinned  # after the reset's draw, and every step
+            height.pin(pinned)  # after the reset's draw, and every step
             td["action"] = actor.net(td[POLICY_OBS_KEY])[0]
             td = env.step(td)["next"]
             if k > 150:

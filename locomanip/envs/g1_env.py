@@ -181,6 +181,8 @@ class G1Env(EnvBase):
         self.last_action.copy_(self.action)
         self.action.copy_(action.clamp(-self.action_clip, self.action_clip))
         target = self.default_ctrl[self.action_ctrl_idx] + self.action_scale * self.action.double()
+        if self.task.pose_offset is not None:
+            target = target + self.task.pose_offset[:, self.action_ctrl_idx].to(target)
         self.ctrl[:, self.action_ctrl_idx] = target.to(self.ctrl)
         if self.wrench_bodies:
             wrench = tensordict.get("wrench", None)

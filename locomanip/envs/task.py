@@ -24,6 +24,10 @@ class Task:
     episode_length_s: float = 20.0
     # bodies that take an external wrench from the action tensordict's "wrench" entry
     wrench_bodies: tuple[str, ...] = ()
+    # Per-env offsets [N, nu] rad from the default pose (actuator order), or None: the pose the
+    # actions are residuals around and joint_pos_rel is measured from moves with them (the
+    # squat's posture prior, ``mdp.commands.HeightCommand``, writes it; None costs nothing).
+    pose_offset: torch.Tensor | None = None
 
     def __init__(self, action_joints: tuple[str, ...], action_scale) -> None:
         """``action_scale``: one float, or one per action joint."""

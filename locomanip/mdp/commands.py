@@ -215,35 +215,89 @@ class VelocityCommand(TermBase):
 class HeightCommand(TermBase):
     """Ours (the squat extension of the lower stage; off in the paper's configuration, whose
     G^l has no height): a pelvis height h* [m] ~ U(range_m), resampled at reset and every
-    ``period_s``; ``fixed`` pins it (the squat scenario)."""
+    ``period_s``; ``pin`` fixes it (the squat scenario).
 
-    def __init__(self, range_m: tuple[float, float] = (0.68, 0.78), period_s: float = 10.0) -> None:
+    - ``rate_mps`` > 0: the h* the policy reads (``height_m``) moves towards the drawn one
+      (``target_m``) at most that fast, and starts each episode at ``nominal_m`` (standing),
+      so a new draw is a squat or a rise, not a step. 0 (the first runs): h* is the draw.
+    - ``posture``: the posture prior (``robot/squat.py``). The default pose of the legs' pitch
+      joints follows h*, ``Task.pose_offset`` = the leg IK offsets for a drop of
+      ``nominal_m - h*``, so the policy's actions (scale 0.1) stay residuals of a squat they
+      could not reach (0.88 rad of knee for 10 cm).
+    """
+
+    def __init__(self, range_m: tuple[float, float] = (0.68, 0.78), period_s: float = 10.0, rate_mps: float = 0.0,
+                 posture: bool = False, nominal_m: float = 0.78) -> None:  # fmt: skip
         self.range_m, self.period_s = tuple(range_m), period_s
+        self.rate_mps, self.posture, self.nominal_m = float(rate_mps), bool(posture), float(nominal_m)
         self.fixed: float | None = None
+
+    @classmethod
+    def from_config(cls, h) -> HeightCommand:
+        """From a ``stage.height`` config, typed or as saved in a checkpoint (which may predate
+        ``rate_mps``, ``posture`` and ``nominal_m``: their defaults, the runs before them)."""
+        get = h.get if hasattr(h, "get") else lambda k, d: getattr(h, k, d)
+        return cls(tuple(get("range_m", (0.68, 0.78))), float(get("period_s", 10.0)), float(get("rate_mps", 0.0)),
+                   bool(get("posture", False)), float(get("nominal_m", 0.78)))  # fmt: skip
 
     def bind(self, env) -> None:
         super().bind(env)
         self.height_m = torch.zeros(env.num_envs)
+        self.target_m = torch.zeros(env.num_envs)
         self.period_steps = max(1, round(self.period_s / env.step_dt_s))
+        if self.posture:
+            from locomanip.robot.squat import LEG_JOINTS
+
+            self._leg_idx = [env.info.actuated_joints.index(j) for j in LEG_JOINTS]
+            env.task.pose_offset = torch.zeros(env.num_envs, len(env.info.actuated_joints))
+
+    def pin(self, height_m) -> None:
+        """h* = ``height_m`` (a float, or one per env) now and at every later draw, with no
+        rate limit (the squat scenario and ``scripts/squat_probe.py``)."""
+        self.fixed = height_m if isinstance(height_m, float | int) else torch.as_tensor(height_m, dtype=torch.float32).clone()
+        self.target_m[:] = self.fixed
+        self.height_m[:] = self.fixed
+        self._apply_posture()
 
     def _resample(self, ids) -> None:
         if ids.numel() == 0:
             return
-        if self.fixed is not None:
-            self.height_m[ids] = float(self.fixed)
-            return
-        lo, hi = self.range_m
-        self.height_m[ids] = lo + (hi - lo) * torch.rand(ids.numel(), generator=self.env.rng)
+        if isinstance(self.fixed, torch.Tensor):
+            self.target_m[ids] = self.fixed[ids]
+        elif self.fixed is not None:
+            self.target_m[ids] = float(self.fixed)
+        else:
+            lo, hi = self.range_m
+            self.target_m[ids] = lo + (hi - lo) * torch.rand(ids.numel(), generator=self.env.rng)
+
+    def _apply_posture(self) -> None:
+        if self.posture:
+            from locomanip.robot.squat import leg_offsets
+
+            self.env.task.pose_offset[:, self._leg_idx] = leg_offsets(self.nominal_m - self.height_m)
 
     def reset(self, env_ids):
         self._resample(env_ids)
+        if self.rate_mps > 0 and self.fixed is None:
+            self.height_m[env_ids] = self.nominal_m
+        else:
+            self.height_m[env_ids] = self.target_m[env_ids]
+        self._apply_posture()
 
     def post_physics(self):
         due = (self.env.episode_step % self.period_steps == 0) & (self.env.episode_step > 0)
         self._resample(due.nonzero().flatten())
+        if self.rate_mps > 0:
+            step = self.rate_mps * self.env.step_dt_s
+            self.height_m += (self.target_m - self.height_m).clamp(-step, step)
+        else:
+            self.height_m.copy_(self.target_m)
+        self._apply_posture()
 
     def state_dict(self) -> dict:
-        return {"height_m": self.height_m.clone()}
+        return {"height_m": self.height_m.clone(), "target_m": self.target_m.clone()}
 
     def load_state_dict(self, state: dict) -> None:
         self.height_m.copy_(state["height_m"])
+        self.target_m.copy_(state.get("target_m", state["height_m"]))
+        self._apply_posture()

@@ -23,9 +23,12 @@ def joint_slice(first: int, count: int | None) -> slice:
 
 
 def joint_pos_rel(env, first: int = 0, count: int | None = None) -> torch.Tensor:
-    """q - q_default [rad] of the actuated joints (or the slice [first, first + count))."""
+    """q - q_default [rad] of the actuated joints (or the slice [first, first + count)); with a
+    per-env pose offset (``Task.pose_offset``) q_default is the offset pose."""
     sl = joint_slice(first, count)
-    return env.state.joint_pos[:, sl] - env.task.default_pos[sl]
+    rel = env.state.joint_pos[:, sl] - env.task.default_pos[sl]
+    offset = getattr(env.task, "pose_offset", None)
+    return rel if offset is None else rel - offset[:, sl].to(rel)
 
 
 def joint_vel(env, first: int = 0, count: int | None = None) -> torch.Tensor:  # [rad/s]

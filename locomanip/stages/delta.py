@@ -162,7 +162,7 @@ def build(cfg: Config):
     if height is not None and height.enabled:
         from locomanip.mdp.commands import HeightCommand
 
-        commands["height"] = HeightCommand(tuple(height.range_m), height.period_s)
+        commands["height"] = HeightCommand.from_config(height)
         observations.terms["height_command"] = (O["height_command"], {})
     # the frozen policies' own action scales, as they were trained
     scale = [_trained_action_scale(cfg.lower_policy, "lower_policy")] * 15 + \

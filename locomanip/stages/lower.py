@@ -82,6 +82,21 @@ class HeightConfig:
     enabled: bool = False
     range_m: tuple[float, float] = (0.68, 0.78)  # pelvis height; 0.78 m stands, 0.68 m is 10 cm lower
     period_s: float = 10.0
+    # ours (0 = a new draw is a step in h*): h* moves to each draw at most this fast [m/s], from
+    # nominal_m at every reset
+    rate_mps: float = 0.0
+    # ours (false = the first squat runs): the posture prior, the legs' default pose follows h*
+    # (robot/squat.py says why the 0.1 action scale cannot squat without it)
+    posture: bool = False
+    nominal_m: float = 0.78  # the h* at which the posture is the default pose
+
+    def __post_init__(self) -> None:
+        lo, hi = self.range_m
+        if not 0.4 < lo <= hi <= self.nominal_m + 0.05:
+            raise ValueError(f"stage.height.range_m={list(self.range_m)!r}: need 0.4 < low <= high <= nominal_m + 0.05 "
+                             f"(nominal_m={self.nominal_m})")  # fmt: skip
+        if self.rate_mps < 0:
+            raise ValueError(f"stage.height.rate_mps={self.rate_mps!r}: must be >= 0 (0 = no rate limit)")
 
 
 @dataclass
@@ -203,7 +218,7 @@ def build(cfg: Config):
     if cfg.height.enabled:
         from locomanip.mdp.commands import HeightCommand
 
-        commands["height"] = HeightCommand(tuple(cfg.height.range_m), cfg.height.period_s)
+        commands["height"] = HeightCommand.from_config(cfg.height)
     scale = [cfg.action_scale] * 15 + [cfg.upper_action_scale] * 14
     return ManagerTask(
         name="lower", variant="floating", action_joints=g1.JOINT_NAMES, action_scale=scale,

@@ -65,8 +65,14 @@ def test_squat_needs_a_lower_policy_with_a_height_command(tmp_path, tiny_delta):
 
 def test_squat_scenario_with_the_height_extension(tmp_path, tiny_delta):
     # experiment=lower_squat sets 15000 iterations: a smoke run must name its own
-    squat_lower = train(smoke_cfg(tmp_path / "lower", "experiment=lower_squat", "iterations=3", stage="lower"))
+    squat_lower = train(smoke_cfg(tmp_path / "lower", "experiment=lower_squat", "iterations=3", "stage.height.posture=true",
+                                  "stage.height.rate_mps=0.1", stage="lower"))  # fmt: skip
     delta = train(smoke_cfg(tmp_path / "delta", f"stage.lower_policy={squat_lower}", stage="delta"))
+    # the delta stage runs the frozen lower policy's height command as it was trained, posture included
+    ep = scenario._DeltaEpisode(str(delta), 1.0)
+    height = ep.base.task.command("height")
+    assert (height.posture, height.rate_mps) == (True, 0.1) and ep.base.task.pose_offset is not None
+    ep.env.close()
     r = scenario.main(["squat", f"delta={delta}", "duration_s=2", f"out={tmp_path / 'out'}"])
     assert {"torso_drop_m", "hand_height_error_m", "fell"} <= set(r["with_delta"])
     # lower=: a delta trained on a lower policy without the height command squats on one with it
