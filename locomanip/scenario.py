@@ -4,7 +4,7 @@
     python -m locomanip.scenario payload delta=<ref> [mass_kg=4] [duration_s=12]
     python -m locomanip.scenario letters [lower=pretrained:lower] [upper=pretrained:upper_precise] [orientation=forward|reset] [query=per_arm|joint]
     python -m locomanip.scenario cart_push delta=<ref> [lower=<ref>] [duration_s=20]   (and cart_pull)
-    python -m locomanip.scenario squat   delta=<ref> [lower=<height-commanded lower>] [duration_s=10]
+    python -m locomanip.scenario squat   [delta=pretrained:delta] [lower=<ref>] [duration_s=10]   (lower: the delta's own if it has h*, else pretrained:lower_squat)
 
 ``walk`` and ``payload`` run the delta stage's loop (frozen ``pretrained:upper`` and the lower
 policy the delta checkpoint was trained with) twice: with the delta policy and with a^h = 0.
@@ -48,6 +48,7 @@ TRANSIENT_S = 2.0
 SCENARIOS = ("walk", "payload", "letters", "cart_push", "cart_pull", "squat")
 NOT_BUILT: dict[str, str] = {}
 SQUAT_FROM_M, SQUAT_BY_M, SQUAT_AT_S, SQUAT_OVER_S = 0.78, 0.10, 4.0, 2.0
+SQUAT_LOWER = "pretrained:lower_squat"  # the squat's default lower policy (experiment=lower_squat_posture)
 HAND_HEIGHT_M = 0.9  # the hands' world-frame target in walk, payload and squat (zero roll, pitch)
 # walk and squat also run the paper's baseline: a^h = 0 with the goal held in the torso frame
 MODES = (("with_delta", True), ("without_delta", False), ("torso_frame_goal", False))
@@ -153,7 +154,9 @@ def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: boo
     if squat and height is None:
         raise ValueError("scenario squat: the lower policy has no height command; give lower=<ref> of one "
                          "trained with stage.height.enabled=true (experiment=lower_squat_posture)")  # fmt: skip
-    tr = {"t": [], "torso_z": [], "hand_z": [], "v_x": [], "v_err": []}
+    from locomanip.mdp.delta import hand_world_errors
+
+    tr = {"t": [], "torso_z": [], "pelvis_z": [], "pelvis_cmd_z": [], "hand_z": [], "hand_angle": [], "v_x": [], "v_err": []}
     fell = False
     with torch.no_grad():
         for k in range(ep.steps):
@@ -171,7 +174,10 @@ def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: boo
             s = base.state
             tr["t"].append(t)
             tr["torso_z"].append(float(s.torso_pos_w[0, 2]))
+            tr["pelvis_z"].append(float(s.root_pos_w[0, 2]))
+            tr["pelvis_cmd_z"].append(float(height.height_m[0]) if height is not None else float("nan"))
             tr["hand_z"].append(s.hand_pos_w()[0, :, 2].tolist())
+            tr["hand_angle"].append(float(hand_world_errors(base)[1][0]))  # roll/pitch from the target's
             tr["v_x"].append(float(s.root_lin_vel_w[0, 0]))
             v_b = quat_rotate_inv(s.root_quat_w, s.root_lin_vel_w)[0]
             tr["v_err"].append(float(torch.hypot(vx - v_b[0], v_b[1])))
@@ -227,8 +233,20 @@ def payload(args: dict) -> dict:
     return out, traces
 
 
+def _default_squat_lower(delta_ref: str) -> str | None:
+    """The delta policy's own lower policy when it has the height command (None: keep it),
+    else ``SQUAT_LOWER``."""
+    from locomanip.stages.delta import _trained_stage
+
+    cfg, _, _ = _env(delta_ref, [])
+    height = _trained_stage(cfg.stage.lower_policy, "lower_policy").get("height")
+    return None if height is not None and height.enabled else SQUAT_LOWER
+
+
 def squat(args: dict) -> dict:
-    ref = _require(args, "delta")
+    ref = args.setdefault("delta", "pretrained:delta")
+    if "lower" not in args:
+        args["lower"] = _default_squat_lower(ref)
     duration = float(args.get("duration_s", 10.0))
     out = {"scenario": "squat", "lower": args.get("lower"), "pelvis_command_m": [SQUAT_FROM_M, SQUAT_FROM_M - SQUAT_BY_M], "hand_height_m": HAND_HEIGHT_M}
     traces = {}
@@ -241,7 +259,8 @@ def squat(args: dict) -> dict:
         before = (tr["t"] >= TRANSIENT_S) & (tr["t"] < SQUAT_AT_S)
         out[mode] = {**r,
                      "torso_drop_m": float(tr["torso_z"][before].mean() - tr["torso_z"][low].mean()) if low.any() and before.any() else float("nan"),
-                     "hand_height_error_m": float(np.abs(tr["hand_z"][low].mean(1) - HAND_HEIGHT_M).mean()) if low.any() else float("nan")}  # fmt: skip
+                     "hand_height_error_m": float(np.abs(tr["hand_z"][low].mean(1) - HAND_HEIGHT_M).mean()) if low.any() else float("nan"),
+                     "hand_orientation_error_rad": float(tr["hand_angle"][low].mean()) if low.any() else float("nan")}  # fmt: skip
         traces[mode] = tr
     return out, traces
 
@@ -522,10 +541,17 @@ def _plot(name: str, result: dict, traces: dict, path: Path) -> None:
             ax.plot(tr["t"], tr["hand_z"].mean(axis=1), color, label=f"hands, {mode.replace('_', ' ')}")
         tr = traces["without_delta"]
         ax.plot(tr["t"], tr["torso_z"], "k", label="torso")
+        if name == "squat":
+            ax.plot(tr["t"], tr["pelvis_z"], "0.4", label="pelvis")
+            ax.plot(tr["t"], tr["pelvis_cmd_z"], "0.4", ls="--", label="pelvis command h*")
         ax.axvline(TRANSIENT_S, color="gray", ls=":")
         ax.set_xlabel("time [s]")
         ax.set_ylabel("height, world [m]")
-        ax.legend(loc="lower right", fontsize=8)
+        if name == "squat":  # six lines over the whole height range: the legend goes beside them
+            fig.set_size_inches(9, 3.5)
+            ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8)
+        else:
+            ax.legend(loc="lower right", fontsize=8)
     fig.suptitle(f"scenario {name}")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -564,7 +590,12 @@ def main(argv: list[str] | None = None) -> dict:
                 rr.log(i, float(tr["t"][i]), {f"{mode}/torso_height_m": float(tr["torso_z"][i]),
                                               f"{mode}/left_hand_height_m": float(tr["hand_z"][i, 0]),
                                               f"{mode}/right_hand_height_m": float(tr["hand_z"][i, 1]),
-                                              f"{mode}/base_v_x_mps": float(tr["v_x"][i])}, {})  # fmt: skip
+                                              f"{mode}/base_v_x_mps": float(tr["v_x"][i]),
+                                              **({f"{mode}/hand_roll_pitch_error_rad": float(tr["hand_angle"][i])}
+                                                 if "hand_angle" in tr else {}),
+                                              **({f"{mode}/pelvis_height_m": float(tr["pelvis_z"][i]),
+                                                  f"{mode}/command/pelvis_height_m": float(tr["pelvis_cmd_z"][i])}
+                                                 if "pelvis_cmd_z" in tr and np.isfinite(tr["pelvis_cmd_z"][i]) else {})}, {})  # fmt: skip
     rr.close()
     _plot(name, result, traces, out_dir / "scenario.png")
     print(json.dumps({k: v for k, v in result.items()}, default=str))

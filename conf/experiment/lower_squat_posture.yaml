@@ -11,6 +11,11 @@
 defaults:
   - lower_squat_ft
 stage:
-  height: {enabled: true, range_m: [0.68, 0.78], period_s: 10.0, rate_mps: 0.1, posture: true, nominal_m: 0.78}
+  # stance_rad: the legs' pose pretrained:lower stands at, from the default pose (knee +0.33,
+  # ankle -0.155 rad, measured at v* = 0, h* = 0.78; docs/results.md); the IK starts there. From
+  # the default pose instead (0, 0, 0: runs/lower/squat_posture_stance0) the same offsets
+  # lowered the pelvis 14.6 cm for a 10 cm command, and 70 iterations did not correct it.
+  height: {enabled: true, range_m: [0.68, 0.78], period_s: 10.0, rate_mps: 0.1, posture: true, nominal_m: 0.78,
+           stance_rad: [0.0, 0.33, -0.155]}
   upper_ramp_iterations: 0
   disturbance_ramp_iterations: 0

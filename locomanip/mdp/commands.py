@@ -222,14 +222,17 @@ class HeightCommand(TermBase):
       so a new draw is a squat or a rise, not a step. 0 (the first runs): h* is the draw.
     - ``posture``: the posture prior (``robot/squat.py``). The default pose of the legs' pitch
       joints follows h*, ``Task.pose_offset`` = the leg IK offsets for a drop of
-      ``nominal_m - h*``, so the policy's actions (scale 0.1) stay residuals of a squat they
-      could not reach (0.88 rad of knee for 10 cm).
+      ``nominal_m - h*`` from the legs' ``stance_rad``, so the policy's actions (scale 0.1)
+      stay residuals of a squat they could not reach (0.88 rad of knee for 10 cm).
     """
 
     def __init__(self, range_m: tuple[float, float] = (0.68, 0.78), period_s: float = 10.0, rate_mps: float = 0.0,
-                 posture: bool = False, nominal_m: float = 0.78) -> None:  # fmt: skip
+                 posture: bool = False, nominal_m: float = 0.78, stance_rad=(0.0, 0.0, 0.0)) -> None:  # fmt: skip
         self.range_m, self.period_s = tuple(range_m), period_s
         self.rate_mps, self.posture, self.nominal_m = float(rate_mps), bool(posture), float(nominal_m)
+        self.stance_rad = tuple(float(x) for x in stance_rad)
+        if len(self.stance_rad) != 3:
+            raise ValueError(f"stage.height.stance_rad={list(stance_rad)!r}: need (hip pitch, knee, ankle pitch) [rad]")
         self.fixed: float | None = None
 
     @classmethod
@@ -238,7 +241,7 @@ class HeightCommand(TermBase):
         ``rate_mps``, ``posture`` and ``nominal_m``: their defaults, the runs before them)."""
         get = h.get if hasattr(h, "get") else lambda k, d: getattr(h, k, d)
         return cls(tuple(get("range_m", (0.68, 0.78))), float(get("period_s", 10.0)), float(get("rate_mps", 0.0)),
-                   bool(get("posture", False)), float(get("nominal_m", 0.78)))  # fmt: skip
+                   bool(get("posture", False)), float(get("nominal_m", 0.78)), tuple(get("stance_rad", (0.0, 0.0, 0.0))))  # fmt: skip
 
     def bind(self, env) -> None:
         super().bind(env)
@@ -274,7 +277,7 @@ class HeightCommand(TermBase):
         if self.posture:
             from locomanip.robot.squat import leg_offsets
 
-            self.env.task.pose_offset[:, self._leg_idx] = leg_offsets(self.nominal_m - self.height_m)
+            self.env.task.pose_offset[:, self._leg_idx] = leg_offsets(self.nominal_m - self.height_m, self.stance_rad)
 
     def reset(self, env_ids):
         self._resample(env_ids)

@@ -50,9 +50,12 @@ def _solve_leg(model, data, adr: list[int], foot: int, drop_m: float, q0: np.nda
     return q - q0
 
 
-@functools.lru_cache(maxsize=1)
-def posture_table() -> tuple[np.ndarray, np.ndarray]:
-    """(drops [K] m, offsets [K, 6] rad of LEG_JOINTS from the default pose)."""
+@functools.lru_cache(maxsize=8)
+def posture_table(stance_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+    """(drops [K] m, offsets [K, 6] rad of LEG_JOINTS). ``stance_rad``: the (hip pitch, knee,
+    ankle pitch) the legs stand at, from the default pose; the IK starts there, so the offsets
+    are the squat's change from that stance (see ``HeightCommand``: a policy that stands with
+    bent knees drops further for the same offsets, the legs being less straight)."""
     import mujoco
 
     from locomanip.robot.model import build_model
@@ -64,17 +67,17 @@ def posture_table() -> tuple[np.ndarray, np.ndarray]:
     for leg, side in enumerate(("left", "right")):
         names = LEG_JOINTS[3 * leg : 3 * leg + 3]
         adr = [int(model.joint(n).qposadr[0]) for n in names]
-        q0 = model.key_qpos[0][adr].copy()
+        q0 = model.key_qpos[0][adr] + np.asarray(stance_rad, dtype=np.float64)
         foot = model.body(f"{side}_ankle_roll_link").id
         for k, d in enumerate(drops):
             out[k, 3 * leg : 3 * leg + 3] = _solve_leg(model, data, adr, foot, float(d), q0)
     return drops, out
 
 
-def leg_offsets(drop_m: torch.Tensor) -> torch.Tensor:
+def leg_offsets(drop_m: torch.Tensor, stance_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> torch.Tensor:
     """Offsets [N, 6] rad of LEG_JOINTS for pelvis drops ``drop_m`` [N] (clamped to
-    [0, MAX_DROP_M]), linear between the table's entries."""
-    drops, table = posture_table()
+    [0, MAX_DROP_M]) from ``stance_rad``, linear between the table's entries."""
+    drops, table = posture_table(tuple(float(x) for x in stance_rad))
     t = torch.as_tensor(table, dtype=torch.float32)
     x = (drop_m.float().clamp(0.0, MAX_DROP_M) / STEP_M).clamp(max=len(drops) - 1)
     lo = x.floor().long().clamp(max=len(drops) - 2)

@@ -89,6 +89,9 @@ class HeightConfig:
     # (robot/squat.py says why the 0.1 action scale cannot squat without it)
     posture: bool = False
     nominal_m: float = 0.78  # the h* at which the posture is the default pose
+    # the (hip pitch, knee, ankle pitch) offsets from the default pose the policy stands at: the
+    # posture's IK starts there (robot/squat.py; 0 = the default pose)
+    stance_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         lo, hi = self.range_m

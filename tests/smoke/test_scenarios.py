@@ -60,7 +60,7 @@ def test_letter_paths_are_20_by_10_cm():
 
 def test_squat_needs_a_lower_policy_with_a_height_command(tmp_path, tiny_delta):
     with pytest.raises(ValueError, match="experiment=lower_squat"):
-        scenario.main(["squat", f"delta={tiny_delta}", "duration_s=1", f"out={tmp_path}"])
+        scenario.main(["squat", f"delta={tiny_delta}", f"lower={smoke_lower_policy()}", "duration_s=1", f"out={tmp_path}"])
 
 
 def test_squat_scenario_with_the_height_extension(tmp_path, tiny_delta):
@@ -69,6 +69,8 @@ def test_squat_scenario_with_the_height_extension(tmp_path, tiny_delta):
                                   "stage.height.rate_mps=0.1", stage="lower"))  # fmt: skip
     delta = train(smoke_cfg(tmp_path / "delta", f"stage.lower_policy={squat_lower}", stage="delta"))
     # the delta stage runs the frozen lower policy's height command as it was trained, posture included
+    assert scenario._default_squat_lower(str(delta)) is None  # its own lower has h*: kept
+    assert scenario._default_squat_lower(tiny_delta) == scenario.SQUAT_LOWER
     ep = scenario._DeltaEpisode(str(delta), 1.0)
     height = ep.base.task.command("height")
     assert (height.posture, height.rate_mps) == (True, 0.1) and ep.base.task.pose_offset is not None

@@ -25,17 +25,18 @@ def _feet(model, data, offsets: np.ndarray):
     return data.xpos[ids].copy(), data.xmat[ids].reshape(2, 3, 3).copy()
 
 
-@pytest.mark.parametrize("drop_m", [0.03, 0.10])
-def test_posture_lowers_the_pelvis_by_the_drop_with_the_feet_flat_under_it(drop_m):
+@pytest.mark.parametrize("drop_m,stance", [(0.03, (0.0, 0.0, 0.0)), (0.10, (0.0, 0.0, 0.0)), (0.10, (0.0, 0.33, -0.155))])
+def test_posture_lowers_the_pelvis_by_the_drop_with_the_feet_flat_under_it(drop_m, stance):
     model, _ = build_model("floating")
     data = mujoco.MjData(model)
-    p0, r0 = _feet(model, data, np.zeros(6))
-    off = leg_offsets(torch.tensor([drop_m]))[0].double().numpy()
-    p, r = _feet(model, data, off)
+    base = np.tile(stance, 2)  # the legs' stance, from the default pose
+    p0, r0 = _feet(model, data, base)
+    off = leg_offsets(torch.tensor([drop_m]), stance)[0].double().numpy()
+    p, r = _feet(model, data, base + off)
     # the feet rise by the drop towards the pelvis (the pelvis lowers over them), nothing else
     np.testing.assert_allclose(p - p0, [[0.0, 0.0, drop_m]] * 2, atol=2e-4)
     np.testing.assert_allclose(r, r0, atol=2e-3)  # still flat
-    if drop_m == 0.10:  # the numbers robot/squat.py quotes for a 10 cm squat
+    if drop_m == 0.10 and not any(stance):  # the numbers robot/squat.py quotes for a 10 cm squat
         np.testing.assert_allclose(off[:3], [-0.40, 0.88, -0.48], atol=0.01)
 
 
@@ -131,4 +132,6 @@ def test_height_config_is_checked_and_old_checkpoints_keep_their_behaviour():
     with pytest.raises(ValueError, match=r"stage.height.range_m=\[0.7, 0.9\]"):
         HeightConfig(range_m=(0.7, 0.9))
     old = HeightCommand.from_config({"enabled": True, "range_m": [0.68, 0.78], "period_s": 10.0})
-    assert (old.rate_mps, old.posture, old.nominal_m) == (0.0, False, 0.78)
+    assert (old.rate_mps, old.posture, old.nominal_m, old.stance_rad) == (0.0, False, 0.78, (0.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="stage.height.stance_rad"):
+        HeightCommand(stance_rad=(0.0, 0.3))

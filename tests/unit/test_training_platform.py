@@ -29,6 +29,31 @@ def test_resume_after_2_equals_4_uninterrupted(tmp_path):
     assert metrics_without_timing(resumed) == metrics_without_timing(full)
 
 
+@pytest.mark.parametrize("stage,extra", [
+    ("upper", ["stage.goal_period_s=0.3", "stage.goal_move_s=[0.1,0.2]"]),  # goals on their way at the save
+    ("lower", ["stage.height.enabled=true", "stage.height.posture=true", "stage.height.rate_mps=0.1",
+               "stage.height.period_s=0.1"]),  # h* moving to its draw at the save
+])  # fmt: skip
+def test_resume_is_exact_with_moving_commands(tmp_path, stage, extra):
+    """The commands that move between draws (a goal on its way, h* under its rate limit) are
+    in the checkpoint: a run resumed at 2 of 4 iterations logs what the uninterrupted one does.
+    Not the smoke tier: its 4-step episodes and 0.04 s goal period would reset them first."""
+    from locomanip.config import compose, to_typed
+
+    def cfg(run, *more):
+        c = to_typed(compose([f"stage={stage}", "logger.wandb.mode=disabled", "logger.rerun.enabled=false",
+                              "env.num_envs=4", "algo.steps_per_env=8", "algo.minibatches=2", "algo.epochs=1",
+                              "algo.actor_hidden=[32,32]", "algo.critic_hidden=[32,32]", "save_every=1",
+                              "stage.episode_length_s=2.0", *extra, *more]))  # fmt: skip
+        c.run_dir = str(run)
+        return c
+
+    full = train(cfg(tmp_path / "full", "iterations=4"))
+    part = train(cfg(tmp_path / "part", "iterations=2"))
+    resumed = train(cfg(tmp_path / "part", "iterations=4", f"resume={part}"))
+    assert metrics_without_timing(resumed) == metrics_without_timing(full)
+
+
 def test_killed_save_leaves_previous_checkpoint_intact(tmp_path, monkeypatch):
     path = tmp_path / "last.pt"
     ckpt_io.save_atomic({"format": 1, "iteration": 1}, path)
