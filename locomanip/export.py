@@ -69,6 +69,22 @@ def _gait_period_s(saved) -> float | None:
     return float(gait.period_s) if gait and gait.enabled else None
 
 
+def _squat_posture(stage_cfg) -> dict | None:
+    """The squat's posture prior of a height-commanded lower policy (``stage.height.posture``),
+    as a table the controller interpolates: the legs' default pose follows h*."""
+    height = stage_cfg.get("height")
+    if stage_cfg.get("name") != "lower" or not height or not height.enabled or not height.get("posture", False):
+        return None
+    from locomanip.robot.squat import LEG_JOINTS, posture_table
+
+    drops, offsets = posture_table(tuple(float(x) for x in height.get("stance_rad", (0.0, 0.0, 0.0))))
+    return {"joint_names": list(LEG_JOINTS), "nominal_m": float(height.get("nominal_m", 0.78)),
+            "rate_mps": float(height.get("rate_mps", 0.0)), "drops_m": drops.tolist(), "offsets_rad": offsets.tolist(),
+            "meaning": "offsets[joint] = interp(nominal_m - h*, drops_m, offsets_rad[:, joint]), 0 outside the"
+                       " table's low end and its last row beyond it; add them to default_joint_pos_rad for"
+                       " q_des and for joint_pos_rel of every policy (h* moved at most rate_mps in training)"}  # fmt: skip
+
+
 def metadata(ckpt: dict) -> dict:
     stage = ckpt["stage"]
     saved = OmegaConf.create(ckpt["config_yaml"])
@@ -89,6 +105,7 @@ def metadata(ckpt: dict) -> dict:
         "rate_hz": RATE_HZ, "opset": OPSET,
         "orientation_encoding": saved.stage.get("orientation_encoding"),
         "gait_period_s": _gait_period_s(saved),
+        "squat_posture": _squat_posture(saved.stage),
         # lower only: the low-pass the arms' action had while this policy learned (1 = none);
         # the controller applies it to the upper policy's output
         "upper_action_ema": float(saved.stage.get("upper_action_ema", 1.0)) if stage == "lower" else None,

@@ -1,9 +1,12 @@
-"""Does a height-commanded lower policy follow h*? Pelvis height per pinned h* (docs/results.md).
+"""Does a lower policy follow h*? Pelvis height per pinned h* (docs/results.md).
 
-    python scripts/squat_probe.py <lower run or checkpoint>
+    python scripts/squat_probe.py <lower run or checkpoint> [vx=0] [posture=true stance=0,0.33,-0.155]
 
-Eight envs on the nominal model, standing (v* = 0, f* = 0), h* pinned per env to 0.68 ... 0.80 m;
-prints the pelvis height averaged over the last 3 of 6 s.
+Eight envs on the nominal model, v* = ``vx``, f* = 0; h* ramps from 0.78 m to its value per env
+(0.68 ... 0.80 m) over 1-3 s and stays; prints the pelvis height averaged over the last 3 of
+6 s, and whether an env fell. ``posture=true`` runs a policy trained without the height command
+(``pretrained:lower``) with the squat's posture prior imposed from ``stance`` (the zero-shot
+check of ``stage.height.posture``); a height-commanded policy runs as it was trained.
 """
 
 from __future__ import annotations
@@ -19,30 +22,43 @@ from locomanip.transforms import POLICY_OBS_KEY
 HEIGHTS_M = (0.68, 0.70, 0.72, 0.74, 0.76, 0.78, 0.80, 0.68)
 
 
-def main(ref: str) -> list[float]:
+def main(ref: str, vx: float = 0.0, posture: bool = False, stance: tuple[float, ...] | None = None) -> list[float]:
+    from locomanip.stages.lower import HeightConfig
+
     cfg, ckpt, make = sc._env(ref, [])
     cfg.env.num_envs = len(HEIGHTS_M)
+    if posture:
+        h = cfg.stage.height
+        cfg.stage.height = HeightConfig(enabled=True, range_m=tuple(h.range_m), period_s=h.period_s, posture=True,
+                                        nominal_m=h.nominal_m, stance_rad=tuple(stance or h.stance_rad))  # fmt: skip
+    if not cfg.stage.height.enabled:
+        raise ValueError(f"{ref}: no height command; give posture=true to impose the posture prior")
     env = make(cfg, seed=0)
     base = env.base_env
     sc.stand_still(env)
+    base.task.command("velocity").fixed = (vx, 0.0)
     height = base.task.command("height")
     height.period_steps = 10**9
     pinned = torch.tensor(HEIGHTS_M)
     actor = load_actor(ckpt)
     td = env.reset()
-    pelvis = []
+    pelvis, fell = [], torch.zeros(len(HEIGHTS_M), dtype=torch.bool)
     with torch.no_grad():
         for k in range(300):
-            height.pin(pinned)  # after the reset's draw, and every step
+            frac = min(1.0, max(0.0, (k * base.step_dt_s - 1.0) / 2.0))
+            height.pin(0.78 + (pinned - 0.78) * frac)  # after the reset's draw, and every step
             td["action"] = actor.net(td[POLICY_OBS_KEY])[0]
             td = env.step(td)["next"]
+            fell |= td["terminated"].reshape(-1)
             if k > 150:
                 pelvis.append(base.state.root_pos_w[:, 2].clone())
     mean = torch.stack(pelvis).mean(0).tolist()
-    for h_cmd, h in zip(HEIGHTS_M, mean, strict=True):
-        print(f"h* {h_cmd:.2f} -> pelvis {h:.3f}")
+    for h_cmd, h, f in zip(HEIGHTS_M, mean, fell.tolist(), strict=True):
+        print(f"h* {h_cmd:.2f} -> pelvis {h:.3f}{'  FELL' if f else ''}")
     return mean
 
 
 if __name__ == "__main__":
-    main(sys.argv[1])
+    kv = dict(a.split("=", 1) for a in sys.argv[2:])
+    main(sys.argv[1], vx=float(kv.get("vx", 0.0)), posture=kv.get("posture", "false").lower() == "true",
+         stance=tuple(float(x) for x in kv["stance"].split(",")) if "stance" in kv else None)  # fmt: skip

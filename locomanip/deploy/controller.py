@@ -122,13 +122,28 @@ class Controller:
         if p is None:
             raise ValueError(f"Controller: no {stage} policy loaded")
         t = self.ticks / self.rate_hz
+        offset = self.pose_offset(cmd)
+        own = None if offset is None else offset[self.index[stage]].astype(np.float32)
         if stage != "delta":
-            return obs_builder.build(p, state, cmd, self.last_action[stage], self.index[stage], t)
+            return obs_builder.build(p, state, cmd, self.last_action[stage], self.index[stage], t, pose_offset=own)
         joints = np.zeros(len(self.joint_names), dtype=np.float32)  # every joint's previous action
         for q in self.policies:
             joints[self.index[q.stage]] = self.last_action[q.stage]
         return obs_builder.build(p, state, cmd, joints[self.index["delta"]], self.index["delta"], t,
-                                 delta_last_action=self.last_action["delta"])  # fmt: skip
+                                 delta_last_action=self.last_action["delta"], pose_offset=own)  # fmt: skip
+
+    def pose_offset(self, cmd: Commands) -> np.ndarray | None:
+        """Per robot joint [rad]: the lower policy's squat posture at ``cmd.height_m`` (None
+        without one). Training moves the default pose of every policy's joints by it, so the
+        observations and the PD targets here do too; h* should move no faster than the
+        posture's ``rate_mps`` did in training."""
+        posture = self.lower.pose_offset(cmd.height_m)
+        if not posture:
+            return None
+        out = np.zeros(len(self.joint_names))
+        for j, v in posture.items():
+            out[self.joint_names.index(j)] = v
+        return out
 
     def compose_goal(self, state: RobotState, cmd: Commands, delta_action: np.ndarray) -> Commands:
         """The upper policy's torso-frame goals: F(G^u_ref, scale * a^h), then heading -> torso."""
@@ -146,6 +161,7 @@ class Controller:
 
     def step(self, state: RobotState, cmd: Commands) -> JointCommand:
         q_des = self.default.copy()
+        offset = self.pose_offset(cmd)  # h* is the user's command, before the delta composes the goal
         if self.delta is not None:
             o = self.observation("delta", state, cmd)
             self.last_obs["delta"] = o
@@ -162,5 +178,7 @@ class Controller:
             self.last_action[p.stage] = a
             i = self.index[p.stage]
             q_des[i] = p.default64 + p.action_scale * a.astype(np.float64)
+            if offset is not None:
+                q_des[i] += offset[i]
         self.ticks += 1
         return JointCommand(q_des, self.kp.copy(), self.kd.copy(), self.effort_limit.copy())

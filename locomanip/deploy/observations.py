@@ -46,13 +46,14 @@ def encode(quat: np.ndarray, encoding: str | None) -> np.ndarray:
 
 
 def build(policy, state, cmd, last_action: np.ndarray, joint_index: np.ndarray, time_s: float = 0.0,
-          delta_last_action: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
+          delta_last_action: np.ndarray | None = None, pose_offset: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
     """The input vector of ``policy`` (an ``OnnxPolicy``): ``state`` a ``RobotState``, ``cmd``
     the ``Commands`` (hand goals already composed with the delta policy's offsets),
     ``joint_index`` the positions of the policy's joints in ``state``'s arrays, ``time_s`` the
     controller's clock (a gait phase starts at 0 when the controller is reset). For the delta
     policy ``last_action`` is every joint's previous action (the frozen policies' outputs) and
-    ``delta_last_action`` its own previous a^h."""
+    ``delta_last_action`` its own previous a^h. ``pose_offset``: the squat posture's offsets of
+    the policy's joints [rad] (``Controller.pose_offset``), which joint_pos_rel is measured from."""
     q = np.asarray(state.joint_pos, dtype=np.float32)[joint_index]
     dq = np.asarray(state.joint_vel, dtype=np.float32)[joint_index]
     enc = policy.meta.get("orientation_encoding")
@@ -60,7 +61,7 @@ def build(policy, state, cmd, last_action: np.ndarray, joint_index: np.ndarray, 
     for entry in policy.layout:
         k = entry["key"]
         if k == "joint_pos_rel":
-            v = q - policy.default
+            v = q - policy.default if pose_offset is None else q - policy.default - pose_offset
         elif k == "joint_vel":
             v = dq
         elif k == "last_action":

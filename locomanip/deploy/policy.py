@@ -38,6 +38,17 @@ class OnnxPolicy:
         self.action_clip = float(self.meta["action_clip"])
         self.obs_dim, self.act_dim = int(self.meta["observation_dim"]), int(self.meta["action_dim"])
         self.layout = list(self.meta["observation"])
+        self.posture = self.meta.get("squat_posture")
+
+    def pose_offset(self, height_m: float) -> dict[str, float]:
+        """The squat posture's default-pose offsets [rad] by joint name at h* = ``height_m`` (empty
+        without a posture prior): what ``stage.height.posture`` added in training."""
+        p = self.posture
+        if p is None:
+            return {}
+        drop = float(p["nominal_m"]) - float(height_m)
+        drops, table = np.asarray(p["drops_m"]), np.asarray(p["offsets_rad"])
+        return {j: float(np.interp(drop, drops, table[:, k])) for k, j in enumerate(p["joint_names"])}
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         x = np.asarray(obs, dtype=np.float32)

@@ -48,6 +48,18 @@ def exported_sign(tmp_path_factory):
     return _train_and_export(tmp_path_factory, "deploy_sign", "stage.force.sign_obs=with_force")
 
 
+SQUAT = ("stage.height.enabled=true", "stage.height.posture=true", "stage.height.rate_mps=0.5", "stage.height.period_s=0.3",
+         "stage.height.stance_rad=[0.0,0.33,-0.155]",
+         "stage.policy_obs=[joint_pos_rel,joint_vel,base_ang_vel_b,projected_gravity_b,last_action,velocity_command,"
+         "force_command,force_sign,height_command]")  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def exported_squat(tmp_path_factory):
+    """A height-commanded lower policy with the squat's posture prior (stage.height.posture)."""
+    return _train_and_export(tmp_path_factory, "deploy_squat", *SQUAT)
+
+
 def _robot_state(env, i: int) -> RobotState:
     s = env.state
     return RobotState(
@@ -59,17 +71,20 @@ def _robot_state(env, i: int) -> RobotState:
 
 def _commands(env, fc, i: int) -> Commands:
     vel, goal = env.task.command("velocity"), env.task.command("hand_goal")
+    height = env.task.command_manager.terms.get("height")
     return Commands(lin_vel_x=float(vel.lin_vel_x[i]), ang_vel_z=float(vel.ang_vel_z[i]),
                     force_n=float(fc.force[i]), force_sign=float(fc.rule.sign[i]),
-                    hand_goal_pos_torso=goal.pos[i].numpy(), hand_goal_quat_torso=goal.quat[i].numpy())  # fmt: skip
+                    hand_goal_pos_torso=goal.pos[i].numpy(), hand_goal_quat_torso=goal.quat[i].numpy(),
+                    **({"height_m": float(height.height_m[i])} if height is not None else {}))  # fmt: skip
 
 
-@pytest.mark.parametrize("which", ["exported", "exported_ema", "exported_sign"])
+@pytest.mark.parametrize("which", ["exported", "exported_ema", "exported_sign", "exported_squat"])
 def test_golden_trace_observations_and_actions_match_training(which, request):
     """Also with the arm filter (``exported_ema``): the controller reads it from the lower
     policy's metadata and filters the upper policy's output as training did. And with the
     sign input zeroed while f* = 0 (``exported_sign``): the user still sets the sign, the
-    builder reads the rule from the metadata."""
+    builder reads the rule from the metadata. And with the squat's posture prior
+    (``exported_squat``): the default pose of joint_pos_rel and of the PD targets follows h*."""
     from locomanip.config import compose, to_typed
     from locomanip.envs import make_training_env
     from locomanip.rl.policy import load_actor
@@ -81,7 +96,7 @@ def test_golden_trace_observations_and_actions_match_training(which, request):
     assert ctrl.upper_action_ema == ema
     sign_obs = "with_force" if which == "exported_sign" else "always"
     cfg = to_typed(compose(["stage=lower", "env.num_envs=4", f"stage.upper_action_ema={ema}",
-                            f"stage.force.sign_obs={sign_obs}"]))  # fmt: skip
+                            f"stage.force.sign_obs={sign_obs}", *(SQUAT if which == "exported_squat" else ())]))  # fmt: skip
     cfg.stage.velocity.period_s = 0.5  # several commands inside the trace
     cfg.stage.force.f_max_init_n = 30.0  # forces of 0 N (p = 0.1) and above in the trace
     env = make_training_env(cfg, seed=5)
@@ -90,7 +105,7 @@ def test_golden_trace_observations_and_actions_match_training(which, request):
     fp = next(t for t in env.transform.transforms if hasattr(t, "frozen_action"))
     lower = load_actor(str(run))
     td = env.reset()
-    checked, seen_zero_force, seen_force = 0, False, False
+    checked, seen_zero_force, seen_force, seen_squat = 0, False, False, False
     for step in range(60):
         with torch.no_grad():
             td["action"] = lower.net(td["policy_obs"])[0] * 3.0  # large enough to clip sometimes
@@ -113,6 +128,9 @@ def test_golden_trace_observations_and_actions_match_training(which, request):
                 np.testing.assert_allclose(ctrl.last_action["lower"], a_low.numpy(), atol=1e-5)
                 np.testing.assert_allclose(ctrl.last_action["upper"], a_up.numpy(), atol=1e-5)
                 want = base.default_ctrl.numpy().copy()
+                if base.task.pose_offset is not None:
+                    want += base.task.pose_offset[i].double().numpy()
+                    seen_squat |= float(base.task.pose_offset[i].abs().max()) > 0.05
                 want[:15] += 0.1 * a_low.double().numpy()
                 want[15:] += 0.5 * a_up.double().numpy()
                 np.testing.assert_allclose(out.q_des, want, atol=1e-5)
@@ -120,6 +138,10 @@ def test_golden_trace_observations_and_actions_match_training(which, request):
     assert checked > 150
     if which == "exported_sign":  # both cases of the rule occurred in the trace
         assert seen_zero_force and seen_force
+    if which == "exported_squat":  # the actions were checked mid-squat, not only standing
+        assert seen_squat and ctrl.lower.posture is not None
+    else:
+        assert ctrl.lower.posture is None
 
 
 def test_metadata_round_trips_and_is_complete(exported):
