@@ -1,6 +1,6 @@
 """Sim-to-sim: the deploy controller against a MuJoCo model that differs from training.
 
-    python -m locomanip.deploy sim2sim scenario=walk|stand|cart_push|cart_pull [lower=<ref>] [upper=<ref>]
+    python -m locomanip.deploy sim2sim scenario=walk|stand|squat|cart_push|cart_pull [lower=<ref>] [upper=<ref>]
                                        [delta=<ref>] [duration_s=20] [out=<dir>] [train_side=true]
 
 What differs from training: the physics runs at dt 2 ms with 10 substeps per 50 Hz tick (training:
@@ -21,6 +21,10 @@ palms welded to the cart at 2 s, the commands of ``python -m locomanip.scenario 
 (the paper's control-signal figure) and its numbers (cart displacement, speed, hand force,
 hand-height error, falls), with that scenario's delta run as the training side.
 
+``squat`` (needs ``delta`` and a height-commanded ``lower``, default ``pretrained:lower_squat``):
+h* lowers by 10 cm as in ``python -m locomanip.scenario squat``, with its ``torso_drop_m`` and
+``hand_height_error_m``; the controller moves the default pose by the lower policy's posture.
+
 Writes ``sim2sim.json`` (``duration_s``, ``fell``, ``lin_vel_error_mps`` and, for ``walk``,
 ``hand_height_oscillation_m``; ``training_side`` the same from the training env), a Rerun trace
 and a PNG of torso and hand heights; the last line is ``run dir: <path>``.
@@ -38,7 +42,7 @@ import numpy as np
 
 from locomanip.log.run_dir import output_dir
 
-SCENARIOS = {"walk": (0.7, 0.0), "stand": (0.0, 0.0)}  # (v*_x m/s, w*_z rad/s)
+SCENARIOS = {"walk": (0.7, 0.0), "stand": (0.0, 0.0), "squat": (0.0, 0.0)}  # (v*_x m/s, w*_z rad/s)
 CART_SCENARIOS = ("cart_push", "cart_pull")  # commands of locomanip.scenario's cart loop
 SIM_DT_S, SUBSTEPS = 0.002, 10
 TRANSIENT_S = 2.0  # start transient left out of the oscillation and error statistics
@@ -60,6 +64,24 @@ def _summary(t, v_err, hand_z, fell, duration_s, scenario) -> dict:
     if scenario == "walk":
         out["hand_height_oscillation_m"] = _oscillation(hand_z[keep].mean(axis=1)) if keep.any() else float("nan")
     return out
+
+
+def _squat_summary(out: dict, t, torso_z, hand_z) -> dict:
+    """The squat scenario's two numbers, measured as ``locomanip.scenario.squat`` does."""
+    from locomanip.scenario import HAND_HEIGHT_M, SQUAT_AT_S, SQUAT_OVER_S
+
+    t, torso_z, hand_z = np.asarray(t), np.asarray(torso_z), np.asarray(hand_z)
+    low, before = t >= SQUAT_AT_S + SQUAT_OVER_S + 1.0, (t >= TRANSIENT_S) & (t < SQUAT_AT_S)
+    out["torso_drop_m"] = float(torso_z[before].mean() - torso_z[low].mean()) if low.any() and before.any() else float("nan")
+    out["hand_height_error_m"] = float(np.abs(hand_z[low].mean(1) - HAND_HEIGHT_M).mean()) if low.any() else float("nan")
+    return out
+
+
+def squat_height_m(t_s: float) -> float:
+    """h* of the squat scenario at time ``t_s``: 10 cm lower over 2 s from 4 s."""
+    from locomanip.scenario import SQUAT_AT_S, SQUAT_BY_M, SQUAT_FROM_M, SQUAT_OVER_S
+
+    return SQUAT_FROM_M - SQUAT_BY_M * min(1.0, max(0.0, (t_s - SQUAT_AT_S) / SQUAT_OVER_S))
 
 
 def _sim_model(model: mujoco.MjModel) -> mujoco.MjModel:
@@ -173,7 +195,12 @@ def run_deploy(controller, scenario: str, duration_s: float) -> tuple[dict, dict
     ticks = round(duration_s * controller.rate_hz)
     tr = {k: [] for k in ("t", "torso_z", "hand_z", "v_x", "v_err", "tick_ms")}
     fell_at = None
+    if scenario == "squat" and controller.lower.posture is None and "height_command" not in [
+            e["key"] for e in controller.lower.layout]:  # fmt: skip
+        raise ValueError("sim2sim squat: the lower policy has no height command (experiment=lower_squat_posture)")
     for k in range(ticks):
+        if scenario == "squat":  # h* at the tick's end, as the training-side loop sets it before its step
+            cmd.height_m = squat_height_m((k + 1) / controller.rate_hz)
         v_b, fell = robot.tick(controller, cmd, tr, (k + 1) / controller.rate_hz)
         tr["v_err"].append(float(np.hypot(cmd.lin_vel_x - v_b[0], v_b[1])))
         if fell:
@@ -182,6 +209,8 @@ def run_deploy(controller, scenario: str, duration_s: float) -> tuple[dict, dict
     arr = {k: np.asarray(v) for k, v in tr.items()}
     summary = _summary(arr["t"], arr["v_err"], arr["hand_z"], fell_at is not None,
                        fell_at if fell_at is not None else duration_s, scenario)  # fmt: skip
+    if scenario == "squat":
+        _squat_summary(summary, arr["t"], arr["torso_z"], arr["hand_z"])
     return _tick_stats(summary, arr["tick_ms"]), arr
 
 
@@ -288,13 +317,15 @@ def run_training_side(lower_ckpt: str, upper_ref: str, scenario: str, duration_s
                     fell_at if fell_at is not None else duration_s, scenario)  # fmt: skip
 
 
-def run_training_side_delta(delta_ref: str, scenario: str, duration_s: float) -> dict:
+def run_training_side_delta(delta_ref: str, scenario: str, duration_s: float, lower: str | None = None) -> dict:
     """The delta stage's loop with the commands of ``run_deploy`` (torch policies, 5 ms x 4)."""
     from locomanip.scenario import _run_delta_loop
 
-    r = _run_delta_loop(delta_ref, SCENARIOS[scenario][0], duration_s, True, hold_goal=True)
+    r = _run_delta_loop(delta_ref, SCENARIOS[scenario][0], duration_s, True, hold_goal=True, squat=scenario == "squat",
+                        lower=lower)  # fmt: skip
     tr = r["trace"]
-    return _summary(tr["t"], tr["v_err"], tr["hand_z"], r["fell"], r["duration_s"], scenario)
+    out = _summary(tr["t"], tr["v_err"], tr["hand_z"], r["fell"], r["duration_s"], scenario)
+    return _squat_summary(out, tr["t"], tr["torso_z"], tr["hand_z"]) if scenario == "squat" else out
 
 
 def _plot(arr: dict, path: Path, scenario: str) -> None:
@@ -335,6 +366,13 @@ def main(args: dict) -> Path:
     if scenario not in SCENARIOS and scenario not in CART_SCENARIOS:
         raise ValueError(f"sim2sim: scenario={scenario!r}; allowed: {sorted(SCENARIOS) + list(CART_SCENARIOS)}")
     delta = args.get("delta")
+    if scenario == "squat" and delta is None:
+        raise ValueError("sim2sim: scenario=squat needs delta=<ref> (the hands hold 0.9 m in the world frame while "
+                         "the torso lowers, as in python -m locomanip.scenario squat)")  # fmt: skip
+    if scenario == "squat" and "lower" not in args:
+        from locomanip.scenario import SQUAT_LOWER
+
+        args = {**args, "lower": SQUAT_LOWER}
     if scenario in CART_SCENARIOS and delta is None:
         raise ValueError(f"sim2sim: scenario={scenario} needs delta=<ref> (the hands hold the cart's bar in "
                          "the world frame, as in the training-side scenario)")  # fmt: skip
@@ -363,7 +401,8 @@ def main(args: dict) -> Path:
             side.pop("trace")
             result["training_side"] = side
         elif delta is not None and not str(delta).endswith(".onnx"):
-            result["training_side"] = run_training_side_delta(delta, scenario, duration_s)
+            result["training_side"] = run_training_side_delta(delta, scenario, duration_s,
+                                                              lower=args["lower"] if scenario == "squat" else None)  # fmt: skip
         elif delta is None and not str(lower).endswith(".onnx"):
             result["training_side"] = run_training_side(lower, upper, scenario, duration_s)
     (out / "sim2sim.json").write_text(json.dumps(result, indent=2))
@@ -378,7 +417,8 @@ def main(args: dict) -> Path:
         trace.log(i, float(arr["t"][i]), scalars, {})
     trace.close()
     _plot(arr, out / "sim2sim.png", scenario)
-    keys = ("duration_s", "fell", "lin_vel_error_mps", "hand_height_oscillation_m", "cart_displacement_m",
+    keys = ("duration_s", "fell", "lin_vel_error_mps", "hand_height_oscillation_m", "torso_drop_m", "hand_height_error_m",
+            "cart_displacement_m",
             "cart_displacement_10s_m", "hand_force_n", "tick_ms_p50", "tick_ms_p99")
     print("sim2sim " + scenario + ": " + ", ".join(f"{k}={result[k]}" for k in keys if k in result))
     if "training_side" in result:

@@ -327,7 +327,7 @@ def test_sim2sim_training_side_uses_the_checkpoints_observations(tmp_path):
 def test_sim2sim_rejects_unknown_scenarios():
     from locomanip.deploy.sim2sim import main as sim2sim
 
-    with pytest.raises(ValueError, match=r"scenario='run'; allowed: \['stand', 'walk', 'cart_push', 'cart_pull'\]"):
+    with pytest.raises(ValueError, match=r"scenario='run'; allowed: \['squat', 'stand', 'walk', 'cart_push', 'cart_pull'\]"):
         sim2sim({"scenario": "run"})
     with pytest.raises(ValueError, match="scenario=cart_push needs delta=<ref>"):
         sim2sim({"scenario": "cart_push", "lower": "x.onnx"})
@@ -392,3 +392,25 @@ def test_sim2sim_cart_push_runs_the_chain_on_the_cart(exported_delta, tmp_path):
         assert k in r and k in r["training_side"]
     assert r["grasped"] is True and r["duration_s"] > 2.0
     assert abs(r["hand_height_error_m"]) < 0.5
+
+
+def test_sim2sim_squat_runs_the_chain_on_a_posture_policy(exported_squat, tmp_path):
+    """``scenario=squat``: h* lowers 10 cm from 4 s as in the training-side scenario; the
+    controller moves the legs' default pose by the lower policy's posture, so even a tiny policy
+    lowers the torso, and both sides report the squat's numbers."""
+    import json
+
+    from locomanip.deploy.sim2sim import main as sim2sim
+    from locomanip.rl.trainer import train
+
+    lower_run, _ = exported_squat
+    delta = train(smoke_cfg(tmp_path / "delta", f"stage.lower_policy={lower_run}", stage="delta"))
+    with pytest.raises(ValueError, match="scenario=squat needs delta"):
+        sim2sim({"scenario": "squat", "lower": str(lower_run)})
+    out = sim2sim({"scenario": "squat", "delta": str(delta), "lower": str(lower_run), "duration_s": "7.5",
+                   "out": str(tmp_path / "s2s")})  # fmt: skip
+    r = json.loads((out / "sim2sim.json").read_text())
+    for k in ("torso_drop_m", "hand_height_error_m", "fell"):
+        assert k in r and k in r["training_side"]
+    # the tiny policy stands through it in the controller (it falls on the training side at 4.8 s)
+    assert not r["fell"] and r["torso_drop_m"] > 0.05
