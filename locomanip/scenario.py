@@ -166,8 +166,7 @@ def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: boo
                 mass[0, payload["body"]] += payload["mass_kg"]
                 base.sim.set_const()
             if height is not None:  # the pelvis lowers by 10 cm over 2 s from t = 4 s
-                frac = min(1.0, max(0.0, (t - SQUAT_AT_S) / SQUAT_OVER_S))
-                height.pin(SQUAT_FROM_M - SQUAT_BY_M * frac)
+                height.pin(squat_height_m(t))
             if torso_frame_goal and to_torso.torso_frame_height_m is None and t >= TRANSIENT_S:
                 to_torso.torso_frame_height_m = float(base.state.torso_pos_w[0, 2])
             fell = ep.act(use_delta)
@@ -255,14 +254,30 @@ def squat(args: dict) -> dict:
         r = _run_delta_loop(ref, 0.0, duration, use, squat=True, hold_goal=True,
                             torso_frame_goal=mode == "torso_frame_goal", lower=args.get("lower"))  # fmt: skip
         tr = r.pop("trace")
-        low = tr["t"] >= SQUAT_AT_S + SQUAT_OVER_S + 1.0
-        before = (tr["t"] >= TRANSIENT_S) & (tr["t"] < SQUAT_AT_S)
-        out[mode] = {**r,
-                     "torso_drop_m": float(tr["torso_z"][before].mean() - tr["torso_z"][low].mean()) if low.any() and before.any() else float("nan"),
-                     "hand_height_error_m": float(np.abs(tr["hand_z"][low].mean(1) - HAND_HEIGHT_M).mean()) if low.any() else float("nan"),
-                     "hand_orientation_error_rad": float(tr["hand_angle"][low].mean()) if low.any() else float("nan")}  # fmt: skip
+        out[mode] = {**r, **squat_numbers(tr["t"], tr["torso_z"], tr["hand_z"], tr["hand_angle"])}
         traces[mode] = tr
     return out, traces
+
+
+def squat_numbers(t, torso_z, hand_z, hand_angle=None) -> dict:
+    """The squat's measures from its traces (time [T] s, torso height [T] m, both hands' world
+    height [T, 2] m, their roll/pitch error [T] rad): the torso's drop from before the squat
+    (after the start transient, before SQUAT_AT_S) to its end (from 1 s after h* stops), and
+    there the mean |mean hand height - HAND_HEIGHT_M| and roll/pitch error."""
+    t, torso_z, hand_z = np.asarray(t), np.asarray(torso_z), np.asarray(hand_z)
+    low = t >= SQUAT_AT_S + SQUAT_OVER_S + 1.0
+    before = (t >= TRANSIENT_S) & (t < SQUAT_AT_S)
+    nan = float("nan")
+    out = {"torso_drop_m": float(torso_z[before].mean() - torso_z[low].mean()) if low.any() and before.any() else nan,
+           "hand_height_error_m": float(np.abs(hand_z[low].mean(1) - HAND_HEIGHT_M).mean()) if low.any() else nan}
+    if hand_angle is not None:
+        out["hand_orientation_error_rad"] = float(np.asarray(hand_angle)[low].mean()) if low.any() else nan
+    return out
+
+
+def squat_height_m(t_s: float) -> float:
+    """h* of the squat at time ``t_s``: SQUAT_BY_M lower over SQUAT_OVER_S from SQUAT_AT_S."""
+    return SQUAT_FROM_M - SQUAT_BY_M * min(1.0, max(0.0, (t_s - SQUAT_AT_S) / SQUAT_OVER_S))
 
 
 def letter_paths(n: int = 200) -> dict[str, np.ndarray]:

@@ -66,24 +66,6 @@ def _summary(t, v_err, hand_z, fell, duration_s, scenario) -> dict:
     return out
 
 
-def _squat_summary(out: dict, t, torso_z, hand_z) -> dict:
-    """The squat scenario's two numbers, measured as ``locomanip.scenario.squat`` does."""
-    from locomanip.scenario import HAND_HEIGHT_M, SQUAT_AT_S, SQUAT_OVER_S
-
-    t, torso_z, hand_z = np.asarray(t), np.asarray(torso_z), np.asarray(hand_z)
-    low, before = t >= SQUAT_AT_S + SQUAT_OVER_S + 1.0, (t >= TRANSIENT_S) & (t < SQUAT_AT_S)
-    out["torso_drop_m"] = float(torso_z[before].mean() - torso_z[low].mean()) if low.any() and before.any() else float("nan")
-    out["hand_height_error_m"] = float(np.abs(hand_z[low].mean(1) - HAND_HEIGHT_M).mean()) if low.any() else float("nan")
-    return out
-
-
-def squat_height_m(t_s: float) -> float:
-    """h* of the squat scenario at time ``t_s``: 10 cm lower over 2 s from 4 s."""
-    from locomanip.scenario import SQUAT_AT_S, SQUAT_BY_M, SQUAT_FROM_M, SQUAT_OVER_S
-
-    return SQUAT_FROM_M - SQUAT_BY_M * min(1.0, max(0.0, (t_s - SQUAT_AT_S) / SQUAT_OVER_S))
-
-
 def _sim_model(model: mujoco.MjModel) -> mujoco.MjModel:
     """A copy (``build_model`` is cached: the training env shares its model)."""
     m = copy.copy(model)
@@ -189,6 +171,8 @@ def _tick_stats(summary: dict, tick_ms) -> dict:
 
 def run_deploy(controller, scenario: str, duration_s: float) -> tuple[dict, dict]:
     """The controller in a 2 ms x 10 MuJoCo; returns (summary, traces)."""
+    from locomanip.scenario import squat_height_m, squat_numbers
+
     robot = _Robot(controller)
     cmd = robot.hold_commands(controller, *SCENARIOS[scenario])
     controller.reset()
@@ -210,7 +194,7 @@ def run_deploy(controller, scenario: str, duration_s: float) -> tuple[dict, dict
     summary = _summary(arr["t"], arr["v_err"], arr["hand_z"], fell_at is not None,
                        fell_at if fell_at is not None else duration_s, scenario)  # fmt: skip
     if scenario == "squat":
-        _squat_summary(summary, arr["t"], arr["torso_z"], arr["hand_z"])
+        summary.update(squat_numbers(arr["t"], arr["torso_z"], arr["hand_z"]))
     return _tick_stats(summary, arr["tick_ms"]), arr
 
 
@@ -319,13 +303,13 @@ def run_training_side(lower_ckpt: str, upper_ref: str, scenario: str, duration_s
 
 def run_training_side_delta(delta_ref: str, scenario: str, duration_s: float, lower: str | None = None) -> dict:
     """The delta stage's loop with the commands of ``run_deploy`` (torch policies, 5 ms x 4)."""
-    from locomanip.scenario import _run_delta_loop
+    from locomanip.scenario import _run_delta_loop, squat_numbers
 
     r = _run_delta_loop(delta_ref, SCENARIOS[scenario][0], duration_s, True, hold_goal=True, squat=scenario == "squat",
                         lower=lower)  # fmt: skip
     tr = r["trace"]
     out = _summary(tr["t"], tr["v_err"], tr["hand_z"], r["fell"], r["duration_s"], scenario)
-    return _squat_summary(out, tr["t"], tr["torso_z"], tr["hand_z"]) if scenario == "squat" else out
+    return {**out, **squat_numbers(tr["t"], tr["torso_z"], tr["hand_z"])} if scenario == "squat" else out
 
 
 def _plot(arr: dict, path: Path, scenario: str) -> None:
