@@ -172,3 +172,21 @@ def test_eval_smoothness_is_the_mean_action_change(upper_run, tmp_path, monkeypa
     assert out[False]["action_rate_per_step"] == pytest.approx(0.0, abs=1e-7)
     assert out[True]["action_rate_per_step"] == pytest.approx(2.0, rel=1e-6)
     assert out[True]["arm_joint_speed_radps"] > out[False]["arm_joint_speed_radps"]
+
+
+def test_pretrained_lower_squat_is_shipped_with_its_posture_and_is_the_squat_default():
+    """The squat's lower policy (issue 11): runs/lower/squat_posture at iteration 899, pretrained:lower
+    fine-tuned with h* and the posture prior from its stance. Its numbers are docs/results.md's
+    (python -m locomanip.scenario squat, scripts/squat_probe.py)."""
+    from omegaconf import OmegaConf
+
+    from locomanip.robot.squat import leg_offsets
+
+    ckpt = ckpt_io.load("pretrained:lower_squat")
+    assert ckpt["stage"] == "lower" and ckpt["iteration"] == 899 and ckpt["env_steps"] == 22_142_976
+    h = OmegaConf.create(ckpt["config_yaml"]).stage.height
+    assert h.enabled and h.posture and h.rate_mps == 0.1 and list(h.stance_rad) == [0.0, 0.33, -0.155]
+    assert "height_command" in ckpt["obs_dims"]["policy_keys"]
+    assert "optimizer" not in ckpt["ppo"] and set(ckpt["ppo"]) == {"actor", "critic"}
+    # the posture it was trained with: a 10 cm squat bends the knees by about 0.67 rad more
+    assert float(leg_offsets(torch.tensor([0.10]), tuple(h.stance_rad))[0, 1]) == pytest.approx(0.668, abs=0.01)

@@ -131,3 +131,14 @@ def test_letter_goal_points_the_palms_forward_by_the_smallest_rotation():
     torch.testing.assert_close(scenario.letter_goal_quat(reset, "reset"), reset)
     with pytest.raises(ValueError, match="orientation='up'.*forward"):
         scenario.main(["letters", f"lower={smoke_lower_policy()}", "orientation=up", "trace_s=0.1"])
+
+
+def test_the_squat_defaults_resolve_in_a_fresh_interpreter():
+    """``python -m locomanip.scenario squat`` with no arguments: the default lower policy is looked
+    up before anything else imported the stages (a circular import broke it once)."""
+    import subprocess
+    import sys
+
+    code = "from locomanip import scenario; print(scenario._default_squat_lower('pretrained:delta'))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip().splitlines()[-1] == "pretrained:lower_squat"
