@@ -235,10 +235,9 @@ def payload(args: dict) -> dict:
 def _default_squat_lower(delta_ref: str) -> str | None:
     """The delta policy's own lower policy when it has the height command (None: keep it),
     else ``SQUAT_LOWER``."""
-    cfg, _, _ = _env(delta_ref, [])  # first: it imports the config schema the stages' module needs
-
     from locomanip.stages.delta import _trained_stage
 
+    cfg, _, _ = _env(delta_ref, [])
     height = _trained_stage(cfg.stage.lower_policy, "lower_policy").get("height")
     return None if height is not None and height.enabled else SQUAT_LOWER
 

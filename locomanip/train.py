@@ -13,8 +13,10 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
-from locomanip.config import CONF_DIR, to_typed
+from locomanip.config import CONF_DIR, ensure_registered, to_typed
 from locomanip.rl.trainer import train
+
+ensure_registered()  # @hydra.main composes from the ConfigStore
 
 
 def _unset(v) -> bool:

@@ -9,8 +9,17 @@ from omegaconf import DictConfig, OmegaConf
 from locomanip.config.schema import Config, register_configs, stage_schemas
 
 CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
+_registered = False
 
-register_configs()
+
+def ensure_registered() -> None:
+    """Store the typed schemas in Hydra's ConfigStore, once, before the first composition. Not
+    at import: registering imports every stage module, and the stage modules import this
+    package's schema, so a stage module imported first met itself half-initialised."""
+    global _registered
+    if not _registered:
+        register_configs()
+        _registered = True
 
 
 def compose(overrides: list[str] | tuple[str, ...] = ()) -> DictConfig:
@@ -18,6 +27,8 @@ def compose(overrides: list[str] | tuple[str, ...] = ()) -> DictConfig:
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
+
+    ensure_registered()
 
     if not CONF_DIR.is_dir():
         raise FileNotFoundError(
@@ -40,4 +51,4 @@ def to_typed(cfg: DictConfig) -> Config:
     return obj
 
 
-__all__ = ["CONF_DIR", "Config", "compose", "to_typed"]
+__all__ = ["CONF_DIR", "Config", "compose", "ensure_registered", "to_typed"]

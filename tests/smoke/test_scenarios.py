@@ -135,7 +135,8 @@ def test_letter_goal_points_the_palms_forward_by_the_smallest_rotation():
 
 def test_the_squat_defaults_resolve_in_a_fresh_interpreter():
     """``python -m locomanip.scenario squat`` with no arguments: the default lower policy is looked
-    up before anything else imported the stages (a circular import broke it once)."""
+    up before anything else imported the stages (the config package's import-time registration
+    made that a circular import; tests/unit/test_config.py checks the mechanism)."""
     import subprocess
     import sys
 

@@ -33,3 +33,18 @@ def test_make_env_rejects_bad_input_before_building():
         make_env("walk", 2)
     with pytest.raises(ValueError, match=r"nan_actions"):
         make_env("whole_body", 2, env__nan_actions="ignore")
+
+
+@pytest.mark.parametrize("module", ["locomanip.stages.upper", "locomanip.stages.lower", "locomanip.stages.delta",
+                                    "locomanip.stages.whole_body", "locomanip.scenario"])  # fmt: skip
+def test_every_stage_module_imports_first_in_a_fresh_interpreter(module):
+    """The schemas are registered on first composition, not at import: registering imports the
+    stage modules, which import the schema, so a stage module imported first used to fail
+    half-initialised (python -m locomanip.scenario squat's default lookup hit it)."""
+    import subprocess
+    import sys
+
+    code = f"import {module}; from locomanip.config import compose, to_typed; print(to_typed(compose(['stage=upper'])).stage.name)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip().splitlines()[-1] == "upper"
