@@ -98,6 +98,8 @@ class Controller:
             raise ValueError(f"Controller: joints {missing} are not in joint_names")
         # the delta policy's "last_action" is the frozen policies' previous outputs, in its joint order
         self.index = {p.stage: np.array([self.joint_names.index(j) for j in p.joint_names]) for p in loaded}
+        if self.lower.posture is not None:  # the squat posture's joints, in the robot's order
+            self._posture_index = np.array([self.joint_names.index(j) for j in self.lower.posture["joint_names"]])
         self.rate_hz = float(self.lower.meta["rate_hz"])
         # the arms move as they did in the lower policy's training: a = ema * a_upper + (1 - ema) * a_prev
         self.upper_action_ema = float(self.lower.meta.get("upper_action_ema") or 1.0)
@@ -117,12 +119,13 @@ class Controller:
     def _loaded(self) -> dict:
         return {p.stage: p for p in (self.upper, self.lower, self.delta) if p is not None}
 
-    def observation(self, stage: str, state: RobotState, cmd: Commands) -> np.ndarray:
+    def observation(self, stage: str, state: RobotState, cmd: Commands, pose_offset: np.ndarray | None = None) -> np.ndarray:
+        """``pose_offset``: ``self.pose_offset(cmd)`` when the caller has it (``step``, once a tick)."""
         p = self._loaded().get(stage)
         if p is None:
             raise ValueError(f"Controller: no {stage} policy loaded")
         t = self.ticks / self.rate_hz
-        offset = self.pose_offset(cmd)
+        offset = self.pose_offset(cmd) if pose_offset is None else pose_offset
         own = None if offset is None else offset[self.index[stage]].astype(np.float32)
         if stage != "delta":
             return obs_builder.build(p, state, cmd, self.last_action[stage], self.index[stage], t, pose_offset=own)
@@ -138,11 +141,10 @@ class Controller:
         observations and the PD targets here do too; h* should move no faster than the
         posture's ``rate_mps`` did in training."""
         posture = self.lower.pose_offset(cmd.height_m)
-        if not posture:
+        if posture is None:
             return None
         out = np.zeros(len(self.joint_names))
-        for j, v in posture.items():
-            out[self.joint_names.index(j)] = v
+        out[self._posture_index] = posture
         return out
 
     def compose_goal(self, state: RobotState, cmd: Commands, delta_action: np.ndarray) -> Commands:
@@ -163,13 +165,13 @@ class Controller:
         q_des = self.default.copy()
         offset = self.pose_offset(cmd)  # h* is the user's command, before the delta composes the goal
         if self.delta is not None:
-            o = self.observation("delta", state, cmd)
+            o = self.observation("delta", state, cmd, offset)
             self.last_obs["delta"] = o
             a = np.clip(self.delta(o), -self.delta.action_clip, self.delta.action_clip).astype(np.float32)
             self.last_action["delta"] = a
             cmd = self.compose_goal(state, cmd, a)
         for p in self.policies:
-            o = self.observation(p.stage, state, cmd)
+            o = self.observation(p.stage, state, cmd, offset)
             self.last_obs[p.stage] = o
             a = p(o)
             if p is self.upper and self.upper_action_ema < 1.0:

@@ -40,15 +40,18 @@ class OnnxPolicy:
         self.layout = list(self.meta["observation"])
         self.posture = self.meta.get("squat_posture")
 
-    def pose_offset(self, height_m: float) -> dict[str, float]:
-        """The squat posture's default-pose offsets [rad] by joint name at h* = ``height_m`` (empty
-        without a posture prior): what ``stage.height.posture`` added in training."""
-        p = self.posture
-        if p is None:
-            return {}
-        drop = float(p["nominal_m"]) - float(height_m)
-        drops, table = np.asarray(p["drops_m"]), np.asarray(p["offsets_rad"])
-        return {j: float(np.interp(drop, drops, table[:, k])) for k, j in enumerate(p["joint_names"])}
+        if self.posture is not None:
+            self._posture_drops = np.asarray(self.posture["drops_m"], dtype=np.float64)
+            self._posture_table = np.asarray(self.posture["offsets_rad"], dtype=np.float64)
+
+    def pose_offset(self, height_m: float) -> np.ndarray | None:
+        """The squat posture's default-pose offsets [rad] of ``posture["joint_names"]`` at
+        h* = ``height_m`` (None without a posture prior): what ``stage.height.posture`` added in
+        training."""
+        if self.posture is None:
+            return None
+        drop = float(self.posture["nominal_m"]) - float(height_m)
+        return np.array([np.interp(drop, self._posture_drops, col) for col in self._posture_table.T])
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         x = np.asarray(obs, dtype=np.float32)

@@ -233,7 +233,7 @@ class HeightCommand(TermBase):
         self.stance_rad = tuple(float(x) for x in stance_rad)
         if len(self.stance_rad) != 3:
             raise ValueError(f"stage.height.stance_rad={list(stance_rad)!r}: need (hip pitch, knee, ankle pitch) [rad]")
-        self.fixed: float | None = None
+        self.fixed: float | torch.Tensor | None = None  # set by pin()
 
     @classmethod
     def from_config(cls, h) -> HeightCommand:

@@ -22,13 +22,17 @@ def joint_slice(first: int, count: int | None) -> slice:
     return slice(first, None if count is None else first + count)
 
 
-def joint_pos_rel(env, first: int = 0, count: int | None = None) -> torch.Tensor:
-    """q - q_default [rad] of the actuated joints (or the slice [first, first + count)); with a
-    per-env pose offset (``Task.pose_offset``) q_default is the offset pose."""
-    sl = joint_slice(first, count)
-    rel = env.state.joint_pos[:, sl] - env.task.default_pos[sl]
+def joint_pos_from_default(env, idx) -> torch.Tensor:
+    """q - q_default [rad] of the actuated joints ``idx`` (a slice or index list); with a per-env
+    pose offset (``Task.pose_offset``, the squat's posture) q_default is the offset pose."""
+    rel = env.state.joint_pos[:, idx] - env.task.default_pos[idx]
     offset = getattr(env.task, "pose_offset", None)
-    return rel if offset is None else rel - offset[:, sl].to(rel)
+    return rel if offset is None else rel - offset[:, idx].to(rel)
+
+
+def joint_pos_rel(env, first: int = 0, count: int | None = None) -> torch.Tensor:
+    """q - q_default [rad] of the actuated joints (or the slice [first, first + count))."""
+    return joint_pos_from_default(env, joint_slice(first, count))
 
 
 def joint_vel(env, first: int = 0, count: int | None = None) -> torch.Tensor:  # [rad/s]

@@ -10,7 +10,7 @@ import functools
 import torch
 
 from locomanip.mdp.math import quat_rotate_inv as quat_rotate_inverse
-from locomanip.mdp.observations import joint_slice
+from locomanip.mdp.observations import joint_pos_from_default, joint_slice
 
 
 def alive(env) -> torch.Tensor:
@@ -174,9 +174,7 @@ def feet_force(env, threshold_n: float = 500.0, max_n: float = 400.0) -> torch.T
 def joint_deviation_l1(env, joints: list[str]) -> torch.Tensor:
     """sum |q - q_default| over the named joints (q_default moved by ``Task.pose_offset``)."""
     idx = [env.info.actuated_joints.index(j) for j in joints]
-    dev = env.state.joint_pos[:, idx] - env.task.default_pos[idx]
-    offset = getattr(env.task, "pose_offset", None)
-    return (dev if offset is None else dev - offset[:, idx].to(dev)).abs().sum(-1)
+    return joint_pos_from_default(env, idx).abs().sum(-1)
 
 
 def action_rate_of(env, first: int = 0, count: int | None = None) -> torch.Tensor:

@@ -3,7 +3,7 @@ that lower the pelvis by a given drop with both feet flat and straight under it 
 squat extension's posture prior; see ``mdp.commands.HeightCommand``).
 
 Why a prior: the lower policy's joint targets are q_default + 0.1 a (Table I's action scale).
-Lowering the pelvis 10 cm with the feet flat needs +0.88 rad of knee, +0.40 rad of hip pitch and
+Lowering the pelvis 10 cm with the feet flat needs +0.88 rad of knee, -0.40 rad of hip pitch and
 -0.48 rad of ankle pitch (``posture_table``), so an action of 8.8 on each knee, near the
 env's +-10 clip and 77 per knee in the action-magnitude penalty. A policy fine-tuned from the
 walking one never went there (its pelvis stayed at 0.753-0.762 m for every h*; docs/results.md).
@@ -74,12 +74,17 @@ def posture_table(stance_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> t
     return drops, out
 
 
+@functools.lru_cache(maxsize=8)
+def _table_tensor(stance_rad: tuple[float, ...]) -> torch.Tensor:
+    return torch.as_tensor(posture_table(stance_rad)[1], dtype=torch.float32)
+
+
 def leg_offsets(drop_m: torch.Tensor, stance_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> torch.Tensor:
     """Offsets [N, 6] rad of LEG_JOINTS for pelvis drops ``drop_m`` [N] (clamped to
-    [0, MAX_DROP_M]) from ``stance_rad``, linear between the table's entries."""
-    drops, table = posture_table(tuple(float(x) for x in stance_rad))
-    t = torch.as_tensor(table, dtype=torch.float32)
-    x = (drop_m.float().clamp(0.0, MAX_DROP_M) / STEP_M).clamp(max=len(drops) - 1)
-    lo = x.floor().long().clamp(max=len(drops) - 2)
+    [0, MAX_DROP_M]) from ``stance_rad``, linear between the table's entries. Called every
+    policy step by ``HeightCommand``: the table's tensor is made once per stance."""
+    t = _table_tensor(tuple(float(x) for x in stance_rad))
+    x = (drop_m.float().clamp(0.0, MAX_DROP_M) / STEP_M).clamp(max=len(t) - 1)
+    lo = x.floor().long().clamp(max=len(t) - 2)
     w = (x - lo)[:, None]
     return t[lo] * (1 - w) + t[lo + 1] * w
