@@ -45,6 +45,6 @@ def test_every_stage_module_imports_first_in_a_fresh_interpreter(module):
     import sys
 
     code = f"import {module}; from locomanip.config import compose, to_typed; print(to_typed(compose(['stage=upper'])).stage.name)"
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)  # stderr in the assert
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip().splitlines()[-1] == "upper"
