@@ -85,6 +85,37 @@ def _squat_posture(stage_cfg) -> dict | None:
                        " q_des and for joint_pos_rel of every policy (h* moved at most rate_mps in training)"}  # fmt: skip
 
 
+def _joint_range(joints: list[str]) -> list[list[float]]:
+    from locomanip.robot.model import build_model
+
+    model = build_model("floating")[0]
+    return [model.jnt_range[model.joint(j).id].tolist() for j in joints]
+
+
+def command_ranges(stage_cfg) -> dict:
+    """The commands' ranges the policy was trained on, which the controller clamps a user's
+    command into (deploy/safety.py): the velocity, force and height commands of a lower
+    policy, the world-frame hand targets G^h of a delta policy."""
+    name, out = stage_cfg.get("name"), {}
+    if name == "lower":
+        vel = stage_cfg.get("velocity") or {}
+        if vel:
+            out["lin_vel_x"] = [float(x) for x in vel.lin_vel_x]
+            out["ang_vel_z"] = [float(x) for x in vel.ang_vel_z]
+        force = stage_cfg.get("force") or {}
+        if force:
+            out["force_n"] = [0.0, float(force.cap_n) if force.get("enabled", True) else 0.0]
+        out["force_sign"] = [-1.0, 1.0]
+        height = stage_cfg.get("height") or {}
+        if height and height.get("enabled"):
+            out["height_m"] = [float(x) for x in height.range_m]
+    elif name == "delta":
+        t = stage_cfg.target
+        h, a = [float(x) for x in t.height_m], [float(x) for x in t.angle_rad]
+        out["hand_target_w"] = [h, a, a]
+    return out
+
+
 def metadata(ckpt: dict) -> dict:
     stage = ckpt["stage"]
     saved = OmegaConf.create(ckpt["config_yaml"])
@@ -99,6 +130,7 @@ def metadata(ckpt: dict) -> dict:
     return {
         "stage": stage, "checkpoint": ckpt["path"], "iteration": ckpt["iteration"], "env_steps": ckpt["env_steps"],
         "joint_names": joints, "default_joint_pos_rad": g1.DEFAULT_JOINT_POS[idx].tolist(),
+        "joint_range_rad": _joint_range(joints), "command_ranges": command_ranges(saved.stage),
         "kp": g1.KP[idx].tolist(), "kd": g1.KD[idx].tolist(), "effort_limit_nm": g1.EFFORT_LIMIT[idx].tolist(),
         "action_scale": float(saved.stage.action_scale), "action_clip": float(saved.env.action_clip),
         "observation": layout, "observation_dim": start, "action_dim": ckpt["act_dim"],

@@ -30,17 +30,24 @@ def bench(args: dict) -> dict:
     rng = np.random.default_rng(0)
     n = len(c.joint_names)
     ticks = int(args.get("ticks", 2000))
-    times = []
+    times, damped = [], 0
     for k in range(ticks + 100):
-        q = rng.normal(0, 0.1, n).astype(np.float32)
+        # states near the default pose (the safety checks would damp a random pose beyond a joint's range)
+        q = (c.default + rng.normal(0, 0.1, n)).clip(c.joint_range[:, 0], c.joint_range[:, 1]).astype(np.float32)
         state = RobotState(q, rng.normal(0, 0.5, n).astype(np.float32), np.array([1, 0, 0, 0], np.float32),
                            rng.normal(0, 0.2, 3).astype(np.float32), torso_pos_w=np.array([0, 0, 1.05], np.float32),
-                           torso_quat_w=np.array([1, 0, 0, 0], np.float32))  # fmt: skip
+                           torso_quat_w=np.array([1, 0, 0, 0], np.float32),
+                           hand_pos_torso=np.array([[0.3, 0.2, 0.1], [0.3, -0.2, 0.1]], np.float32),
+                           hand_quat_torso=np.array([[1, 0, 0, 0]] * 2, np.float32))  # fmt: skip
         cmd = Commands(lin_vel_x=0.5, ang_vel_z=0.1, force_n=20.0)
         t0 = time.perf_counter()
-        c.step(state, cmd)
+        out = c.step(state, cmd)
         if k >= 100:  # warm-up ticks left out
             times.append((time.perf_counter() - t0) * 1e3)
+            damped += not out.status.ok
+    if damped:
+        raise RuntimeError(f"deploy bench: {damped} of {ticks} ticks damped ({c.last_status}); the timing would "
+                           "measure the damping command, not the chain")  # fmt: skip
     t = np.asarray(times)
     result = {"ticks": ticks, "p50_ms": float(np.percentile(t, 50)), "p99_ms": float(np.percentile(t, 99)),
               "max_ms": float(t.max()), "budget_ms": 1e3 / c.rate_hz, "cpu": platform.processor() or platform.machine(),

@@ -10,6 +10,10 @@ targets G^h (``hand_target_w``: height above the floor, roll, pitch); each tick 
 policy's offsets are composed in (F, ``deploy/goals.py``) and the result is moved into the
 torso frame with the torso's pose, which the robot's state estimate provides
 (``RobotState.torso_pos_w`` / ``torso_quat_w``), exactly as in the delta stage's training.
+
+Every tick is checked (``deploy/safety.py``): a non-finite or out-of-range input, or a
+non-finite output, gives the damping command and a ``Status`` with the reasons, and leaves the
+controller's state (last actions, clock) as it was; ``step`` never returns NaN.
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ import numpy as np
 
 from locomanip.deploy import observations as obs_builder
 from locomanip.deploy.policy import OnnxPolicy
+from locomanip.deploy.safety import DAMP, RUN, SafetyLimits, Status, check_commands, check_state
 
 
 @dataclass
@@ -74,15 +79,19 @@ class JointCommand:
     kp: np.ndarray  # [29] N m / rad
     kd: np.ndarray  # [29] N m s / rad
     effort_limit: np.ndarray  # [29] N m
+    # what the tick did: status.mode "run" (the policies' targets) or "damp" (kp = 0, targets at
+    # the measured position), with the reasons; the caller acts on it (deploy/safety.py)
+    status: Status = field(default_factory=Status)
 
 
 class Controller:
     """``Controller(lower="exported/lower.onnx", upper="exported/upper.onnx")``; ``step``
-    once per 20 ms tick. ``joint_names``: the robot's joint order (default: the lower policy's
-    joints then the upper policy's, the G1's own order)."""
+    once per 20 ms tick. ``lower=None``: the upper policy alone (the arms, on a fixed torso).
+    ``joint_names``: the robot's joint order (default: the lower policy's joints then the
+    upper policy's, the G1's own order). ``limits``: what ``step`` accepts (deploy/safety.py)."""
 
-    def __init__(self, lower: str | OnnxPolicy, upper: str | OnnxPolicy, delta: str | OnnxPolicy | None = None,
-                 joint_names: list[str] | None = None) -> None:  # fmt: skip
+    def __init__(self, lower: str | OnnxPolicy | None, upper: str | OnnxPolicy, delta: str | OnnxPolicy | None = None,
+                 joint_names: list[str] | None = None, limits: SafetyLimits | None = None) -> None:  # fmt: skip
         def load(p):
             return p if isinstance(p, OnnxPolicy) or p is None else OnnxPolicy(p)
 
@@ -90,59 +99,83 @@ class Controller:
         for p, want in ((self.lower, "lower"), (self.upper, "upper"), (self.delta, "delta")):
             if p is not None and p.stage != want:
                 raise ValueError(f"Controller: {p.path} is a {p.stage!r} policy, expected {want!r}")
-        self.joint_names = list(joint_names or (self.lower.joint_names + self.upper.joint_names))
-        self.policies = (self.upper, self.lower)
+        if self.delta is not None and self.lower is None:
+            raise ValueError("Controller: a delta policy needs the lower policy (delta -> upper -> lower)")
+        self.limits = limits or SafetyLimits()
+        self.policies = tuple(p for p in (self.upper, self.lower) if p is not None)
+        self.joint_names = list(joint_names or [j for p in (self.lower, self.upper) if p is not None for j in p.joint_names])
         loaded = self._loaded().values()
         missing = sorted({j for p in loaded for j in p.joint_names if j not in self.joint_names})
         if missing:
             raise ValueError(f"Controller: joints {missing} are not in joint_names")
         # the delta policy's "last_action" is the frozen policies' previous outputs, in its joint order
         self.index = {p.stage: np.array([self.joint_names.index(j) for j in p.joint_names]) for p in loaded}
-        if self.lower.posture is not None:  # the squat posture's joints, in the robot's order
-            self._posture_index = np.array([self.joint_names.index(j) for j in self.lower.posture["joint_names"]])
-        self.rate_hz = float(self.lower.meta["rate_hz"])
+        self._posture = self.lower.posture if self.lower is not None else None
+        if self._posture is not None:  # the squat posture's joints, in the robot's order
+            self._posture_index = np.array([self.joint_names.index(j) for j in self._posture["joint_names"]])
+        first = self.lower or self.upper
+        self.rate_hz = float(first.meta["rate_hz"])
         # the arms move as they did in the lower policy's training: a = ema * a_upper + (1 - ema) * a_prev
-        self.upper_action_ema = float(self.lower.meta.get("upper_action_ema") or 1.0)
+        self.upper_action_ema = float((self.lower.meta.get("upper_action_ema") if self.lower else None) or 1.0)
         n = len(self.joint_names)
         self.kp, self.kd, self.effort_limit = np.zeros(n), np.zeros(n), np.zeros(n)
         self.default = np.zeros(n)
-        for p in self.policies:
+        self.joint_range = np.tile([-np.inf, np.inf], (n, 1))
+        for p in loaded:
             i = self.index[p.stage]
-            self.kp[i], self.kd[i], self.effort_limit[i], self.default[i] = p.kp, p.kd, p.effort_limit, p.default64
+            if p in self.policies:
+                self.kp[i], self.kd[i], self.effort_limit[i], self.default[i] = p.kp, p.kd, p.effort_limit, p.default64
+            if p.joint_range is not None:
+                self.joint_range[i] = p.joint_range
+        unknown = np.flatnonzero(~np.isfinite(self.joint_range).all(1))
+        if unknown.size:  # metadata exported before joint ranges were written: the model's own
+            from locomanip.deploy.policy import model_joint_range
+
+            self.joint_range[unknown] = model_joint_range([self.joint_names[k] for k in unknown])
+        self.damping_kd = self.kd.copy() if self.limits.damping_kd is None else np.full(n, self.limits.damping_kd)
+        # the commands' trained ranges, from every policy that reads them
+        self.command_ranges: dict = {}
+        for p in loaded:
+            self.command_ranges.update(p.meta.get("command_ranges") or {})
+        self._needs_hands = any(e["key"] in ("hand_pose_torso", "delta_height_error") for p in loaded for e in p.layout)
         self.reset()
 
     def reset(self) -> None:
         self.last_action = {stage: np.zeros(p.act_dim, dtype=np.float32) for stage, p in self._loaded().items()}
         self.last_obs: dict[str, np.ndarray] = {}
         self.ticks = 0  # the controller's clock (a gait phase), as training's from a reset
+        self.last_status = Status()
 
     def _loaded(self) -> dict:
         return {p.stage: p for p in (self.upper, self.lower, self.delta) if p is not None}
 
-    def observation(self, stage: str, state: RobotState, cmd: Commands, pose_offset: np.ndarray | None = None) -> np.ndarray:
-        """``pose_offset``: ``self.pose_offset(cmd)`` when the caller has it (``step``, once a tick)."""
+    def observation(self, stage: str, state: RobotState, cmd: Commands, pose_offset: np.ndarray | None = None,
+                    last_action: dict | None = None) -> np.ndarray:  # fmt: skip
+        """``pose_offset``: ``self.pose_offset(cmd)`` when the caller has it (``step``, once a
+        tick); ``last_action``: the previous actions to read (default: the controller's)."""
         p = self._loaded().get(stage)
         if p is None:
             raise ValueError(f"Controller: no {stage} policy loaded")
+        last = self.last_action if last_action is None else last_action
         t = self.ticks / self.rate_hz
         offset = self.pose_offset(cmd) if pose_offset is None else pose_offset
         own = None if offset is None else offset[self.index[stage]].astype(np.float32)
         if stage != "delta":
-            return obs_builder.build(p, state, cmd, self.last_action[stage], self.index[stage], t, pose_offset=own)
+            return obs_builder.build(p, state, cmd, last[stage], self.index[stage], t, pose_offset=own)
         joints = np.zeros(len(self.joint_names), dtype=np.float32)  # every joint's previous action
         for q in self.policies:
-            joints[self.index[q.stage]] = self.last_action[q.stage]
+            joints[self.index[q.stage]] = last[q.stage]
         return obs_builder.build(p, state, cmd, joints[self.index["delta"]], self.index["delta"], t,
-                                 delta_last_action=self.last_action["delta"], pose_offset=own)  # fmt: skip
+                                 delta_last_action=last["delta"], pose_offset=own)  # fmt: skip
 
     def pose_offset(self, cmd: Commands) -> np.ndarray | None:
         """Per robot joint [rad]: the lower policy's squat posture at ``cmd.height_m`` (None
         without one). Training moves the default pose of every policy's joints by it, so the
         observations and the PD targets here do too; h* should move no faster than the
         posture's ``rate_mps`` did in training."""
-        posture = self.lower.pose_offset(cmd.height_m)
-        if posture is None:
+        if self._posture is None:
             return None
+        posture = self.lower.pose_offset(cmd.height_m)
         out = np.zeros(len(self.joint_names))
         out[self._posture_index] = posture
         return out
@@ -161,26 +194,74 @@ class Controller:
         pos, quat = goals.heading_to_torso(goal, state.torso_pos_w, state.torso_quat_w)
         return replace(cmd, hand_goal_pos_torso=pos, hand_goal_quat_torso=quat)
 
-    def step(self, state: RobotState, cmd: Commands) -> JointCommand:
+    def damping(self, state: RobotState | None = None, reasons=(), clamped=()) -> JointCommand:
+        """The safe command: zero stiffness, each joint's damping, targets at the measured
+        position where it is finite (the default pose elsewhere), so no torque but damping."""
         q_des = self.default.copy()
+        if state is not None:
+            try:
+                q = np.asarray(state.joint_pos, dtype=np.float64).reshape(-1)
+                if q.shape == q_des.shape:
+                    good = np.isfinite(q) & (q >= self.joint_range[:, 0]) & (q <= self.joint_range[:, 1])
+                    q_des[good] = q[good]
+            except (TypeError, ValueError):
+                pass
+        status = Status(DAMP, tuple(reasons) or ("damping requested",), tuple(clamped))
+        self.last_status = status
+        return JointCommand(q_des, np.zeros_like(self.kp), self.damping_kd.copy(), self.effort_limit.copy(), status)
+
+    def step(self, state: RobotState, cmd: Commands) -> JointCommand:
+        """One tick. A bad input or output (deploy/safety.py) returns ``damping`` with the
+        reasons and changes nothing the controller keeps, so the next good tick is clean."""
+        problems = check_state(state, joint_range=self.joint_range, limits=self.limits,
+                               needs_torso=self.delta is not None, needs_hands=self._needs_hands)  # fmt: skip
+        cmd, cmd_problems, clamped = check_commands(cmd, self.command_ranges, self.limits)
+        problems += cmd_problems
+        if problems:
+            return self.damping(state, problems, clamped)
+        try:
+            q_des, last_action, last_obs = self._targets(state, cmd)
+        except (ValueError, KeyError, FloatingPointError) as exc:
+            return self.damping(state, [f"{type(exc).__name__}: {exc}"], clamped)
+        bad = [f"{stage} policy output is not finite" for stage, a in last_action.items() if not np.isfinite(a).all()]
+        if not np.isfinite(q_des).all():
+            bad.append("joint targets are not finite")
+        if bad:
+            return self.damping(state, bad, clamped)
+        lo = self.joint_range[:, 0] - self.limits.target_margin_rad
+        hi = self.joint_range[:, 1] + self.limits.target_margin_rad
+        out = np.flatnonzero((q_des < lo) | (q_des > hi))
+        if out.size:
+            q_des = np.clip(q_des, lo, hi)
+            clamped.append(f"targets of joints {out.tolist()[:8]} to the range +- {self.limits.target_margin_rad} rad")
+        # a clean tick: only now does the controller's own state move
+        self.last_action, self.last_obs = last_action, last_obs
+        self.ticks += 1
+        self.last_status = Status(RUN, (), tuple(clamped))
+        return JointCommand(q_des, self.kp.copy(), self.kd.copy(), self.effort_limit.copy(), self.last_status)
+
+    def _targets(self, state: RobotState, cmd: Commands) -> tuple[np.ndarray, dict, dict]:
+        """(q_des, the new last actions, the observations) of a tick, without changing ``self``."""
+        q_des = self.default.copy()
+        last = dict(self.last_action)
+        obs: dict[str, np.ndarray] = {}
         offset = self.pose_offset(cmd)  # h* is the user's command, before the delta composes the goal
         if self.delta is not None:
-            o = self.observation("delta", state, cmd, offset)
-            self.last_obs["delta"] = o
+            o = obs["delta"] = self.observation("delta", state, cmd, offset, last)
             a = np.clip(self.delta(o), -self.delta.action_clip, self.delta.action_clip).astype(np.float32)
-            self.last_action["delta"] = a
+            if not np.isfinite(a).all():
+                return q_des, {**last, "delta": a}, obs
+            last["delta"] = a
             cmd = self.compose_goal(state, cmd, a)
         for p in self.policies:
-            o = self.observation(p.stage, state, cmd, offset)
-            self.last_obs[p.stage] = o
+            o = obs[p.stage] = self.observation(p.stage, state, cmd, offset, last)
             a = p(o)
             if p is self.upper and self.upper_action_ema < 1.0:
-                a = self.upper_action_ema * a + (1.0 - self.upper_action_ema) * self.last_action["upper"]
+                a = self.upper_action_ema * a + (1.0 - self.upper_action_ema) * last["upper"]
             a = np.clip(a, -p.action_clip, p.action_clip).astype(np.float32)
-            self.last_action[p.stage] = a
+            last[p.stage] = a
             i = self.index[p.stage]
             q_des[i] = p.default64 + p.action_scale * a.astype(np.float64)
             if offset is not None:
                 q_des[i] += offset[i]
-        self.ticks += 1
-        return JointCommand(q_des, self.kp.copy(), self.kd.copy(), self.effort_limit.copy())
+        return q_des, last, obs

@@ -8,6 +8,20 @@ from pathlib import Path
 
 import numpy as np
 
+G1_XML = Path(__file__).resolve().parents[1] / "assets" / "g1" / "g1.xml"
+
+
+def model_joint_range(joint_names: list[str]) -> np.ndarray:
+    """[n, 2] rad: the joints' ranges in the vendored G1 model (for metadata exported before
+    ``joint_range_rad`` was written); read as XML, so the controller needs no simulator."""
+    import xml.etree.ElementTree as ET
+
+    ranges = {j.get("name"): j.get("range") for j in ET.parse(G1_XML).iter("joint") if j.get("range")}
+    missing = [j for j in joint_names if j not in ranges]
+    if missing:
+        raise ValueError(f"joints {missing} have no range in {G1_XML}")
+    return np.array([[float(x) for x in ranges[j].split()] for j in joint_names])
+
 
 class OnnxPolicy:
     """``OnnxPolicy("exported/lower.onnx")``: metadata from the file's ``metadata_props``
@@ -39,6 +53,8 @@ class OnnxPolicy:
         self.obs_dim, self.act_dim = int(self.meta["observation_dim"]), int(self.meta["action_dim"])
         self.layout = list(self.meta["observation"])
         self.posture = self.meta.get("squat_posture")
+        jr = self.meta.get("joint_range_rad")
+        self.joint_range = None if jr is None else np.asarray(jr, dtype=np.float64).reshape(-1, 2)
 
         if self.posture is not None:
             self._posture_drops = np.asarray(self.posture["drops_m"], dtype=np.float64)

@@ -125,6 +125,7 @@ class _Robot:
         t0 = time.perf_counter()
         jc = controller.step(state, cmd)
         tr["tick_ms"].append((time.perf_counter() - t0) * 1e3)
+        tr.setdefault("damped", []).append(not jc.status.ok)  # a tick the safety checks refused
         self.apply(jc)
         v_b, fell = self.base()
         tr["t"].append(t_s)
@@ -163,9 +164,10 @@ class _Robot:
         return cmd
 
 
-def _tick_stats(summary: dict, tick_ms) -> dict:
-    summary["tick_ms_p50"] = float(np.percentile(tick_ms, 50))
-    summary["tick_ms_p99"] = float(np.percentile(tick_ms, 99))
+def _tick_stats(summary: dict, arr: dict) -> dict:
+    summary["tick_ms_p50"] = float(np.percentile(arr["tick_ms"], 50))
+    summary["tick_ms_p99"] = float(np.percentile(arr["tick_ms"], 99))
+    summary["damped_ticks"] = int(np.sum(arr.get("damped", 0)))  # ticks the controller refused (deploy/safety.py)
     return summary
 
 
@@ -195,7 +197,7 @@ def run_deploy(controller, scenario: str, duration_s: float) -> tuple[dict, dict
                        fell_at if fell_at is not None else duration_s, scenario)  # fmt: skip
     if scenario == "squat":
         summary.update(squat_numbers(arr["t"], arr["torso_z"], arr["hand_z"]))
-    return _tick_stats(summary, arr["tick_ms"]), arr
+    return _tick_stats(summary, arr), arr
 
 
 def run_deploy_cart(controller, kind: str, duration_s: float) -> tuple[dict, dict]:
@@ -245,7 +247,7 @@ def run_deploy_cart(controller, kind: str, duration_s: float) -> tuple[dict, dic
                "hand_force_n": float(arr["hand_force"][drive].mean()) if drive.any() else float("nan"),
                "hand_height_error_m": float(np.abs(arr["hand_z"][held].mean(1) - cart.BAR_HEIGHT_M).mean()) if held.any() else float("nan"),
                "velocity_command_at_s": moving_since, "grasped": grasped}  # fmt: skip
-    return _tick_stats(summary, arr["tick_ms"]), arr
+    return _tick_stats(summary, arr), arr
 
 
 def run_training_side(lower_ckpt: str, upper_ref: str, scenario: str, duration_s: float) -> dict:
@@ -403,7 +405,7 @@ def main(args: dict) -> Path:
     _plot(arr, out / "sim2sim.png", scenario)
     keys = ("duration_s", "fell", "lin_vel_error_mps", "hand_height_oscillation_m", "torso_drop_m", "hand_height_error_m",
             "cart_displacement_m",
-            "cart_displacement_10s_m", "hand_force_n", "tick_ms_p50", "tick_ms_p99")
+            "cart_displacement_10s_m", "hand_force_n", "tick_ms_p50", "tick_ms_p99", "damped_ticks")
     print("sim2sim " + scenario + ": " + ", ".join(f"{k}={result[k]}" for k in keys if k in result))
     if "training_side" in result:
         print("training side: " + ", ".join(f"{k}={v}" for k, v in result["training_side"].items()))
