@@ -57,10 +57,17 @@ def main(cfg: DictConfig) -> None:
     from locomanip.cli import run_cli
 
     def job() -> None:
+        from locomanip.log.run_dir import RunFolderLock, claim_run_dir
+
         typed = to_typed(cfg)
         if typed.run_dir is None:
-            typed.run_dir = HydraConfig.get().runtime.output_dir
-        train(typed)
+            # Hydra's folder for a fresh run (or a multirun job): claimed, or the next free
+            # name if another training took it in the same second; resume= and run_dir= are
+            # the user's folders, used as given
+            out = HydraConfig.get().runtime.output_dir
+            typed.run_dir = str(out if typed.resume else claim_run_dir(out))
+        with RunFolderLock(typed.run_dir):
+            train(typed)
 
     # errors inside the job are reported here too: Hydra would print its own banner first
     run_cli(job, "locomanip.train")

@@ -33,3 +33,83 @@ def output_dir(given: str | Path | None, parent: str | Path, pattern: str) -> Pa
         path.mkdir(parents=True, exist_ok=True)
         return path
     return fresh_run_dir(parent, pattern)
+
+
+CLAIM_FILE = ".claimed"  # in a training's run folder: which process took it (pid, host)
+LOCK_FILE = ".lock"  # held (flock) while a training writes into its folder
+
+
+def _claim(path: Path) -> bool:
+    """Create ``path/.claimed`` exclusively; False when another run has it already."""
+    import os
+    import socket
+
+    try:
+        fd = os.open(path / CLAIM_FILE, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+    except FileExistsError:
+        return False
+    with os.fdopen(fd, "w") as f:
+        f.write(f"pid {os.getpid()} host {socket.gethostname()}\n")
+    return True
+
+
+def claim_run_dir(path: str | Path) -> Path:
+    """The training folder Hydra chose (``path``, created by Hydra in every process that chose
+    it), or ``path_2``, ``path_3``, ... when another training claimed it first: two trainings
+    with the same overrides started in the same second (or two multirun jobs of one override
+    set) would otherwise interleave their metrics and overwrite each other's checkpoints. The
+    claim is a file created with O_EXCL, and a new folder is made with ``mkdir`` without
+    ``exist_ok``, so exactly one process wins each name. The loser's Hydra files are copied over."""
+    import shutil
+
+    path = Path(path)
+    path.mkdir(parents=True, exist_ok=True)
+    if _claim(path):
+        return path
+    for k in range(2, 10_000):
+        other = path.parent / f"{path.name}_{k}"
+        try:
+            other.mkdir()
+        except FileExistsError:
+            continue
+        if not _claim(other):  # a folder made by hand between our mkdir and claim: keep looking
+            continue
+        if (path / ".hydra").is_dir():
+            shutil.copytree(path / ".hydra", other / ".hydra")
+        return other
+    raise FileExistsError(f"no free run folder for {path.name!r} under {path.parent}")
+
+
+class RunFolderLock:
+    """``with RunFolderLock(run_dir):`` one training writes into a folder at a time (a resume
+    beside the run it continues, or two runs given the same ``run_dir=``, is refused in one
+    line). An flock: the kernel releases it when the process ends, ``kill -9`` included."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self._fd = None
+
+    def __enter__(self) -> "RunFolderLock":
+        import fcntl
+        import os
+
+        self.path.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.path / LOCK_FILE, os.O_CREAT | os.O_RDWR, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 200, 0).decode(errors="replace").strip() or "another process"
+            os.close(fd)
+            raise RuntimeError(f"run folder {str(self.path)!r} is in use by another training ({holder}); "
+                               "wait for it, or give another run_dir=") from None  # fmt: skip
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"pid {os.getpid()}".encode(), 0)
+        self._fd = fd
+        return self
+
+    def __exit__(self, *exc) -> None:
+        import os
+
+        if self._fd is not None:
+            os.close(self._fd)  # closing the descriptor releases the lock
+            self._fd = None

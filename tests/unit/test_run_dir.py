@@ -17,3 +17,28 @@ def test_two_claims_in_the_same_second_get_two_folders(tmp_path, monkeypatch):
     assert c.name == "letters_2026-12-15_15-51-06"
     assert a.is_dir() and b.is_dir() and a != b
 
+
+
+def test_a_claimed_training_folder_hands_the_next_claimant_a_fresh_one(tmp_path):
+    from locomanip.log.run_dir import claim_run_dir
+
+    d = tmp_path / "runs" / "upper" / "2026-12-17_15-00-00_seed-1"
+    (d / ".hydra").mkdir(parents=True)  # Hydra made it in both processes
+    (d / ".hydra" / "overrides.yaml").write_text("- seed=1\n")
+    assert claim_run_dir(d) == d
+    second = claim_run_dir(d)
+    assert second.name == d.name + "_2" and (second / ".hydra" / "overrides.yaml").read_text() == "- seed=1\n"
+    assert claim_run_dir(d).name == d.name + "_3"
+
+
+def test_a_folder_in_use_by_a_training_is_refused(tmp_path):
+    import pytest
+
+    from locomanip.log.run_dir import RunFolderLock
+
+    with RunFolderLock(tmp_path):
+        with pytest.raises(RuntimeError, match="in use by another training"):
+            with RunFolderLock(tmp_path):
+                pass
+    with RunFolderLock(tmp_path):  # released at exit
+        pass
