@@ -6,7 +6,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from locomanip.config.schema import Config, register_configs, stage_schemas
+from locomanip.config.schema import Config, check_config, register_configs, stage_schemas
 
 CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
 _registered = False
@@ -48,6 +48,7 @@ def to_typed(cfg: DictConfig) -> Config:
     name = obj.stage.name if not isinstance(obj.stage, dict) else obj.stage["name"]
     if name not in stage_schemas():
         raise ValueError(f"stage={name!r} unknown; allowed: {sorted(stage_schemas())}")
+    check_config(obj)
     return obj
 
 

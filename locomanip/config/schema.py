@@ -13,6 +13,10 @@ from typing import Any
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
 
+from locomanip.config.domain import choice, num, pair
+
+ACTIVATIONS = ("elu", "relu", "tanh", "silu")
+
 
 def _check_choice(key: str, value, allowed: tuple) -> None:
     if value not in allowed:
@@ -29,16 +33,16 @@ BACKENDS = ("mjbatch", "warp")
 
 @dataclass
 class EnvConfig:
-    num_envs: int = 1024
-    num_threads: int = 0  # 0: every logical CPU
-    decimation: int = 4  # physics steps per policy step (5 ms x 4 = 50 Hz)
-    action_clip: float = 10.0
-    nan_actions: str = "reset"  # "raise" or "reset" (count and reset the env)
+    num_envs: int = num(1024, ge=1)
+    num_threads: int = num(0, ge=0)  # 0: every logical CPU
+    decimation: int = num(4, ge=1, le=100)  # physics steps per policy step (5 ms x 4 = 50 Hz)
+    action_clip: float = num(10.0, gt=0.0)
+    nan_actions: str = choice("reset", ("raise", "reset"))  # "raise" or "reset" (count and reset the env)
     # physics backend: mjbatch (CPU threads, float64) or warp (mujoco-warp: CUDA, or Warp's
     # CPU device for tests; float32). Same envs, stages and tests on either.
     backend: str = "mjbatch"
-    nconmax: int = 48  # warp: contacts per env (preallocated; standing uses 28)
-    njmax: int = 256  # warp: constraint rows per env
+    nconmax: int = num(48, ge=1)  # warp: contacts per env (preallocated; standing uses 28)
+    njmax: int = num(256, ge=1)  # warp: constraint rows per env
 
     def __post_init__(self) -> None:
         _check_choice("env.nan_actions", self.nan_actions, ("raise", "reset"))
@@ -51,32 +55,32 @@ class EnvConfig:
 class ScheduleStage:
     """One stage of the upper-body heuristic-reward schedule (Table IV)."""
 
-    alpha_joint: float = 1.0
-    alpha_pose: float = 0.0
-    sigma: float = 2.0
+    alpha_joint: float = num(1.0)
+    alpha_pose: float = num(0.0)  # negative from Stage III (Table IV)
+    sigma: float = num(2.0, gt=0.0)
 
 
 @dataclass
 class WorkspaceConfig:
     """Left hand task-space cuboid W_L in the torso frame [m]; the right one is its mirror."""
 
-    x: tuple[float, float] = (0.05, 0.55)
-    y: tuple[float, float] = (0.0, 0.55)
-    z: tuple[float, float] = (-0.35, 0.45)
+    x: tuple[float, float] = pair((0.05, 0.55))
+    y: tuple[float, float] = pair((0.0, 0.55))
+    z: tuple[float, float] = pair((-0.35, 0.45))
     # Orientation aperture delta [rad] of the cone around the cuboid's reference direction;
     # pi (Sec. IV-A) admits every orientation.
-    aperture_rad: float = 3.141592653589793
-    max_elbow_angle_rad: float = 1.5707963267948966  # elbow-link vs hand direction filter
+    aperture_rad: float = num(3.141592653589793, ge=0.0, le=3.141592653589793)
+    max_elbow_angle_rad: float = num(1.5707963267948966, ge=0.0, le=3.141592653589793)  # elbow-link vs hand direction filter
     # our addition to Alg. 1: reject goals whose q* is in self-collision (MuJoCo contact check)
     collision_free: bool = True
-    max_tries: int = 200
+    max_tries: int = num(200, ge=1)
     # Alg. 1 mirrors the left arm's joints onto the right (true). Ours, false: the right arm
     # mirrors a second, independent left sample, so the two hands' goals differ (tracing a T and
     # a J at once); collision_free then checks the pair
     mirror: bool = True
     # with mirror=false: the second left sample's joints within +-pair_spread_rad of the first's
     # (null: over their whole range), so the pair is near-mirrored, a milder step from Alg. 1
-    pair_spread_rad: float | None = None
+    pair_spread_rad: float | None = num(None, gt=0.0)
 
 
 @dataclass
@@ -84,13 +88,13 @@ class RandomizationConfig:
     """Table III, upper-body column. ``enabled: false`` turns all of it off."""
 
     enabled: bool = True
-    static_friction: tuple[float, float] = (0.6, 1.0)
-    dynamic_friction: tuple[float, float] = (0.4, 0.8)
-    hand_mass_scale: tuple[float, float] = (1.0, 1.5)
-    joint_pos_scale: tuple[float, float] = (0.5, 1.5)
-    hand_force_interval_s: tuple[float, float] = (2.0, 5.0)
-    hand_force_n: tuple[float, float] = (0.0, 35.0)
-    hand_force_duration_s: float = 0.5
+    static_friction: tuple[float, float] = pair((0.6, 1.0), ge=0.0)
+    dynamic_friction: tuple[float, float] = pair((0.4, 0.8), ge=0.0)
+    hand_mass_scale: tuple[float, float] = pair((1.0, 1.5), gt=0.0)
+    joint_pos_scale: tuple[float, float] = pair((0.5, 1.5), ge=0.0)
+    hand_force_interval_s: tuple[float, float] = pair((2.0, 5.0), gt=0.0)
+    hand_force_n: tuple[float, float] = pair((0.0, 35.0), ge=0.0)
+    hand_force_duration_s: float = num(0.5, ge=0.0)
 
 
 RAMP_MODES = ("linear", "step", "off")
@@ -101,7 +105,7 @@ class RewardTermConfig:
     """``stage.rewards.<name>``: a term of ``locomanip.mdp.rewards.REWARDS`` by name, its
     weight, and keyword params for its function."""
 
-    weight: float = MISSING
+    weight: float = num(MISSING)
     params: dict[str, Any] = field(default_factory=dict)
     func: str | None = None  # the REWARDS function; None: the entry's own name
 
@@ -113,8 +117,8 @@ class PhaseCurriculumConfig:
 
     enabled: bool = True
     schedule: list[ScheduleStage] = MISSING
-    window: int = 100  # episodes per plateau window
-    threshold: float = 1.5  # advance when the windowed mean return moved less than this
+    window: int = num(100, ge=1)  # episodes per plateau window
+    threshold: float = num(1.5, ge=0.0)  # advance when the windowed mean return moved less than this
 
 
 @dataclass
@@ -129,9 +133,9 @@ class RampCurriculumConfig:
 
     enabled: bool = True
     term: str = MISSING
-    end: float = MISSING
-    iterations: int = 3000
-    mode: str = "linear"
+    end: float = num(MISSING)
+    iterations: int = num(3000, ge=0)
+    mode: str = choice("linear", RAMP_MODES)
 
     def __post_init__(self) -> None:
         _check_choice(f"stage.curriculum.<{self.term}>.mode", self.mode, RAMP_MODES)
@@ -155,54 +159,54 @@ class UpperCurriculumConfig:
 @dataclass
 class StageConfig:
     name: str = MISSING
-    episode_length_s: float = 20.0
-    action_scale: float = 0.1
+    episode_length_s: float = num(20.0, gt=0.0)
+    action_scale: float = num(0.1, gt=0.0)
     policy_obs: list[str] = field(default_factory=list)
     critic_obs: list[str] = field(default_factory=list)
-    iterations: int = 1000
+    iterations: int = num(1000, ge=0)
     # ours: observation key -> the least std its running normaliser divides by, in the key's
     # units (RunningNorm.std_floor); for inputs constant over a stretch of training
-    obs_std_floor: dict[str, float] = field(default_factory=dict)
+    obs_std_floor: dict[str, float] = num(ge=0.0, default_factory=dict)
     # terms by name (locomanip.mdp.rewards.REWARDS); the stage's yaml is their one source
     rewards: dict[str, RewardTermConfig] = field(default_factory=dict)
 
 
 @dataclass
 class PPOConfig:
-    steps_per_env: int = 24
-    epochs: int = 5
-    minibatches: int = 4
-    gamma: float = 0.99
-    lam: float = 0.95
-    clip_eps: float = 0.2
-    value_coef: float = 1.0
-    entropy_coef: float = 0.005
-    max_grad_norm: float = 1.0
-    learning_rate: float = 1e-3
-    lr_schedule: str = "adaptive"  # "adaptive" (KL rule), "fixed", or "decay" (see lr_at)
+    steps_per_env: int = num(24, ge=1)
+    epochs: int = num(5, ge=1)
+    minibatches: int = num(4, ge=1)  # <= env.num_envs * steps_per_env (Config.__post_init__)
+    gamma: float = num(0.99, ge=0.0, le=1.0)
+    lam: float = num(0.95, ge=0.0, le=1.0)
+    clip_eps: float = num(0.2, gt=0.0, le=1.0)
+    value_coef: float = num(1.0, ge=0.0)
+    entropy_coef: float = num(0.005, ge=0.0)
+    max_grad_norm: float = num(1.0, gt=0.0)
+    learning_rate: float = num(1e-3, gt=0.0, le=1.0)
+    lr_schedule: str = choice("adaptive", ("adaptive", "fixed", "decay"))  # "adaptive" (KL rule), "fixed", or "decay" (see lr_at)
     # "decay": learning_rate until iteration lr_decay_start, then linear to lr_final over
     # lr_decay_iterations; a function of the iteration only, so a run resumed with a later
     # lr_decay_start equals a fresh run with that setting
-    lr_decay_start: int = 0
-    lr_decay_iterations: int = 1000
-    lr_final: float = 1e-4
-    entropy_final: float | None = None  # "decay" only: anneal entropy_coef to this over the same window
-    desired_kl: float = 0.01
-    lr_min: float = 1e-5
-    lr_max: float = 1e-2
-    init_std: float = 1.0
+    lr_decay_start: int = num(0, ge=0)
+    lr_decay_iterations: int = num(1000, ge=1)
+    lr_final: float = num(1e-4, gt=0.0, le=1.0)
+    entropy_final: float | None = num(None, ge=0.0)  # "decay" only: anneal entropy_coef to this over the same window
+    desired_kl: float = num(0.01, gt=0.0)
+    lr_min: float = num(1e-5, gt=0.0, le=1.0)
+    lr_max: float = num(1e-2, gt=0.0, le=1.0)
+    init_std: float = num(1.0, gt=0.0)
     # Ours (None = the paper: no cap). An upper bound on the policy's action std, applied to its
     # state-independent log-std after every optimiser step and when a checkpoint is loaded. The
     # lower stage's curriculum condition C_ang reads the per-step gyro yaw rate, which the
     # exploration noise alone drives to 0.80 rad/s mean at std ~0.36 (0.37 deterministic), so no
     # training cycle met C_ang (< 0.45) in any run (docs/results.md, "From stepping to walking").
-    max_std: float | None = None
-    actor_hidden: list[int] = field(default_factory=lambda: [512, 256, 128])
-    critic_hidden: list[int] = field(default_factory=lambda: [512, 256, 128])
-    activation: str = "elu"
+    max_std: float | None = num(None, gt=0.0)
+    actor_hidden: list[int] = num(ge=1, nonempty=True, default_factory=lambda: [512, 256, 128])
+    critic_hidden: list[int] = num(ge=1, nonempty=True, default_factory=lambda: [512, 256, 128])
+    activation: str = choice("elu", ACTIVATIONS)
     normalize_obs: bool = True
-    obs_norm_warm_start: str = "rollout"  # "rollout" | "reset" | "none" (see PPO.warm_start_normalizers)
-    torch_threads: int = 0  # 0: leave torch's default
+    obs_norm_warm_start: str = choice("rollout", ("rollout", "reset", "none"))  # "rollout" | "reset" | "none" (see PPO.warm_start_normalizers)
+    torch_threads: int = num(0, ge=0)  # 0: leave torch's default
 
 
     def __post_init__(self) -> None:
@@ -227,12 +231,11 @@ class PPOConfig:
             return self.learning_rate
         frac = (iteration - self.lr_decay_start) / max(1, self.lr_decay_iterations)
         return self.lr_final if frac >= 1.0 else self.learning_rate + (self.lr_final - self.learning_rate) * frac
-        _check_choice("algo.obs_norm_warm_start", self.obs_norm_warm_start, ("rollout", "reset", "none"))
 
 
 @dataclass
 class WandbConfig:
-    mode: str = "offline"  # offline | online | disabled
+    mode: str = choice("offline", ("offline", "online", "disabled"))
     project: str = "locomanip"
     entity: str | None = None
 
@@ -240,8 +243,8 @@ class WandbConfig:
 @dataclass
 class RerunConfig:
     enabled: bool = True
-    eval_every: int = 0  # iterations between eval traces; 0: only at the end
-    eval_steps: int = 250
+    eval_every: int = num(0, ge=0)  # iterations between eval traces; 0: only at the end
+    eval_steps: int = num(250, ge=1)
 
 
 @dataclass
@@ -249,21 +252,21 @@ class LoggerConfig:
     wandb: WandbConfig = field(default_factory=WandbConfig)
     rerun: RerunConfig = field(default_factory=RerunConfig)
     progress: bool = True
-    print_every: int = 10  # non-TTY: one line every this many iterations
+    print_every: int = num(10, ge=1)  # non-TTY: one line every this many iterations
 
 
 @dataclass
 class EvalConfig:
     """``python -m locomanip.eval``: the held-out goal set and how errors are measured."""
 
-    num_goals: int = 1000  # one goal per env, all evaluated in parallel
-    seed: int = 12345  # fixed: every evaluation sees the same goals
-    settle_s: float = 2.0  # the hand gets this long to reach each goal from the default pose
-    measure_s: float = 0.5  # errors are averaged over this window after settling
+    num_goals: int = num(1000, ge=1)  # one goal per env, all evaluated in parallel
+    seed: int = num(12345, ge=0)  # fixed: every evaluation sees the same goals
+    settle_s: float = num(2.0, ge=0.0)  # the hand gets this long to reach each goal from the default pose
+    measure_s: float = num(0.5, gt=0.0)  # errors are averaged over this window after settling
     randomization: bool = False  # evaluate on the nominal model, without pushes
     # stage=lower: the command grid, each cell for this many episodes of episode_s
-    episodes_per_cell: int = 100
-    episode_s: float = 20.0
+    episodes_per_cell: int = num(100, ge=1)
+    episode_s: float = num(20.0, gt=0.0)
 
 
 @dataclass
@@ -276,10 +279,10 @@ class Config:
     algo: PPOConfig = field(default_factory=PPOConfig)
     logger: LoggerConfig = field(default_factory=LoggerConfig)
     ablation: str = "none"
-    seed: int = 0
-    iterations: int | None = None  # None: the stage's own number
-    save_every: int = 50
-    milestone_every: int = 500
+    seed: int = num(0, ge=0)
+    iterations: int | None = num(None, ge=0)  # None: the stage's own number
+    save_every: int = num(50, ge=1)
+    milestone_every: int = num(500, ge=1)
     resume: str | None = None
     # a fresh run whose actor and critic start from this checkpoint's, input key by input key
     # (new inputs get zero weights; locomanip/rl/init_from.py)
@@ -288,6 +291,23 @@ class Config:
     eval: EvalConfig = field(default_factory=EvalConfig)
     run_dir: str | None = None  # set by train(); Hydra's output dir by default
     smoke: bool = False
+
+
+def check_config(cfg: Config) -> None:
+    """Every field's domain (``config/domain.py``), then what relates two fields; one line
+    naming the key, the value and what is allowed."""
+    from locomanip.config.domain import validate
+
+    validate(cfg)
+    batch = cfg.env.num_envs * cfg.algo.steps_per_env
+    if cfg.algo.minibatches > batch:
+        raise ValueError(f"algo.minibatches={cfg.algo.minibatches}: must be <= env.num_envs * algo.steps_per_env "
+                         f"= {batch} (the batch it splits)")  # fmt: skip
+    if cfg.algo.lr_min > cfg.algo.lr_max:
+        raise ValueError(f"algo.lr_min={cfg.algo.lr_min!r}: must be <= algo.lr_max={cfg.algo.lr_max!r}")
+    force = getattr(cfg.stage, "force", None)
+    if force is not None and force.f_max_init_n > force.cap_n:
+        raise ValueError(f"stage.force.f_max_init_n={force.f_max_init_n!r}: must be <= stage.force.cap_n={force.cap_n!r}")
 
 
 def stage_schemas() -> dict[str, type[StageConfig]]:

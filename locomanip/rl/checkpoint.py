@@ -4,11 +4,23 @@ A checkpoint holds tensors and plain containers only (dict, list, tuple, str, nu
 and is opened with ``torch.load(..., weights_only=True)``, which refuses to unpickle any
 object: a shared or downloaded checkpoint cannot run code. A file written before that rule
 (format 1) is refused with the command that upgrades it once the user trusts it:
-``python -m locomanip.rl.checkpoint upgrade <file>``.
+``python -m locomanip.rl.checkpoint upgrade --trust <file>`` (which unpickles it, and so runs
+whatever code it holds).
+
+Checkpoints are data, checked on load:
+- ``content_sha256``, written by ``save_atomic``, is the sha256 of everything the file holds
+  (every tensor's bytes, dtype and shape, every value, by key); a file whose content does not
+  match it (flipped bits, a partial copy, an edit) is refused, and a run's ``last.pt`` falls back
+  to its newest good milestone as for truncation. Files written before the hash load unchecked.
+- The embedded config (``config_yaml``) is plain values: an OmegaConf interpolation or resolver
+  (``${oc.env:...}`` would read the user's environment into exported metadata) is refused.
+- ``pretrained:<name>`` takes a plain name, never a path (``/``, a backslash, ``..``).
 """
 
 from __future__ import annotations
 
+import errno
+import hashlib
 import os
 import re
 import sys
@@ -23,34 +35,100 @@ PRETRAINED_DIR = Path(__file__).resolve().parents[1] / "pretrained"
 
 
 class CheckpointError(ValueError):
-    pass
+    """``fallback``: whether a run's ``last.pt`` failing so may be replaced by a milestone
+    (a damaged file: yes; a file refused for what it holds: no)."""
+
+    def __init__(self, message: str, fallback: bool = True) -> None:
+        super().__init__(message)
+        self.fallback = fallback
+
+
+HASH_KEY = "content_sha256"
+_UNHASHED = (HASH_KEY, "path")  # "path" is where it was read from, set on load
+
+
+def content_sha256(obj) -> str:
+    """sha256 of a plain checkpoint's content: keys in sorted order, each tensor's dtype,
+    shape and bytes, every other value's type and repr."""
+    h = hashlib.sha256()
+
+    def feed(x, where: str) -> None:
+        if isinstance(x, torch.Tensor):
+            t = x.detach().cpu().contiguous()
+            h.update(f"{where}:tensor:{t.dtype}:{tuple(t.shape)};".encode())
+            h.update(t.reshape(-1).view(torch.uint8).numpy().tobytes() if t.numel() else b"")
+        elif isinstance(x, dict):
+            keys = sorted((k for k in x if not (where == "" and k in _UNHASHED)), key=str)
+            h.update(f"{where}:dict:{len(keys)};".encode())
+            for k in keys:
+                feed(x[k], f"{where}/{k}")
+        elif isinstance(x, (list, tuple)):
+            h.update(f"{where}:{type(x).__name__}:{len(x)};".encode())
+            for i, v in enumerate(x):
+                feed(v, f"{where}[{i}]")
+        else:
+            h.update(f"{where}:{type(x).__name__}:{x!r};".encode())
+
+    feed(obj, "")
+    return h.hexdigest()
 
 
 def save_atomic(obj: dict, path: str | Path) -> None:
     """Write to a temporary file in the same folder, fsync, then rename over ``path``: a run
     killed mid-save leaves the previous checkpoint intact. ``obj`` is written as plain
-    containers (``to_plain``)."""
-    obj = to_plain(obj)
+    containers (``to_plain``) with its ``content_sha256``. A full disk gives one line naming
+    the file and the last good checkpoint, which is left as it was."""
+    obj = {k: v for k, v in to_plain(obj).items() if k not in _UNHASHED}
+    obj[HASH_KEY] = content_sha256(obj)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    tmp = None
     try:
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
         with os.fdopen(fd, "wb") as f:
             torch.save(obj, f)
             f.flush()
             os.fsync(f.fileno())
         os.chmod(tmp, 0o644)  # mkstemp creates 0600; checkpoints are shared like any output
         os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
+    except BaseException as exc:
+        if tmp is not None and os.path.exists(tmp):
             os.unlink(tmp)
+        if _no_space(exc):
+            raise CheckpointError(f"no space left on device while writing {str(path)!r}; last good checkpoint: "
+                                  f"{_last_good(path)}") from exc  # fmt: skip
         raise
+
+
+def _no_space(exc: BaseException) -> bool:
+    """ENOSPC, also as torch's serializer reports it (a RuntimeError naming the write that failed)."""
+    while exc is not None:
+        if isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT):
+            return True
+        if isinstance(exc, RuntimeError) and ("No space left" in str(exc) or "file write failed" in str(exc)):
+            return True
+        exc = exc.__cause__ or exc.__context__
+    return False
+
+
+def _last_good(path: Path) -> str:
+    """The file a failed write left in place (unchanged), else the run's newest milestone."""
+    if path.is_file():
+        return f"{str(path)!r} (unchanged)"
+    milestones = _milestones(path.parent)
+    return repr(str(milestones[0])) if milestones else "none"
+
+
+PLAIN_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
 
 
 def resolve(ref: str) -> Path:
     """A run folder (its checkpoints/last.pt), a .pt file, or ``pretrained:<stage>``."""
     if ref.startswith("pretrained:"):
         name = ref.split(":", 1)[1]
+        if not PLAIN_NAME.fullmatch(name) or ".." in name:
+            raise CheckpointError(f"checkpoint={ref!r}: a shipped policy is named by a plain name (letters, digits, "
+                                  f"'_', '-', '.'; no '/' or '..'), e.g. pretrained:upper", fallback=False)  # fmt: skip
         path = PRETRAINED_DIR / f"{name}.pt"
         if not path.is_file():
             shipped = sorted(p.stem for p in PRETRAINED_DIR.glob("*.pt"))
@@ -73,14 +151,46 @@ def _read(path: Path) -> dict:
         if re.search(r"unsupported global", str(exc), re.IGNORECASE):  # an object, not a damaged file
             raise CheckpointError(
                 f"checkpoint {str(path)!r} holds pickled objects and is refused (weights_only=True); "
-                f"if you trust it, upgrade it with: python -m locomanip.rl.checkpoint upgrade {path}"
+                f"upgrading it unpickles it, which runs any code it holds: only for a file you trust, "
+                f"python -m locomanip.rl.checkpoint upgrade --trust {path}", fallback=False,
             ) from exc
         raise CheckpointError(f"checkpoint {str(path)!r} could not be read: {first}") from exc
     if not isinstance(ckpt, dict) or "format" not in ckpt:
         raise CheckpointError(f"{str(path)!r} is not a locomanip checkpoint")
+    want = ckpt.get(HASH_KEY)
+    if want is not None and content_sha256(ckpt) != want:
+        raise CheckpointError(f"checkpoint {str(path)!r} is damaged: its content does not match its sha256 "
+                              f"(flipped bits, a partial copy or an edit)")  # fmt: skip
+    if "config_yaml" in ckpt:
+        check_plain_config(ckpt["config_yaml"], path)
     ckpt = from_plain(ckpt)
     ckpt["path"] = str(path)
     return ckpt
+
+
+def check_plain_config(text: str, path) -> None:
+    """Refuse a checkpoint config that holds an OmegaConf interpolation or resolver call: a
+    trained run's config is plain values, and resolving ``${oc.env:SECRET}`` from a file that
+    came from elsewhere would read the user's environment."""
+    from omegaconf import OmegaConf
+
+    try:
+        plain = OmegaConf.to_container(OmegaConf.create(text), resolve=False)
+    except Exception as exc:
+        raise CheckpointError(f"checkpoint {str(path)!r}: its config_yaml does not parse ({exc})") from exc
+
+    def walk(x, key):
+        if isinstance(x, dict):
+            for k, v in x.items():
+                walk(v, f"{key}.{k}" if key else str(k))
+        elif isinstance(x, list):
+            for i, v in enumerate(x):
+                walk(v, f"{key}[{i}]")
+        elif isinstance(x, str) and "${" in x:
+            raise CheckpointError(f"checkpoint {str(path)!r} is refused: its config holds an interpolation at "
+                                  f"{key}={x!r}; a checkpoint's config is plain values", fallback=False)  # fmt: skip
+
+    walk(plain, "")
 
 
 def _milestones(ckpt_dir: Path) -> list[Path]:
@@ -97,7 +207,7 @@ def load(ref: str) -> dict:
     try:
         return _read(path)
     except CheckpointError as exc:
-        if path.name != "last.pt" or "refused" in str(exc):
+        if path.name != "last.pt" or not exc.fallback:
             raise
         for milestone in _milestones(path.parent):
             try:
@@ -183,10 +293,23 @@ def check_compatible(ckpt: dict, *, stage: str, obs_dims: dict[str, int], act_di
         raise CheckpointError(f"checkpoint {ckpt.get('path')!r} does not fit this run: " + "; ".join(problems))
 
 
+UPGRADE_USAGE = ("usage: python -m locomanip.rl.checkpoint upgrade --trust <old.pt> [new.pt]\n"
+                 "  Rewrites a format-1 checkpoint as plain tensors. It UNPICKLES the old file, which EXECUTES any\n"
+                 "  code the file holds: run it only on a file you made or trust; --trust says you do.")
+
+
 def main(argv: list[str] | None = None) -> None:
     args = sys.argv[1:] if argv is None else argv
+    if args[:1] in (["-h"], ["--help"]) or args[1:2] in (["-h"], ["--help"]):
+        print(UPGRADE_USAGE)
+        return
+    trust = "--trust" in args
+    args = [a for a in args if a != "--trust"]
     if len(args) not in (2, 3) or args[0] != "upgrade":
-        raise SystemExit("usage: python -m locomanip.rl.checkpoint upgrade <old.pt> [new.pt]")
+        raise SystemExit(UPGRADE_USAGE)
+    if not trust:
+        raise SystemExit(f"upgrade unpickles {args[1]}, which executes any code the file holds; if you trust it, "
+                         f"run: python -m locomanip.rl.checkpoint upgrade --trust {' '.join(args[1:])}")  # fmt: skip
     out = upgrade(args[1], args[2] if len(args) == 3 else None)
     print(f"upgraded {args[1]} -> {out} (opens with weights_only=True)")
 

@@ -25,16 +25,17 @@ from dataclasses import dataclass, field
 
 import torch
 
+from locomanip.config.domain import choice, num, pair
 from locomanip.config.schema import StageConfig, WorkspaceConfig
 from locomanip.stages.lower import ForceConfig, LowerRandomizationConfig, VelocityConfig
 
 
 @dataclass
 class DeltaTargetConfig:
-    height_m: tuple[float, float] = (0.85, 1.0)  # d*_z (Sec. IV-A)
-    angle_rad: tuple[float, float] = (-math.pi / 2, math.pi / 2)  # roll*, pitch*
-    period_s: float = 5.0
-    level_prob: float = 0.0  # ours (0 = the paper): share of targets with roll* = pitch* = 0
+    height_m: tuple[float, float] = pair((0.85, 1.0), gt=0.0)  # d*_z (Sec. IV-A)
+    angle_rad: tuple[float, float] = pair((-math.pi / 2, math.pi / 2), ge=-math.pi, le=math.pi)  # roll*, pitch*
+    period_s: float = num(5.0, gt=0.0)
+    level_prob: float = num(0.0, ge=0.0, le=1.0)  # ours (0 = the paper): share of targets with roll* = pitch* = 0
 
 
 @dataclass
@@ -42,21 +43,21 @@ class Config(StageConfig):
     """``stage=delta``; values in conf/stage/delta.yaml."""
 
     name: str = "delta"
-    action_scale: float = 0.1  # Table I: a^h x 0.1 -> m / rad
-    episode_length_s: float = 20.0
-    iterations: int = 3000  # Table I
+    action_scale: float = num(0.1, gt=0.0)  # Table I: a^h x 0.1 -> m / rad
+    episode_length_s: float = num(20.0, gt=0.0)
+    iterations: int = num(3000, ge=0)  # Table I
     upper_policy: str = "pretrained:upper"
     lower_policy: str = "pretrained:lower"
-    goal_period_s: float = 5.0
+    goal_period_s: float = num(5.0, gt=0.0)
     target: DeltaTargetConfig = field(default_factory=DeltaTargetConfig)
     workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
     velocity: VelocityConfig = field(default_factory=VelocityConfig)
     # the lower policy's force command, sampled as in its training but with f_max fixed
     force: ForceConfig = field(default_factory=lambda: ForceConfig(curriculum=False, f_max_init_n=40.0))
     randomization: LowerRandomizationConfig = field(default_factory=LowerRandomizationConfig)
-    min_pelvis_height_m: float = 0.4
-    max_tilt_cos: float = 0.5
-    model_variant: str = "floating"  # "cart" for the cart scenarios (robot/cart.py)
+    min_pelvis_height_m: float = num(0.4, ge=0.0)
+    max_tilt_cos: float = num(0.5, ge=-1.0, le=1.0)
+    model_variant: str = choice("floating", ("floating", "cart"))  # "cart" for the cart scenarios (robot/cart.py)
 
 
 LOWER_KEYS = {"joint_pos_rel": "lower_joint_pos_rel", "joint_vel": "lower_joint_vel",

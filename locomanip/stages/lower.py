@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 import torch
 
+from locomanip.config.domain import choice, num, pair
 from locomanip.config.schema import RandomizationConfig, StageConfig, WorkspaceConfig
 
 LOWER, UPPER = slice(0, 15), slice(15, 29)
@@ -26,37 +27,37 @@ LOWER, UPPER = slice(0, 15), slice(15, 29)
 
 @dataclass
 class VelocityConfig:
-    lin_vel_x: tuple[float, float] = (-0.6, 1.0)  # m/s (Sec. IV-A)
-    ang_vel_z: tuple[float, float] = (-math.pi / 2, math.pi / 2)  # rad/s
-    period_s: float = 10.0  # the command cycle: 4 m is reachable above 0.4 m/s
-    rest_prob: float = 0.1  # ours: cycles at zero velocity (pushing from rest)
+    lin_vel_x: tuple[float, float] = pair((-0.6, 1.0))  # m/s (Sec. IV-A)
+    ang_vel_z: tuple[float, float] = pair((-math.pi / 2, math.pi / 2))  # rad/s
+    period_s: float = num(10.0, gt=0.0)  # the command cycle: 4 m is reachable above 0.4 m/s
+    rest_prob: float = num(0.1, ge=0.0, le=1.0)  # ours: cycles at zero velocity (pushing from rest)
 
 
 @dataclass
 class ForceConfig:
     enabled: bool = True
     curriculum: bool = True  # False: f_max never moves (the no-curriculum ablation)
-    sampling: str = "paper"  # paper | max (no-sampling ablation) | uniform
-    f_max_init_n: float = 0.0
-    step_n: float = 2.0  # delta f
-    cap_n: float = 50.0  # f^max
-    eps_lin: float = 0.3  # m/s
-    eps_ang: float = 0.45  # rad/s
-    eps_dis_m: float = 4.0
+    sampling: str = choice("paper", ("paper", "max", "uniform"))  # max: the no-sampling ablation
+    f_max_init_n: float = num(0.0, ge=0.0)  # <= cap_n
+    step_n: float = num(2.0, ge=0.0)  # delta f
+    cap_n: float = num(50.0, ge=0.0)  # f^max
+    eps_lin: float = num(0.3, gt=0.0)  # m/s
+    eps_ang: float = num(0.45, gt=0.0)  # rad/s
+    eps_dis_m: float = num(4.0, ge=0.0)
     # ours: env (each env its own f_max, the default) | global (one f_max for the batch, raised
     # by delta f when any cycle sampled at it meets C; mdp/force.py says why both exist)
-    scope: str = "env"
+    scope: str = choice("env", ("env", "global"))
     # ours (0 = the paper): the share of cycles with f* ~ U(0, cap_n) whatever f_max is, so the
     # policy meets forces above the curriculum before the curriculum asks for them
-    mix_prob: float = 0.0
+    mix_prob: float = num(0.0, ge=0.0, le=1.0)
     # ours (0 = the paper): the share of cycles set to f* = 0 on top of the paper's 0.1, after
     # the mix; more walking without force, where the robot walked slowest (docs/results.md)
-    zero_prob: float = 0.0
+    zero_prob: float = num(0.0, ge=0.0, le=1.0)
     # ours: what the push/pull sign input reads. always: s, also when f* = 0 (the runs so far).
     # with_force: s where f* > 0, 0 where f* = 0 (nothing to lean against). Measured at 3959 of
     # runs/lower/walk_global: at f* = 0 the input alone moved the standing robot at +0.19 m/s
     # (s = +1) or -0.19 m/s (s = -1), and at s = 0 it drifted 0.02 (docs/results.md)
-    sign_obs: str = "always"
+    sign_obs: str = choice("always", ("always", "with_force"))
     # ours (0 / (1, 1) = the paper's constant reaction): a cart-like load while f* > 0. The
     # reaction along the heading becomes -(s f* r + m a), with a load mass m ~ U(load_mass_kg)
     # and a resistance scale r ~ U(load_resistance_scale) drawn per cycle, and a the pelvis'
@@ -64,34 +65,34 @@ class ForceConfig:
     # constant reaction taught a lean for f* that a cart does not return: it resists with
     # m a + its rolling resistance (22-24 N at a steady 0.8 m/s under f* = 40 N, 97-123 N in
     # the impulses when stepping starts; docs/results.md).
-    load_mass_kg: tuple[float, float] = (0.0, 0.0)
-    load_resistance_scale: tuple[float, float] = (1.0, 1.0)
-    load_filter_s: float = 0.1
+    load_mass_kg: tuple[float, float] = pair((0.0, 0.0), ge=0.0)
+    load_resistance_scale: tuple[float, float] = pair((1.0, 1.0), ge=0.0)
+    load_filter_s: float = num(0.1, ge=0.0)
 
 
 @dataclass
 class GaitConfig:
     enabled: bool = False
-    period_s: float = 0.8
-    offset: float = 0.5  # right leg behind the left, in cycles
-    stance: float = 0.55  # share of the cycle in stance
+    period_s: float = num(0.8, gt=0.0)
+    offset: float = num(0.5, ge=0.0, le=1.0)  # right leg behind the left, in cycles
+    stance: float = num(0.55, gt=0.0, lt=1.0)  # share of the cycle in stance
 
 
 @dataclass
 class HeightConfig:
     enabled: bool = False
-    range_m: tuple[float, float] = (0.68, 0.78)  # pelvis height; 0.78 m stands, 0.68 m is 10 cm lower
-    period_s: float = 10.0
+    range_m: tuple[float, float] = pair((0.68, 0.78))  # pelvis height; 0.78 m stands, 0.68 m is 10 cm lower
+    period_s: float = num(10.0, gt=0.0)
     # ours (0 = a new draw is a step in h*): h* moves to each draw at most this fast [m/s], from
     # nominal_m at every reset
-    rate_mps: float = 0.0
+    rate_mps: float = num(0.0, ge=0.0)
     # ours (false = the first squat runs): the posture prior, the legs' default pose follows h*
     # (robot/squat.py says why the 0.1 action scale cannot squat without it)
     posture: bool = False
-    nominal_m: float = 0.78  # the h* at which the posture is the default pose
+    nominal_m: float = num(0.78, gt=0.0)  # the h* at which the posture is the default pose
     # the (hip pitch, knee, ankle pitch) offsets from the default pose the policy stands at: the
     # posture's IK starts there (robot/squat.py; 0 = the default pose)
-    stance_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    stance_rad: tuple[float, float, float] = num((0.0, 0.0, 0.0), ge=-1.5, le=1.5)
 
     def __post_init__(self) -> None:
         lo, hi = self.range_m
@@ -107,10 +108,10 @@ class LowerRandomizationConfig(RandomizationConfig):
     """Table III, lower-body column (friction, hand mass, initial joints and hand pushes as the
     upper column, plus the floating-base terms)."""
 
-    torso_mass_offset_kg: tuple[float, float] = (-5.0, 5.0)
-    root_velocity: tuple[float, float] = (-0.5, 0.5)
-    push_interval_s: tuple[float, float] = (10.0, 15.0)
-    push_velocity: tuple[float, float] = (-1.0, 1.0)
+    torso_mass_offset_kg: tuple[float, float] = pair((-5.0, 5.0))
+    root_velocity: tuple[float, float] = pair((-0.5, 0.5))
+    push_interval_s: tuple[float, float] = pair((10.0, 15.0), gt=0.0)
+    push_velocity: tuple[float, float] = pair((-1.0, 1.0))
 
 
 @dataclass
@@ -118,23 +119,23 @@ class Config(StageConfig):
     """``stage=lower``; values in conf/stage/lower.yaml."""
 
     name: str = "lower"
-    action_scale: float = 0.1
-    upper_action_scale: float = 0.5
-    episode_length_s: float = 20.0
+    action_scale: float = num(0.1, gt=0.0)
+    upper_action_scale: float = num(0.5, gt=0.0)
+    episode_length_s: float = num(20.0, gt=0.0)
     upper_policy: str = "pretrained:upper"
-    goal_period_s: float = 5.0  # the frozen upper policy's goals are resampled this often
+    goal_period_s: float = num(5.0, gt=0.0)  # the frozen upper policy's goals are resampled this often
     # Ours, not the paper's (0 = the paper: the arms move from iteration 0). The frozen upper
     # policy's action is scaled by min(1, iteration / upper_ramp_iterations): with the arms at
     # the default pose the PD-held robot stands passively, with the upper policy's arm motion it
     # falls forward in ~1.3 s (measured, zero lower actions), so early training starts near
     # the standing equilibrium and the arm disturbance grows as the policy learns to balance.
-    upper_ramp_iterations: int = 0
+    upper_ramp_iterations: int = num(0, ge=0)
     # Ours (1 = the paper: no filter). An exponential low-pass on the frozen upper policy's arm
     # action, a = ema * a_upper + (1 - ema) * a_prev. The shipped upper policy was trained on a
     # fixed torso and its targets jitter; on the floating robot that jitter yaws the pelvis, and
     # the gyro's |w_z|, which the angular-velocity error sees, is more than halved at ema 0.3
     # (0.55 -> 0.23 rad/s, hand error 5.1 -> 4.5 cm; docs/results.md, "From stepping to walking").
-    upper_action_ema: float = 1.0
+    upper_action_ema: float = num(1.0, gt=0.0, le=1.0)
     # Ours ("joint" = the paper: one query of the frozen upper policy for both arms).
     # "per_arm": each arm's action from a query in which the other arm mirrors it
     # (locomanip/rl/per_arm.py), for two different hand goals at once (the letters scenario)
@@ -146,7 +147,7 @@ class Config(StageConfig):
     # pushes, hand forces; not the model parameters) grow from 0 to their full range over this
     # many iterations. Zero actions with the full set fall in 98 % of 10 s episodes (median
     # 1.3 s), without them in 11 %: the policy first learns to walk, then to recover.
-    disturbance_ramp_iterations: int = 0
+    disturbance_ramp_iterations: int = num(0, ge=0)
     # Ours (off = the paper): a gait clock the policy observes (add gait_phase to policy_obs and
     # critic_obs) and the gait_contact / feet_swing_height rewards read (experiment=lower_gait).
     gait: GaitConfig = field(default_factory=lambda: GaitConfig())
@@ -157,8 +158,8 @@ class Config(StageConfig):
     velocity: VelocityConfig = field(default_factory=VelocityConfig)
     force: ForceConfig = field(default_factory=ForceConfig)
     randomization: LowerRandomizationConfig = field(default_factory=LowerRandomizationConfig)
-    min_pelvis_height_m: float = 0.4
-    max_tilt_cos: float = 0.5
+    min_pelvis_height_m: float = num(0.4, ge=0.0)
+    max_tilt_cos: float = num(0.5, ge=-1.0, le=1.0)
 
     def __post_init__(self) -> None:
         from locomanip.rl.per_arm import QUERIES

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import torch
 from tensordict import TensorDict
 
+from locomanip.config.domain import choice, num, pair
 from locomanip.config.schema import (
     RandomizationConfig,
     StageConfig,
@@ -27,13 +28,13 @@ class Config(StageConfig):
     """``stage=upper``; values in conf/stage/upper.yaml."""
 
     name: str = "upper"
-    action_scale: float = 0.5
-    episode_length_s: float = 10.0
-    goal_period_s: float = 5.0  # a new goal every goal_period_s within an episode
+    action_scale: float = num(0.5, gt=0.0)
+    episode_length_s: float = num(10.0, gt=0.0)
+    goal_period_s: float = num(5.0, gt=0.0)  # a new goal every goal_period_s within an episode
     # ours ([0, 0] = the paper: each new goal is a jump): a new goal within an episode moves
     # there over U(goal_move_s) seconds (HandGoalCommand), for tracing paths (experiment=upper_precise_moving)
-    goal_move_s: list[float] = field(default_factory=lambda: [0.0, 0.0])
-    orientation_encoding: str = "rot6d"  # "rot6d" or "euler" (the paper's)
+    goal_move_s: list[float] = pair([0.0, 0.0], ge=0.0)
+    orientation_encoding: str = choice("rot6d", ("rot6d", "euler"))  # euler: the paper's
     curriculum: UpperCurriculumConfig = field(default_factory=UpperCurriculumConfig)
     workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
     randomization: RandomizationConfig = field(default_factory=RandomizationConfig)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from locomanip.config.domain import num
 from locomanip.config.schema import StageConfig
 
 
@@ -13,7 +14,7 @@ class Config(StageConfig):
     """``stage=whole_body``; values in conf/stage/whole_body.yaml."""
 
     name: str = "whole_body"
-    action_scale: float = 0.1
+    action_scale: float = num(0.1, gt=0.0)
 
 
 WholeBodyStageConfig = Config

@@ -43,7 +43,7 @@ def test_format_1_checkpoint_upgrades_and_resumes_identically(tmp_path):
     torch.save(old, last)  # what format 1 wrote: pickled objects
     with pytest.raises(ckpt_io.CheckpointError, match="upgrade"):
         ckpt_io.load(str(part))
-    ckpt_io.main(["upgrade", str(last)])
+    ckpt_io.main(["upgrade", "--trust", str(last)])
     resumed = train(smoke_cfg(tmp_path / "part", "iterations=3", f"resume={part}"))
     assert metrics_without_timing(resumed) == metrics_without_timing(full)
 
