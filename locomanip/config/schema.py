@@ -23,11 +23,6 @@ def _check_choice(key: str, value, allowed: tuple) -> None:
         raise ValueError(f"{key}={value!r} is not allowed; choose one of {list(allowed)}")
 
 
-def _check_min(key: str, value, lowest) -> None:
-    if value < lowest:
-        raise ValueError(f"{key}={value!r} must be >= {lowest}")
-
-
 BACKENDS = ("mjbatch", "warp")
 
 
@@ -45,10 +40,7 @@ class EnvConfig:
     njmax: int = num(256, ge=1)  # warp: constraint rows per env
 
     def __post_init__(self) -> None:
-        _check_choice("env.nan_actions", self.nan_actions, ("raise", "reset"))
         _check_choice("env.backend", self.backend, BACKENDS)
-        _check_min("env.num_envs", self.num_envs, 1)
-        _check_min("env.decimation", self.decimation, 1)
 
 
 @dataclass
@@ -137,9 +129,6 @@ class RampCurriculumConfig:
     iterations: int = num(3000, ge=0)
     mode: str = choice("linear", RAMP_MODES)
 
-    def __post_init__(self) -> None:
-        _check_choice(f"stage.curriculum.<{self.term}>.mode", self.mode, RAMP_MODES)
-
     def at(self, iteration: int, start: float) -> float:
         if self.mode == "off":
             return start
@@ -208,11 +197,6 @@ class PPOConfig:
     obs_norm_warm_start: str = choice("rollout", ("rollout", "reset", "none"))  # "rollout" | "reset" | "none" (see PPO.warm_start_normalizers)
     torch_threads: int = num(0, ge=0)  # 0: leave torch's default
 
-
-    def __post_init__(self) -> None:
-        _check_choice("algo.lr_schedule", self.lr_schedule, ("adaptive", "fixed", "decay"))
-        if self.max_std is not None and not self.max_std > 0:
-            raise ValueError(f"algo.max_std={self.max_std!r}: must be > 0, or null for no cap")
 
     def _decay_frac(self, iteration: int) -> float:
         if self.lr_schedule != "decay" or iteration < self.lr_decay_start:
@@ -305,6 +289,16 @@ def check_config(cfg: Config) -> None:
                          f"= {batch} (the batch it splits)")  # fmt: skip
     if cfg.algo.lr_min > cfg.algo.lr_max:
         raise ValueError(f"algo.lr_min={cfg.algo.lr_min!r}: must be <= algo.lr_max={cfg.algo.lr_max!r}")
+    height = getattr(cfg.stage, "height", None)
+    if height is not None:
+        lo, hi = height.range_m
+        if not 0.4 < lo <= hi <= height.nominal_m + 0.05:
+            raise ValueError(f"stage.height.range_m={list(height.range_m)!r}: must be 0.4 < low <= high <= "
+                             f"stage.height.nominal_m + 0.05 (nominal_m={height.nominal_m})")  # fmt: skip
+    move = getattr(cfg.stage, "goal_move_s", None)
+    if move is not None and not move[1] < cfg.stage.goal_period_s:
+        raise ValueError(f"stage.goal_move_s={list(move)!r}: must be [lo, hi] seconds with hi < stage.goal_period_s="
+                         f"{cfg.stage.goal_period_s} ([0, 0]: goals jump, the paper)")  # fmt: skip
     force = getattr(cfg.stage, "force", None)
     if force is not None and force.f_max_init_n > force.cap_n:
         raise ValueError(f"stage.force.f_max_init_n={force.f_max_init_n!r}: must be <= stage.force.cap_n={force.cap_n!r}")

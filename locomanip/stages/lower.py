@@ -94,14 +94,6 @@ class HeightConfig:
     # posture's IK starts there (robot/squat.py; 0 = the default pose)
     stance_rad: tuple[float, float, float] = num((0.0, 0.0, 0.0), ge=-1.5, le=1.5)
 
-    def __post_init__(self) -> None:
-        lo, hi = self.range_m
-        if not 0.4 < lo <= hi <= self.nominal_m + 0.05:
-            raise ValueError(f"stage.height.range_m={list(self.range_m)!r}: need 0.4 < low <= high <= nominal_m + 0.05 "
-                             f"(nominal_m={self.nominal_m})")  # fmt: skip
-        if self.rate_mps < 0:
-            raise ValueError(f"stage.height.rate_mps={self.rate_mps!r}: must be >= 0 (0 = no rate limit)")
-
 
 @dataclass
 class LowerRandomizationConfig(RandomizationConfig):
@@ -166,8 +158,6 @@ class Config(StageConfig):
 
         if self.upper_query not in QUERIES:
             raise ValueError(f"stage.upper_query={self.upper_query!r}: allowed {list(QUERIES)}")
-        if not 0.0 < self.upper_action_ema <= 1.0:
-            raise ValueError(f"stage.upper_action_ema={self.upper_action_ema!r}: must be in (0, 1] (1 = no filter, the paper)")
 
 
 def build(cfg: Config):

@@ -39,12 +39,6 @@ class Config(StageConfig):
     workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
     randomization: RandomizationConfig = field(default_factory=RandomizationConfig)
 
-    def __post_init__(self) -> None:
-        m = list(self.goal_move_s)
-        if len(m) != 2 or not 0.0 <= m[0] <= m[1] or m[1] >= self.goal_period_s:
-            raise ValueError(f"stage.goal_move_s={m!r}: must be [lo, hi] seconds with 0 <= lo <= hi < "
-                             f"stage.goal_period_s={self.goal_period_s} ([0, 0]: goals jump, the paper)")
-
 
 UpperStageConfig = Config  # the name other modules import
 
