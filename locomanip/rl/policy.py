@@ -43,10 +43,30 @@ def load_actor(ref: str | dict, *, frozen: bool = True) -> LoadedActor:
                    algo.init_std, algo.normalize_obs)  # fmt: skip
     net.load_state_dict(ckpt["ppo"]["actor"])
     net.eval()
+    check_finite(net, ckpt["path"])
     if frozen:
         net.requires_grad_(False)
     return LoadedActor(net, list(dims["policy_keys"]), list(dims["policy"]), int(ckpt["act_dim"]),
                        ckpt["stage"], ckpt["path"])  # fmt: skip
+
+
+def check_finite(net: ActorNet, where: str) -> None:
+    """Refuse a policy whose weights or normaliser statistics hold NaN or inf, or whose action
+    at the normaliser's mean observation is not finite: a diverged run evaluates to
+    finite-looking errors and exports without a word otherwise."""
+    import torch
+
+    bad = [name for name, t in net.state_dict().items() if t.is_floating_point() and not torch.isfinite(t).all()]
+    if not bad:
+        norm = getattr(net, "norm", None)
+        mean = getattr(norm, "mean", None)
+        obs = (mean if mean is not None else torch.zeros(net.mlp[0].in_features))[None].float()
+        with torch.no_grad():
+            if not torch.isfinite(net(obs)[0]).all():
+                bad = ["its action at the normaliser's mean observation"]
+    if bad:
+        raise ckpt_io.CheckpointError(f"policy {where!r} is not finite ({', '.join(bad[:4])}): it cannot be "
+                                      "evaluated, exported or run as a frozen policy", fallback=False)  # fmt: skip
 
 
 def check_obs_dims(actor: LoadedActor, spec, key_map: dict[str, str] | None = None) -> None:

@@ -98,3 +98,31 @@ def test_disk_full_during_a_save_says_so_in_one_line_and_keeps_the_last_checkpoi
     assert msg.startswith(f"no space left on device while writing {str(path)!r}") and "\n" not in msg
     assert f"last good checkpoint: {str(path)!r} (unchanged)" in msg
     assert path.read_bytes() == before and [p.name for p in path.parent.iterdir()] == ["last.pt"]  # no temp file left
+
+
+def _nan_policy(tmp_path):
+    """pretrained:upper with one NaN weight, saved as a checkpoint of its own."""
+    ckpt = ckpt_io.load("pretrained:upper")
+    ckpt.pop("path")
+    w = next(k for k in ckpt["ppo"]["actor"] if k.endswith("weight"))
+    ckpt["ppo"]["actor"][w][0, 0] = float("nan")
+    ckpt_io.save_atomic(ckpt, tmp_path / "nan.pt")
+    return str(tmp_path / "nan.pt")
+
+
+def test_eval_and_export_refuse_a_nan_policy(tmp_path):
+    """Before, an all-NaN actor evaluated to finite-looking errors with a bare NaN in eval.json,
+    and exported to ONNX without a word."""
+    import subprocess
+    import sys
+
+    from locomanip.export import export
+
+    ref = _nan_policy(tmp_path)
+    with pytest.raises(ckpt_io.CheckpointError, match="is not finite"):
+        export(ref, tmp_path / "exp")
+    assert not (tmp_path / "exp" / "upper.onnx").exists()
+    p = subprocess.run([sys.executable, "-m", "locomanip.eval", "stage=upper", f"checkpoint={ref}", "eval.num_goals=4",
+                        f"run_dir={tmp_path / 'ev'}"], capture_output=True, text=True, timeout=300, check=False)  # fmt: skip
+    assert p.returncode == 2 and "is not finite" in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
+    assert not (tmp_path / "ev" / "eval.json").exists()
