@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import torch
@@ -185,12 +186,19 @@ def read_metadata(onnx_path: str | Path) -> dict:
     return json.loads(props["locomanip"])
 
 
+@dataclass
+class ExportArgs:
+    checkpoint: str | None = None  # a run folder, a .pt file or pretrained:<name>
+    out: str = "exported"
+
+
 def main(argv: list[str] | None = None) -> tuple[Path, Path]:
-    args = dict(a.split("=", 1) for a in (sys.argv[1:] if argv is None else argv))
-    unknown = set(args) - {"checkpoint", "out"}
-    if unknown or "checkpoint" not in args:
-        raise ValueError(f"export: usage checkpoint=<ref> [out=<dir>]; unknown keys {sorted(unknown)}")
-    onnx_path, json_path = export(args["checkpoint"], args.get("out", "exported"))
+    from locomanip import cli_args
+
+    args = cli_args.parse("export", ExportArgs, sys.argv[1:] if argv is None else argv)
+    if not args.checkpoint:
+        raise ValueError("export: checkpoint=<run dir | .pt | pretrained:<name>> is required")
+    onnx_path, json_path = export(args.checkpoint, args.out)
     meta = json.loads(json_path.read_text())
     print(f"exported {meta['stage']} ({meta['observation_dim']} -> {meta['action_dim']}) to {onnx_path} and {json_path}")
     return onnx_path, json_path

@@ -37,11 +37,13 @@ from __future__ import annotations
 
 import json
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from locomanip.config.domain import choice, num
 from locomanip.log.run_dir import output_dir
 
 TRANSIENT_S = 2.0
@@ -523,7 +525,7 @@ def cart_scenario(kind: str, args: dict) -> dict:
 
 def _require(args: dict, key: str) -> str:
     if key not in args:
-        raise ValueError(f"scenario: {key}=<checkpoint> is required (no pretrained:{key} is shipped yet)")
+        raise ValueError(f"scenario: {key}=<checkpoint> is required")
     return args[key]
 
 
@@ -573,21 +575,56 @@ def _plot(name: str, result: dict, traces: dict, path: Path) -> None:
     plt.close(fig)
 
 
+@dataclass
+class ScenarioArgs:
+    """Every scenario's arguments; ``SCENARIO_KEYS`` says which one a scenario takes."""
+
+    name: str = choice("walk", SCENARIOS)
+    delta: str | None = None  # walk, payload, cart, squat: default pretrained:delta
+    lower: str | None = None
+    upper: str | None = None
+    duration_s: float | None = num(None, gt=0.0)
+    mass_kg: float | None = num(None, ge=0.0)
+    orientation: str | None = None
+    query: str | None = None
+    trace_s: float | None = num(None, gt=0.0)
+    out: str | None = None
+
+
+SCENARIO_KEYS = {"walk": ("delta", "duration_s"), "payload": ("delta", "duration_s", "mass_kg"),
+                 "letters": ("lower", "upper", "orientation", "query", "trace_s"),
+                 "cart_push": ("delta", "lower", "duration_s"), "cart_pull": ("delta", "lower", "duration_s"),
+                 "squat": ("delta", "lower", "duration_s")}  # fmt: skip
+POLICY_KEYS = {"delta": "delta", "lower": "lower", "upper": "upper"}  # key -> the stage its checkpoint must be
+
+
+def parse_args(argv: list[str]) -> tuple[str, dict]:
+    """(name, the given arguments) through Hydra; a key the scenario does not take, a policy of
+    the wrong stage or a bad value fails in one line before anything runs."""
+    from locomanip import cli_args
+    from locomanip.rl import checkpoint as ckpt_io
+
+    if not argv:
+        raise ValueError(f"scenario: usage python -m locomanip.scenario <name> [key=value ...]; names: {list(SCENARIOS)}")
+    if "=" not in argv[0] and argv[0] not in SCENARIOS:
+        raise ValueError(f"scenario {argv[0]!r} unknown; allowed: {list(SCENARIOS)}")
+    parsed = cli_args.given(cli_args.parse("scenario", ScenarioArgs, argv, positional="name"))
+    name = parsed.pop("name", "walk")
+    extra = sorted(set(parsed) - set(SCENARIO_KEYS[name]) - {"out"})
+    if extra:
+        raise ValueError(f"scenario {name}: does not take {extra}; it takes {list(SCENARIO_KEYS[name]) + ['out']}")
+    for key, stage in POLICY_KEYS.items():
+        if key in parsed and not str(parsed[key]).endswith(".onnx"):
+            ckpt_io.require_stage(parsed[key], stage, key)
+    if "delta" in SCENARIO_KEYS[name]:
+        parsed.setdefault("delta", "pretrained:delta")
+    return name, parsed
+
+
 def main(argv: list[str] | None = None) -> dict:
     from locomanip.log.rerun_log import RerunTrace
 
-    argv = sys.argv[1:] if argv is None else argv
-    if not argv:
-        raise ValueError(f"scenario: usage python -m locomanip.scenario <name> [key=value ...]; names: {list(SCENARIOS)}")
-    name, rest = argv[0], argv[1:]
-    if name in NOT_BUILT:
-        raise NotImplementedError(f"scenario {name!r}: {NOT_BUILT[name]}")
-    if name not in SCENARIOS:
-        raise ValueError(f"scenario {name!r} unknown; allowed: {list(SCENARIOS)}")
-    bad = [a for a in rest if "=" not in a]
-    if bad:
-        raise ValueError(f"scenario {name}: arguments must be key=value, got {bad}")
-    args = dict(a.split("=", 1) for a in rest)
+    name, args = parse_args(sys.argv[1:] if argv is None else argv)
     out_dir = output_dir(args.pop("out", None), "runs/scenario", name + "_{stamp}")
     runners = {"walk": walk, "payload": payload, "letters": letters,
                "cart_push": lambda a: cart_scenario("cart_push", a), "cart_pull": lambda a: cart_scenario("cart_pull", a),

@@ -12,16 +12,37 @@ import sys
 import time
 from pathlib import Path
 
+from dataclasses import dataclass
+
 import numpy as np
+
+from locomanip.config.domain import choice, num
+
+
+@dataclass
+class BenchArgs:
+    lower: str = "pretrained:lower"
+    upper: str = "pretrained:upper"
+    delta: str | None = None
+    ticks: int = num(2000, ge=1)
+    out: str = "exported"
+
+
+@dataclass
+class Sim2simArgs:
+    scenario: str = choice("walk", ("walk", "stand", "squat", "cart_push", "cart_pull"))
+    lower: str | None = None  # default pretrained:lower (the delta's own with delta=, lower_squat for squat)
+    upper: str | None = None  # default pretrained:upper
+    delta: str | None = None
+    duration_s: float = num(20.0, gt=0.0)
+    out: str | None = None
+    train_side: bool = True
 
 
 def bench(args: dict) -> dict:
     from locomanip.deploy.controller import Commands, Controller, RobotState
     from locomanip.export import as_onnx
 
-    unknown = set(args) - {"lower", "upper", "delta", "ticks", "out"}
-    if unknown:
-        raise ValueError(f"deploy bench: unknown keys {sorted(unknown)}; allowed: lower, upper, delta, ticks, out")
     tmp = Path(args.get("out", "exported"))
     paths = {}
     for name in ("lower", "upper", "delta"):
@@ -60,18 +81,28 @@ def bench(args: dict) -> dict:
 
 
 def main(argv: list[str] | None = None):
+    from locomanip import cli_args
+
     argv = sys.argv[1:] if argv is None else argv
     if not argv or argv[0] not in ("sim2sim", "bench"):
         raise ValueError("deploy: usage: python -m locomanip.deploy sim2sim|bench [key=value ...]")
-    bad = [a for a in argv[1:] if "=" not in a]
-    if bad:
-        raise ValueError(f"deploy {argv[0]}: arguments must be key=value, got {bad}")
-    args = dict(a.split("=", 1) for a in argv[1:])
+    schema = BenchArgs if argv[0] == "bench" else Sim2simArgs
+    args = cli_args.given(cli_args.parse(f"deploy {argv[0]}", schema, argv[1:]))
+    _check_stages(args)
     if argv[0] == "bench":
         return bench(args)
     from locomanip.deploy.sim2sim import main as sim2sim
 
     return sim2sim(args)
+
+
+def _check_stages(args: dict) -> None:
+    """lower=, upper=, delta= each a checkpoint of that stage (ONNX files: the controller checks)."""
+    from locomanip.rl import checkpoint as ckpt_io
+
+    for key in ("lower", "upper", "delta"):
+        if args.get(key) and not str(args[key]).endswith(".onnx"):
+            ckpt_io.require_stage(args[key], key, key)
 
 
 if __name__ == "__main__":

@@ -345,7 +345,7 @@ def main(args: dict) -> Path:
     from locomanip.log.rerun_log import RerunTrace
 
     allowed = {"scenario", "lower", "upper", "delta", "duration_s", "out", "train_side"}
-    unknown = set(args) - allowed
+    unknown = set(args) - allowed  # python -m locomanip.deploy parses them; a caller in Python may not
     if unknown:
         raise ValueError(f"sim2sim: unknown keys {sorted(unknown)}; allowed: {sorted(allowed)}")
     scenario = args.get("scenario", "walk")

@@ -266,6 +266,18 @@ def upgrade(src: str | Path, dst: str | Path | None = None) -> Path:
     return out
 
 
+def require_stage(ref: str, stage: str, key: str) -> dict:
+    """The checkpoint ``ref`` given as ``key=``, which must be a ``stage`` policy (one line otherwise)."""
+    try:
+        ckpt = load(ref)
+    except CheckpointError as exc:
+        raise CheckpointError(f"{key}={ref!r}: {exc}", fallback=exc.fallback) from None
+    if ckpt.get("stage") != stage:
+        raise CheckpointError(f"{key}={ref!r} is a {ckpt.get('stage')!r} policy; {key}= takes a {stage} checkpoint",
+                              fallback=False)  # fmt: skip
+    return ckpt
+
+
 def schedule_phase(ckpt: dict) -> int | None:
     """The 0-based plateau-schedule phase a checkpoint reached (None for stages without a
     schedule); read from the env state, or the older ``schedule_stage`` name, for checkpoints

@@ -23,7 +23,7 @@ def _run(module, *args, cwd, full=False):
         ("locomanip.eval", ["stage=upper", "checkpoint=nowhere.pt"], "does not exist"),
         ("locomanip.eval", ["stage=upper", "checkpoint=garbage.pt"], "could not be read"),
         ("locomanip.train", ["stage=upper", "algo.nope=1"], "Key 'nope' not in 'PPOConfig'"),
-        ("locomanip.train", ["stage=upper", "env.num_envs=0"], "env.num_envs=0 must be >= 1"),
+        ("locomanip.train", ["stage=upper", "env.num_envs=0"], "env.num_envs=0: must be a finite number >= 1"),
         ("locomanip.ship", ["nowhere"], "does not exist"),
         # an observation the configuration does not produce: named before training, not in TorchRL's reset
         ("locomanip.train", ["stage=lower", "smoke=true", "stage.force.enabled=false"],
