@@ -5,6 +5,7 @@ checkpoint and ``env.decimation=100000`` hung, all with exit 0."""
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import os
 import subprocess
@@ -16,7 +17,7 @@ import pytest
 
 from locomanip.config import compose, to_typed
 from locomanip.config.domain import domain_of
-from locomanip.config.schema import Config
+from locomanip.config.schema import Config, check_config
 from locomanip.stages import STAGES, stage_module
 
 REPO = Path(__file__).resolve().parents[2]
@@ -58,24 +59,29 @@ def test_every_numeric_field_declares_its_domain():
     assert len(CASES) > 90
 
 
-def _override(key: str, value) -> str:
-    if isinstance(value, (list, tuple)):
-        return f"{key}=[{','.join(repr(v) if isinstance(v, str) else str(v) for v in value)}]"
-    if isinstance(value, dict):  # a new key of the dict
-        return ",".join(f"+{key}.{k}={v}" for k, v in value.items())
-    return f"{key}={value}"
+_COMPOSED: dict[str, Config] = {}
+
+
+def _composed(stage: str) -> Config:
+    if stage not in _COMPOSED:
+        _COMPOSED[stage] = to_typed(compose([f"stage={stage}"]))
+    return copy.deepcopy(_COMPOSED[stage])
 
 
 @pytest.mark.parametrize(("key", "case"), CASES, ids=[k for k, _ in CASES])
 def test_an_out_of_domain_value_is_refused_in_one_line_naming_the_key(key, case):
+    """The value set on the composed config and checked as ``to_typed`` checks it (the command
+    line's parsing of such values is tried below, and in test_cli_errors.py)."""
     stage, f, _ = case
-    cfg = to_typed(compose([f"stage={stage}"]))
+    cfg = _composed(stage)
+    *path, leaf = key.split(".")
     node = cfg
-    for part in key.split("."):
+    for part in path:
         node = getattr(node, part)
-    bad = domain_of(f).bad_value(node)
+    bad = domain_of(f).bad_value(getattr(node, leaf))
+    object.__setattr__(node, leaf, bad)
     with pytest.raises(ValueError) as e:
-        to_typed(compose([f"stage={stage}", _override(key, bad)]))
+        check_config(cfg)
     msg = str(e.value)
     assert "\n" not in msg and msg.startswith(f"{key}="), msg
     assert "must be" in msg or "allowed" in msg, msg
