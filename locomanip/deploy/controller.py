@@ -228,12 +228,13 @@ class Controller:
             bad.append("joint targets are not finite")
         if bad:
             return self.damping(state, bad, clamped)
-        lo = self.joint_range[:, 0] - self.limits.target_margin_rad
-        hi = self.joint_range[:, 1] + self.limits.target_margin_rad
-        out = np.flatnonzero((q_des < lo) | (q_des > hi))
-        if out.size:
-            q_des = np.clip(q_des, lo, hi)
-            clamped.append(f"targets of joints {out.tolist()[:8]} to the range +- {self.limits.target_margin_rad} rad")
+        margin = self.limits.target_margin_rad
+        if margin is not None:
+            lo, hi = self.joint_range[:, 0] - margin, self.joint_range[:, 1] + margin
+            out = np.flatnonzero((q_des < lo) | (q_des > hi))
+            if out.size:
+                q_des = np.clip(q_des, lo, hi)
+                clamped.append(f"targets of joints {out.tolist()[:8]} to the range +- {margin} rad")
         # a clean tick: only now does the controller's own state move
         self.last_action, self.last_obs = last_action, last_obs
         self.ticks += 1

@@ -11,8 +11,8 @@ robot. The controller therefore checks, every tick:
 - the commands: finite (a non-finite command is a bad input); a finite command outside the
   range the policy was trained on is clamped into it and reported (the operator's intent, read
   conservatively, rather than a fall from damping mid-stride);
-- the outputs: every policy action finite, every joint target finite, and within the joint's
-  range widened by ``target_margin_rad`` (clamped there and reported otherwise).
+- the outputs: every policy action finite, every joint target finite (and, with
+  ``target_margin_rad`` set, within the joint's range widened by it: clamped there and reported).
 
 A bad input or output gives the damping command (``damping``): zero stiffness, the joints'
 damping gains, targets at the measured position (or the default pose where that is not
@@ -34,18 +34,25 @@ class SafetyLimits:
     policies were trained on (a fall included) and reject what no sensor should report."""
 
     joint_pos_margin_rad: float = 0.2  # beyond the joint's range: an encoder fault
-    max_joint_vel_radps: float = 40.0  # above the G1 motors' no-load speed
+    # rad/s: far above what a motor reaches (the light wrists pass 40 rad/s in the training env
+    # under randomisation), so only a glitch trips it
+    max_joint_vel_radps: float = 100.0
     max_gyro_radps: float = 20.0
     quat_norm_tol: float = 0.1  # |norm - 1| above this: not a rotation (a zero quaternion is 1 away)
     max_hand_pos_m: float = 1.5  # |palm position| in the torso frame (forward kinematics)
     max_torso_height_m: float = 3.0  # |torso z| of the state estimate
-    target_margin_rad: float = 0.5  # targets beyond the joint range by more are clamped there
+    # targets beyond the joint range by more than this are clamped there; None (the default):
+    # not clamped, as in training, where the policies' targets pass the range (the shipped upper
+    # policy's reach 0.8 rad past a shoulder's) and the PD torque is bounded by the effort limit
+    target_margin_rad: float | None = None
     damping_kd: float | None = None  # N m s / rad in damping; None: each joint's own Kd
 
     def __post_init__(self) -> None:
         for name in ("joint_pos_margin_rad", "max_joint_vel_radps", "max_gyro_radps", "quat_norm_tol",
                      "max_hand_pos_m", "max_torso_height_m", "target_margin_rad"):  # fmt: skip
             v = getattr(self, name)
+            if v is None and name == "target_margin_rad":
+                continue
             if not (np.isfinite(v) and v > 0):
                 raise ValueError(f"SafetyLimits.{name}={v!r}: must be a finite number > 0")
         if self.damping_kd is not None and not (np.isfinite(self.damping_kd) and self.damping_kd >= 0):

@@ -43,7 +43,7 @@ class ForceConfig:
     cap_n: float = num(50.0, ge=0.0)  # f^max
     eps_lin: float = num(0.3, gt=0.0)  # m/s
     eps_ang: float = num(0.45, gt=0.0)  # rad/s
-    eps_dis_m: float = num(4.0, ge=0.0)
+    eps_dis_m: float = num(4.0)  # any finite value (<= 0: the distance condition always holds)
     # ours: env (each env its own f_max, the default) | global (one f_max for the batch, raised
     # by delta f when any cycle sampled at it meets C; mdp/force.py says why both exist)
     scope: str = choice("env", ("env", "global"))

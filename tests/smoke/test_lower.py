@@ -127,7 +127,7 @@ def test_upper_action_ema_low_passes_the_frozen_arm_action():
 
 
 def test_upper_action_ema_out_of_range_is_refused_before_any_work():
-    with pytest.raises(ValueError, match=r"stage.upper_action_ema=0.0.*\(0, 1\]"):
+    with pytest.raises(ValueError, match=r"stage.upper_action_ema=0.0: must be a finite number > 0.0 and <= 1.0"):
         to_typed(compose(["stage=lower", "stage.upper_action_ema=0.0"]))
 
 

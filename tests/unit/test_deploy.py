@@ -122,6 +122,7 @@ def test_golden_trace_observations_and_actions_match_training(which, request):
             np.testing.assert_allclose(ctrl.observation("upper", state, cmd), upper_obs[i].numpy(), atol=2e-6, rtol=0)
             if step % 10 == 0:  # the controller's actions against torch's, from the same inputs
                 out = ctrl.step(state, cmd)
+                assert out.status.ok, out.status
                 with torch.no_grad():
                     a_low = lower.net(td["policy_obs"][i : i + 1])[0][0].clamp(-10, 10)
                     a_up = fp.frozen_action(td[i : i + 1])[0].clamp(-10, 10)
@@ -290,8 +291,9 @@ def test_delta_controller_needs_the_torso_pose(exported_delta):
     ctrl = Controller(lower=exp / "lower.onnx", upper=exp / "upper.onnx", delta=exp / "delta.onnx")
     state = RobotState(joint_pos=np.zeros(29), joint_vel=np.zeros(29), imu_quat_wxyz=np.array([1.0, 0, 0, 0]),
                        imu_gyro=np.zeros(3))  # fmt: skip
-    with pytest.raises(ValueError, match="torso_pos_w and torso_quat_w are required"):
-        ctrl.step(state, Commands())
+    out = ctrl.step(state, Commands())  # a robot loop gets the damping command and the reason, not an exception
+    assert out.status.mode == "damp" and "torso_pos_w is missing" in out.status.reasons
+    assert (out.kp == 0).all() and np.isfinite(out.q_des).all()
 
 
 def test_sim2sim_smoke_run_completes(exported, tmp_path):

@@ -127,10 +127,13 @@ def test_height_config_is_checked_and_old_checkpoints_keep_their_behaviour():
     from locomanip.mdp.commands import HeightCommand
     from locomanip.stages.lower import HeightConfig
 
-    with pytest.raises(ValueError, match="stage.height.rate_mps=-1"):
-        HeightConfig(rate_mps=-1.0)
+    from locomanip.config import compose, to_typed
+
+    with pytest.raises(ValueError, match="stage.height.rate_mps=-1.0: must be"):
+        to_typed(compose(["stage=lower", "stage.height.rate_mps=-1.0"]))
     with pytest.raises(ValueError, match=r"stage.height.range_m=\[0.7, 0.9\]"):
-        HeightConfig(range_m=(0.7, 0.9))
+        to_typed(compose(["stage=lower", "stage.height.range_m=[0.7,0.9]"]))
+    assert HeightConfig().range_m == (0.68, 0.78)
     old = HeightCommand.from_config({"enabled": True, "range_m": [0.68, 0.78], "period_s": 10.0})
     assert (old.rate_mps, old.posture, old.nominal_m, old.stance_rad) == (0.0, False, 0.78, (0.0, 0.0, 0.0))
     with pytest.raises(ValueError, match="stage.height.stance_rad"):

@@ -76,6 +76,7 @@ def test_resume_rejects_missing_and_incompatible_checkpoints(tmp_path):
     run = train(smoke_cfg(tmp_path / "wb", "iterations=1"))
     other = torch.load(run / "checkpoints" / "last.pt", weights_only=False)
     other["stage"] = "delta"
+    other[ckpt_io.HASH_KEY] = ckpt_io.content_sha256(other)  # an edit with its hash redone: the stage check's turn
     torch.save(other, tmp_path / "other_stage.pt")
     with pytest.raises(ckpt_io.CheckpointError, match=r"stage: checkpoint 'delta', run 'whole_body'"):
         train(smoke_cfg(tmp_path / "up", f"resume={tmp_path / 'other_stage.pt'}"))
@@ -181,7 +182,7 @@ def test_max_std_caps_the_policy_std_from_the_start_and_on_a_resume(tmp_path):
 def test_max_std_must_be_positive():
     from locomanip.config import compose, to_typed
 
-    with pytest.raises(ValueError, match=r"algo.max_std=0.0: must be > 0"):
+    with pytest.raises(ValueError, match=r"algo.max_std=0.0: must be a finite number > 0.0"):
         to_typed(compose(["stage=upper", "algo.max_std=0.0"]))
 
 
