@@ -65,7 +65,7 @@ def _gait_period_s(saved) -> float | None:
     lower policy's (the clock it reads is that policy's)."""
     stage = saved.stage
     if stage.get("name") == "delta" and stage.get("lower_policy"):
-        stage = OmegaConf.create(ckpt_io.load(stage.lower_policy)["config_yaml"]).stage
+        stage = OmegaConf.create(ckpt_io.load(ckpt_io.frozen_ref(stage, "lower_policy"))["config_yaml"]).stage
     gait = stage.get("gait")
     return float(gait.period_s) if gait and gait.enabled else None
 

@@ -240,7 +240,9 @@ def _default_squat_lower(delta_ref: str) -> str | None:
     from locomanip.stages.delta import _trained_stage
 
     cfg, _, _ = _env(delta_ref, [])
-    height = _trained_stage(cfg.stage.lower_policy, "lower_policy").get("height")
+    from locomanip.rl import checkpoint as ckpt_io
+
+    height = _trained_stage(ckpt_io.frozen_ref(cfg.stage, "lower_policy"), "lower_policy").get("height")
     return None if height is not None and height.enabled else SQUAT_LOWER
 
 

@@ -24,14 +24,70 @@ def strip(ckpt: dict) -> dict:
     return out
 
 
+MANIFEST = ckpt_io.PRETRAINED_DIR / "manifest.json"
+REPO = ckpt_io.PRETRAINED_DIR.parents[1]
+
+
+def _relative(path) -> str:
+    from pathlib import Path
+
+    p = Path(str(path))
+    try:
+        return str(p.resolve().relative_to(REPO))
+    except ValueError:
+        return str(p)
+
+
+def manifest_entry(name: str) -> dict:
+    """What pins and explains one shipped policy: its file's sha256 (``sha256sum``), its
+    content sha256 (the pin runs record), where it came from and the frozen policies it ran on."""
+    import hashlib
+
+    from omegaconf import OmegaConf
+
+    path = ckpt_io.PRETRAINED_DIR / f"{name}.pt"
+    ckpt = ckpt_io.load(f"pretrained:{name}")
+    stage = OmegaConf.create(ckpt["config_yaml"]).stage
+    frozen = {k: stage.get(k) for k in ckpt_io.FROZEN_KEYS if stage.get(k)}
+    pins = dict(stage.get("frozen_sha256") or {})
+    run = _relative(ckpt.get("run_dir") or "")
+    return {
+        "file": _relative(path), "stage": ckpt["stage"],
+        "sha256": hashlib.sha256(path.read_bytes()).hexdigest(), "content_sha256": ckpt_io.policy_sha256(path),
+        "source_run": run, "source_checkpoint": ckpt.get("source_checkpoint"),
+        "iteration": ckpt["iteration"], "env_steps": ckpt["env_steps"],
+        "experiment": f"{run}/config.yaml",  # the resolved config of the run that trained it
+        "frozen_policies": {k: {"ref": ref, "content_sha256": pins.get(ref)} for k, ref in frozen.items()},
+        "benchmark": None,  # the benchmark row, once python -m locomanip.benchmark exists
+    }
+
+
+def write_manifest() -> dict:
+    import json
+
+    names = sorted(p.stem for p in ckpt_io.PRETRAINED_DIR.glob("*.pt"))
+    archive = sorted(p.name for p in ckpt_io.ARCHIVE_DIR.glob("*.pt")) if ckpt_io.ARCHIVE_DIR.is_dir() else []
+    out = {"about": "Each shipped policy, pinned: sha256 is the file's (sha256sum), content_sha256 the pin a run "
+                    "records in stage.frozen_sha256 (pretrained:<name>@<first 8 hex> names it). A frozen policy's "
+                    "content_sha256 is null where it was trained before pins were recorded.",
+           "policies": {n: manifest_entry(n) for n in names}, "archive": archive}  # fmt: skip
+    MANIFEST.write_text(json.dumps(out, indent=2) + "\n")
+    return out
+
+
 def main(argv: list[str] | None = None) -> str:
     args = sys.argv[1:] if argv is None else argv
+    if args == ["manifest"]:
+        write_manifest()
+        print(f"wrote {MANIFEST}")
+        return str(MANIFEST)
     if len(args) not in (1, 2):
-        raise SystemExit("usage: python -m locomanip.ship <run dir | .pt> [name]")
+        raise SystemExit("usage: python -m locomanip.ship <run dir | .pt> [name] | manifest")
     ckpt = ckpt_io.load(args[0])
     name = args[1] if len(args) == 2 else ckpt["stage"]
     path = ckpt_io.PRETRAINED_DIR / f"{name}.pt"
     ckpt_io.save_atomic(strip(ckpt), path)
+    write_manifest()
     print(f"shipped {ckpt['path']} (iteration {ckpt['iteration']}, {ckpt['env_steps']:,} env steps) as {path}")
     return str(path)
 

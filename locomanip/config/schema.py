@@ -158,6 +158,10 @@ class StageConfig:
     obs_std_floor: dict[str, float] = num(ge=0.0, default_factory=dict)
     # terms by name (locomanip.mdp.rewards.REWARDS); the stage's yaml is their one source
     rewards: dict[str, RewardTermConfig] = field(default_factory=dict)
+    # the content sha256 of each frozen policy the stage names (stage.upper_policy, lower_policy),
+    # by reference: recorded when a run starts, so a later resume, eval or init_from that finds
+    # a different file under the same name refuses it (rl/checkpoint.py, pin_frozen_policies)
+    frozen_sha256: dict[str, str] = field(default_factory=dict)
 
 
 @dataclass

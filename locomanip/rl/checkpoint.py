@@ -122,8 +122,82 @@ def _last_good(path: Path) -> str:
 PLAIN_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
 
 
+PIN = re.compile(r"^(?P<ref>.+)@(?P<pin>[0-9a-f]{8,64})$")
+ARCHIVE_DIR = PRETRAINED_DIR / "archive"  # earlier versions of shipped policies, <name>@<sha8>.pt
+FROZEN_KEYS = ("upper_policy", "lower_policy")  # stage fields that name a frozen policy
+_SHA_CACHE: dict[tuple, str] = {}
+
+
+def policy_sha256(path: str | Path) -> str:
+    """The content sha256 of a checkpoint file (its ``content_sha256``, which load verifies, or
+    computed for a file written before it): the pin of a frozen policy. It names the policy's
+    content, so re-saving the same tensors keeps it; the manifest also gives each file's sha256."""
+    path = Path(path)
+    st = path.stat()
+    key = (str(path.resolve()), st.st_size, st.st_mtime_ns)
+    if key not in _SHA_CACHE:
+        raw = torch.load(path, map_location="cpu", weights_only=True)
+        _SHA_CACHE[key] = raw.get(HASH_KEY) if isinstance(raw, dict) and raw.get(HASH_KEY) else content_sha256(raw)
+    return _SHA_CACHE[key]
+
+
+def frozen_ref(stage_cfg, key: str) -> str | None:
+    """``stage.<key>`` (a frozen policy's reference) with the sha256 the run recorded for it
+    (``stage.frozen_sha256``) appended as a pin, so it resolves to the policy the run was
+    trained with or fails in one line; unpinned where the run recorded none for that reference."""
+    ref = getattr(stage_cfg, key, None) if not isinstance(stage_cfg, dict) else stage_cfg.get(key)
+    if not ref:
+        return ref
+    pins = (getattr(stage_cfg, "frozen_sha256", None) if not isinstance(stage_cfg, dict)
+            else stage_cfg.get("frozen_sha256")) or {}  # fmt: skip
+    pin = pins.get(str(ref))
+    return f"{ref}@{pin}" if pin and not PIN.match(str(ref)) else str(ref)
+
+
+def pin_frozen_policies(stage_cfg, *saved_stages) -> list[str]:
+    """Record in ``stage_cfg.frozen_sha256`` the content sha256 of each frozen policy it names:
+    the pin a run carries in its config, so resume, eval and init_from refuse a file that has
+    changed since. Pins recorded in ``saved_stages`` (a resumed or init_from checkpoint's stage
+    config) for the same reference are kept, and checked. Returns a log line per policy."""
+    pins: dict[str, str] = {}
+    for saved in saved_stages:
+        if saved is not None:
+            pins.update(dict((saved.get("frozen_sha256") if isinstance(saved, dict) else getattr(saved, "frozen_sha256", None)) or {}))
+    pins.update(dict(getattr(stage_cfg, "frozen_sha256", None) or {}))
+    used, lines = {}, []
+    for key in FROZEN_KEYS:
+        ref = getattr(stage_cfg, key, None)
+        if not ref:
+            continue
+        path = resolve(f"{ref}@{pins[ref]}" if ref in pins and not PIN.match(ref) else ref)  # refuses a changed file
+        used[ref] = pins.get(ref) or policy_sha256(path)
+        lines.append(f"frozen stage.{key}={ref} -> {path} (sha256 {used[ref]})")
+    if hasattr(stage_cfg, "frozen_sha256"):
+        stage_cfg.frozen_sha256 = used
+    return lines
+
+
 def resolve(ref: str) -> Path:
-    """A run folder (its checkpoints/last.pt), a .pt file, or ``pretrained:<stage>``."""
+    """A run folder (its checkpoints/last.pt), a .pt file, or ``pretrained:<name>``; with
+    ``@<sha>`` (8 to 64 hex digits of its content sha256) the file must hold that policy: a
+    shipped name whose current file differs resolves to the archived version, if kept."""
+    m = PIN.match(ref)
+    if m is None:
+        return _resolve_path(ref)
+    base, pin = m.group("ref"), m.group("pin")
+    path = _resolve_path(base)
+    have = policy_sha256(path)
+    if have.startswith(pin):
+        return path
+    if base.startswith("pretrained:"):
+        archived = ARCHIVE_DIR / f"{base.split(':', 1)[1]}@{pin[:8]}.pt"
+        if archived.is_file() and policy_sha256(archived).startswith(pin):
+            return archived
+    raise CheckpointError(f"{ref!r}: {str(path)!r} now holds the policy with sha256 {have[:12]}, not {pin[:12]}; "
+                          "give the file that was meant (its path, or a pin the manifest lists)", fallback=False)  # fmt: skip
+
+
+def _resolve_path(ref: str) -> Path:
     if ref.startswith("pretrained:"):
         name = ref.split(":", 1)[1]
         if not PLAIN_NAME.fullmatch(name) or ".." in name:

@@ -99,6 +99,8 @@ class Trainer:
             raise ValueError(f"resume={cfg.resume!r} and init_from={cfg.init_from!r}: a resumed run keeps its own "
                              "weights; give one of them")  # fmt: skip
         init = ckpt_io.load(cfg.init_from) if cfg.init_from else None
+        saved = [OmegaConf.create(c["config_yaml"]).get("stage") for c in (resume, init) if c is not None]
+        self.frozen_lines = ckpt_io.pin_frozen_policies(cfg.stage, *saved)  # train.log; refuses a changed file
         device = check_device(cfg.device, cfg.env.backend)
         if device.type != "cpu":
             # every tensor the env, its terms, the networks and the buffers create without a
@@ -266,6 +268,8 @@ class Trainer:
             f"{self.total}: stage={cfg.stage.name} ablation={cfg.ablation} seed={cfg.seed} "
             f"num_envs={self.env.num_envs}\n"
         )
+        for line in self.frozen_lines:
+            log_file.write(f"{line}\n")
         for line in self.init_lines:
             log_file.write(f"init_from: {line}\n")
         for line in self.resume_changes:

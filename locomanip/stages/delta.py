@@ -155,7 +155,10 @@ def build(cfg: Config):
         "delta": D.DeltaTargetCommand(t.height_m, t.angle_rad, t.period_s, t.level_prob),
     }
     # the frozen lower policy's own extensions (gait clock, height command), as it was trained
-    lower_stage = _trained_stage(cfg.lower_policy, "lower_policy")
+    from locomanip.rl import checkpoint as ckpt_io
+
+    lower_ref, upper_ref = ckpt_io.frozen_ref(cfg, "lower_policy"), ckpt_io.frozen_ref(cfg, "upper_policy")
+    lower_stage = _trained_stage(lower_ref, "lower_policy")
     gait, height = lower_stage.get("gait"), lower_stage.get("height")
     if gait is not None and gait.enabled:
         events["gait"] = ev.GaitClock(gait.period_s, gait.offset, gait.stance)
@@ -166,8 +169,8 @@ def build(cfg: Config):
         commands["height"] = HeightCommand.from_config(height)
         observations.terms["height_command"] = (O["height_command"], {})
     # the frozen policies' own action scales, as they were trained
-    scale = [_trained_action_scale(cfg.lower_policy, "lower_policy")] * 15 + \
-        [_trained_action_scale(cfg.upper_policy, "upper_policy")] * 14
+    scale = [_trained_action_scale(lower_ref, "lower_policy")] * 15 + \
+        [_trained_action_scale(upper_ref, "upper_policy")] * 14
     return ManagerTask(
         name="delta", variant=cfg.model_variant, action_joints=g1.JOINT_NAMES, action_scale=scale,
         episode_length_s=cfg.episode_length_s, observations=observations, rewards=reward_manager(cfg.rewards),
@@ -202,20 +205,23 @@ def transforms(cfg, base_env) -> list:
     from locomanip.stages.lower import force_command
     from locomanip.transforms import DeltaGoal, HeadingGoalToTorso
 
+    from locomanip.rl import checkpoint as ckpt_io
+
     st = cfg.stage
+    lower_ref, upper_ref = ckpt_io.frozen_ref(st, "lower_policy"), ckpt_io.frozen_ref(st, "upper_policy")
     # the push/pull sign input reads as it did while the frozen lower policy learned: a policy
     # trained with sign_obs=with_force walks off when it reads s = +1 at f* = 0 (lower stage's
     # "push/pull sign input" section of docs/results.md); stage.force.sign_obs is not used here
-    lower_force = _trained_stage(st.lower_policy, "lower_policy").get("force") or {}
+    lower_force = _trained_stage(lower_ref, "lower_policy").get("force") or {}
     sign_obs = str(lower_force.get("sign_obs", "always"))
     out = [force_command(cfg, base_env, sign_obs=sign_obs)] if st.force.enabled else []
     spec = base_env.observation_spec.clone()
     for t in out:  # the force command's observations, as the frozen lower policy sees them
         spec = t.transform_observation_spec(spec)
-    _, lower_t = _frozen(st.lower_policy, LOWER_KEYS, spec, list(range(15)), "lower_policy")
+    _, lower_t = _frozen(lower_ref, LOWER_KEYS, spec, list(range(15)), "lower_policy")
     # the upper policy reads its goal after HeadingGoalToTorso: check it as the env's goal
     up_spec = spec.clone()
-    upper_ckpt = _load_frozen(st.upper_policy, "upper_policy")
+    upper_ckpt = _load_frozen(upper_ref, "upper_policy")
     from locomanip.mdp.observations import ORIENTATION_ENCODINGS
     from locomanip.rl.policy import orientation_encoding
 
@@ -224,8 +230,8 @@ def transforms(cfg, base_env) -> list:
     up_spec["upper_hand_goal_torso"] = Unbounded(shape=(*spec.shape, 6 + 2 * ORIENTATION_ENCODINGS[encoding]))
     # the arms move as they did while the frozen lower policy learned: with its stage's
     # upper_action_ema filter (1, none, for the paper's recipe)
-    ema = float(_trained_stage(st.lower_policy, "lower_policy").get("upper_action_ema", 1.0))
-    _, upper_t = _frozen(st.upper_policy, UPPER_KEYS, up_spec, list(range(14)), "upper_policy", ema=ema)
+    ema = float(_trained_stage(lower_ref, "lower_policy").get("upper_action_ema", 1.0))
+    _, upper_t = _frozen(upper_ref, UPPER_KEYS, up_spec, list(range(14)), "upper_policy", ema=ema)
     command = base_env.task.command("delta")
     out += [lower_t, upper_t, HeadingGoalToTorso(base_env, encoding=encoding),
             DeltaGoal(ref_key="hand_goal_ref_w", goal_key="hand_goal_w", scale=st.action_scale,

@@ -257,7 +257,7 @@ def transforms(cfg, base_env) -> list:
 
     st = cfg.stage
     out = [force_command(cfg, base_env)] if st.force.enabled else []
-    upper_ckpt = ckpt_io.load(st.upper_policy)
+    upper_ckpt = ckpt_io.load(ckpt_io.frozen_ref(st, "upper_policy"))  # the pinned file (frozen_sha256)
     actor = load_actor(upper_ckpt)
     unknown = [k for k in actor.obs_keys if k not in UPPER_KEYS]
     if unknown:
