@@ -43,6 +43,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from locomanip import measures
 from locomanip.config.domain import choice, num
 from locomanip.log.run_dir import output_dir
 
@@ -56,11 +57,7 @@ HAND_HEIGHT_M = 0.9  # the hands' world-frame target in walk, payload and squat 
 MODES = (("with_delta", True), ("without_delta", False), ("torso_frame_goal", False))
 
 
-def amplitude(h: np.ndarray) -> float:
-    if h.size < 2:
-        return float("nan")
-    lo, hi = np.percentile(h, [5, 95])
-    return float((hi - lo) / 2)
+amplitude = measures.amplitude  # half the 5-95 % spread, defined in locomanip/measures.py
 
 
 def _env(stage_ref: str, overrides: list[str]):
@@ -158,7 +155,10 @@ def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: boo
                          "trained with stage.height.enabled=true (experiment=lower_squat_posture)")  # fmt: skip
     from locomanip.mdp.delta import hand_world_errors
 
-    tr = {"t": [], "torso_z": [], "pelvis_z": [], "pelvis_cmd_z": [], "hand_z": [], "hand_angle": [], "v_x": [], "v_err": []}
+    from locomanip.mdp.math import yaw_of
+
+    tr = {"t": [], "torso_z": [], "pelvis_z": [], "pelvis_cmd_z": [], "hand_z": [], "hand_angle": [], "v_x": [], "v_err": [],
+          "base_xy": [], "base_yaw": [], "hand_pos_w": [], "hand_pos_torso": []}  # fmt: skip
     fell = False
     with torch.no_grad():
         for k in range(ep.steps):
@@ -180,6 +180,10 @@ def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: boo
             tr["hand_z"].append(s.hand_pos_w()[0, :, 2].tolist())
             tr["hand_angle"].append(float(hand_world_errors(base)[1][0]))  # roll/pitch from the target's
             tr["v_x"].append(float(s.root_lin_vel_w[0, 0]))
+            tr["base_xy"].append(s.root_pos_w[0, :2].tolist())
+            tr["base_yaw"].append(float(yaw_of(s.root_quat_w[0])))
+            tr["hand_pos_w"].append(s.hand_pos_w()[0].tolist())
+            tr["hand_pos_torso"].append(s.hand_pos_torso()[0].tolist())
             v_b = quat_rotate_inv(s.root_quat_w, s.root_lin_vel_w)[0]
             tr["v_err"].append(float(torch.hypot(vx - v_b[0], v_b[1])))
             if fell:
@@ -199,12 +203,20 @@ def walk(args: dict) -> dict:
         tr = r.pop("trace")
         keep = tr["t"] >= TRANSIENT_S
         h = tr["hand_z"][keep].mean(axis=1) if keep.any() else np.zeros(0)
-        out[mode] = {**r, "hand_height_oscillation_m": amplitude(h),
-                     "hand_height_mean_m": float(h.mean()) if h.size else float("nan")}  # fmt: skip
+        out[mode] = {**r, "hand_height_oscillation_m": amplitude(h),  # the mean of both hands (kept for comparison)
+                     "hand_height_mean_m": float(h.mean()) if h.size else float("nan"),
+                     **measures.per_hand_oscillation(tr["t"], tr["hand_z"], TRANSIENT_S),
+                     "yaw_drift_radps": measures.yaw_drift_radps(tr["t"], tr["base_yaw"], TRANSIENT_S),
+                     "path_speed_mps": measures.path_speed_mps(tr["t"], tr["base_xy"], TRANSIENT_S),
+                     "displacement_m": measures.displacement_m(tr["base_xy"])}  # fmt: skip
         traces[mode] = tr
     w, b = out["with_delta"]["hand_height_oscillation_m"], out["without_delta"]["hand_height_oscillation_m"]
     out["reduction"] = _reduction(w, b)
     out["reduction_vs_torso_frame_goal"] = _reduction(w, out["torso_frame_goal"]["hand_height_oscillation_m"])
+    # the gate's measure: the worst hand, against each baseline (a^h = 0; the paper's torso-frame goal)
+    worst = {m: out[m]["hand_height_oscillation_worst_m"] for m in ("with_delta", "without_delta", "torso_frame_goal")}
+    out["reduction_worst_vs_zero"] = measures.reduction(worst["with_delta"], worst["without_delta"])
+    out["reduction_worst_vs_torso_frame"] = measures.reduction(worst["with_delta"], worst["torso_frame_goal"])
     return out, traces
 
 
@@ -525,6 +537,18 @@ def cart_scenario(kind: str, args: dict) -> dict:
     return out, traces
 
 
+def _flat_arrays(tree: dict, prefix: str = "") -> dict:
+    """``{"with_delta": {"t": ...}}`` -> ``{"with_delta/t": ...}``: the traces as npz arrays."""
+    out = {}
+    for k, v in tree.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(_flat_arrays(v, key + "/"))
+        else:
+            out[key] = np.asarray(v)
+    return out
+
+
 def _require(args: dict, key: str) -> str:
     if key not in args:
         raise ValueError(f"scenario: {key}=<checkpoint> is required")
@@ -633,6 +657,7 @@ def main(argv: list[str] | None = None) -> dict:
                "squat": squat}  # fmt: skip
     result, traces = runners[name](args)
     (out_dir / "scenario.json").write_text(json.dumps(result, indent=2))
+    np.savez_compressed(out_dir / "trace.npz", **_flat_arrays(traces))  # anyone can recompute a number
     rr = RerunTrace(out_dir / "scenario.rrd", recording=f"scenario-{name}")
     if name == "letters":
         for side, letter in (("left", "T"), ("right", "J")):

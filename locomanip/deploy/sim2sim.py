@@ -50,11 +50,10 @@ MIN_PELVIS_Z_M, MAX_TILT_COS = 0.4, 0.5  # the training fall rule
 
 
 def _oscillation(h: np.ndarray) -> float:
-    """Amplitude of a height trace: half the 5-95 % spread (robust to single spikes)."""
-    if h.size < 2:
-        return float("nan")
-    lo, hi = np.percentile(h, [5, 95])
-    return float((hi - lo) / 2)
+    """Amplitude of a height trace: half the 5-95 % spread (``locomanip.measures.amplitude``)."""
+    from locomanip.measures import amplitude
+
+    return amplitude(h)
 
 
 def _summary(t, v_err, hand_z, fell, duration_s, scenario) -> dict:

@@ -30,6 +30,17 @@ def test_delta_scenarios_write_both_arms(tmp_path, tiny_delta, name, extra):
     if name == "walk":
         assert "reduction" in r and "reduction_vs_torso_frame_goal" in r
         assert key in saved["torso_frame_goal"]
+        # per hand, the worst hand's reductions, the heading drift and the path speed (measures.py)
+        for mode in ("with_delta", "without_delta", "torso_frame_goal"):
+            m = saved[mode]
+            assert m["hand_height_oscillation_worst_m"] == max(m["hand_height_oscillation_left_m"],
+                                                               m["hand_height_oscillation_right_m"])  # fmt: skip
+            assert {"yaw_drift_radps", "path_speed_mps", "displacement_m"} <= set(m)
+        assert {"reduction_worst_vs_zero", "reduction_worst_vs_torso_frame"} <= set(r)
+    import numpy as np
+
+    trace = np.load(tmp_path / "trace.npz")  # every arm's trace, to recompute any number
+    assert trace["with_delta/hand_z"].shape[1] == 2 and len(trace["with_delta/t"]) == len(trace["with_delta/hand_z"])
     assert (tmp_path / "scenario.png").stat().st_size > 0 and (tmp_path / "scenario.rrd").stat().st_size > 0
 
 
