@@ -457,10 +457,15 @@ def _cart_commands(kind: str, t: float, moving_since: float | None) -> tuple[flo
     return 0.0, (f if t < moving_since + DRIVE_S + 1.0 else 0.0)
 
 
-def _run_cart(kind: str, delta_ref: str, duration_s: float, use_delta: bool, lower: str | None = None) -> dict:
-    from locomanip.robot import cart
+def _run_cart(kind: str, delta_ref: str, duration_s: float, use_delta: bool, lower: str | None = None,
+              grip: str = "slide") -> dict:  # fmt: skip
+    """``grip``: ``slide`` (the palms on a handle free to slide vertically: no vertical support)
+    or ``weld`` (the palms welded to the cart, which can carry the robot's weight); robot/cart.py."""
+    from locomanip.robot import cart, g1
 
-    ep = _DeltaEpisode(delta_ref, duration_s, variant="cart", lower=lower)
+    if grip not in cart.GRIPS:
+        raise ValueError(f"scenario {kind}: grip={grip!r}; allowed: {list(cart.GRIPS)}")
+    ep = _DeltaEpisode(delta_ref, duration_s, variant=cart.GRIPS[grip], lower=lower)
     env, base, fc = ep.env, ep.base, ep.force
     if fc is None:
         raise ValueError(f"scenario {kind}: the delta checkpoint {delta_ref!r} was trained with stage.force.enabled=false; "
@@ -472,7 +477,11 @@ def _run_cart(kind: str, delta_ref: str, duration_s: float, use_delta: bool, low
     jx, dx = m.joint("cart_x").qposadr[0], m.joint("cart_x").dofadr[0]
     sign = CART[kind]["sign"]
     ep.reset()
-    tr = {k: [] for k in ("t", "torso_z", "hand_z", "v_x", "cart_x", "cart_v", "hand_force", "cmd_v", "cmd_f")}
+    tr = {k: [] for k in ("t", "torso_z", "hand_z", "v_x", "cart_x", "cart_v", "hand_force", "cmd_v", "cmd_f",
+                          "grip_force_w", "grip_torque", "feet_force_z", "hand_pos_w", "hand_pos_torso")}  # fmt: skip
+    feet = [m.body(b).id for b in g1.FOOT_BODIES]
+    for name in ("subtree_com", "site_xpos"):
+        base.sim.field(name)  # bound, so the steps fill them
     fell, grasped, moving_since, x0, grip_offset = False, False, None, None, None
     with torch.no_grad():
         for k in range(ep.steps):
@@ -504,20 +513,40 @@ def _run_cart(kind: str, delta_ref: str, duration_s: float, use_delta: bool, low
             tr["hand_force"].append(push if grasped else 0.0)
             tr["cmd_v"].append(v_cmd)
             tr["cmd_f"].append(f_cmd)
+            cfrc = base.sim.field("cfrc_ext")[0].double().cpu().numpy()
+            f_grip, tau_grip = cart.grip_wrench(m, cfrc, base.sim.field("subtree_com")[0].double().cpu().numpy(),
+                                                base.sim.field("site_xpos")[0].double().cpu().numpy())  # fmt: skip
+            tr["grip_force_w"].append(f_grip.tolist())
+            tr["grip_torque"].append(tau_grip.tolist())
+            tr["feet_force_z"].append(float(cfrc[feet, 5].sum()))
+            tr["hand_pos_w"].append(s.hand_pos_w()[0].tolist())
+            tr["hand_pos_torso"].append(s.hand_pos_torso()[0].tolist())
             if fell:
                 break
     env.close()
     arr = {k: np.asarray(v) for k, v in tr.items()}
     t = arr["t"]
     drive = (t >= (moving_since or 1e9)) & (t < (moving_since or 1e9) + DRIVE_S)
+    wrench = grip_summary(arr["grip_force_w"][drive], arr["grip_torque"][drive]) if drive.any() else {}
     out = {"fell": fell, "duration_s": float(t[-1]) if t.size else 0.0,
            "cart_displacement_m": float(arr["cart_x"][-1] - x0) if x0 is not None and t.size else 0.0,
            "cart_displacement_10s_m": float(arr["cart_x"][drive][-1] - x0) if drive.any() else 0.0,
            "cart_speed_mps": float(arr["cart_v"][drive].mean()) if drive.any() else 0.0,
            "hand_force_n": float(arr["hand_force"][drive].mean()) if drive.any() else float("nan"),
            "hand_height_error_m": float(np.abs(arr["hand_z"][t >= GRASP_S].mean(1) - cart.BAR_HEIGHT_M).mean()) if (t >= GRASP_S).any() else float("nan"),
-           "velocity_command_at_s": moving_since, "grip_offset_m": grip_offset}  # fmt: skip
+           "velocity_command_at_s": moving_since, "grip_offset_m": grip_offset, "grip": grip, **wrench}  # fmt: skip
     return {**out, "trace": arr}
+
+
+def grip_summary(force_w: np.ndarray, torque: np.ndarray) -> dict:
+    """The grip's wrench on the robot over the drive: the vertical support (upward force, the
+    help a real handle would not give), the lateral and horizontal forces, the torque."""
+    fz = force_w[:, 2]
+    tau = np.linalg.norm(torque, axis=-1)
+    return {"cart_vertical_support_n": float(fz.mean()), "cart_vertical_support_p95_n": float(np.percentile(fz, 95)),
+            "cart_grip_force_x_n": float(force_w[:, 0].mean()), "cart_grip_lateral_n": float(np.abs(force_w[:, 1]).mean()),
+            "cart_grip_lateral_p95_n": float(np.percentile(np.abs(force_w[:, 1]), 95)),
+            "cart_grip_torque_nm": float(tau.mean()), "cart_grip_torque_p95_nm": float(np.percentile(tau, 95))}  # fmt: skip
 
 
 def cart_scenario(kind: str, args: dict) -> dict:
@@ -525,13 +554,16 @@ def cart_scenario(kind: str, args: dict) -> dict:
 
     ref = _require(args, "delta")
     duration = float(args.get("duration_s", 20.0))
+    grip = args.get("grip", "slide")
+    hold = {"slide": "each palm welded at the grasp (t = 2 s) to a handle free to slide vertically (no vertical support)",
+            "weld": "each palm welded at the grasp (t = 2 s) to the cart, which cannot move vertically (it can carry the robot)"}
     out = {"scenario": kind, "cart": {"mass_kg": cart.MASS_KG, "bar_height_m": cart.BAR_HEIGHT_M,
                                       "rolling_resistance": cart.ROLLING_RESISTANCE, "resistance_n": cart.RESISTANCE_N,
-                                      "hold": "weld of each palm to the cart at the grasp (t = 2 s)"},
+                                      "grip": grip, "hold": hold.get(grip, grip)},
            "commands": CART[kind], "lower": args.get("lower")}  # fmt: skip
     traces = {}
     for mode, use in (("with_delta", True), ("without_delta", False)):
-        r = _run_cart(kind, ref, duration, use, lower=args.get("lower"))
+        r = _run_cart(kind, ref, duration, use, lower=args.get("lower"), grip=grip)
         traces[mode] = r.pop("trace")
         out[mode] = r
     return out, traces
@@ -614,12 +646,13 @@ class ScenarioArgs:
     orientation: str | None = None
     query: str | None = None
     trace_s: float | None = num(None, gt=0.0)
+    grip: str | None = None  # the cart: slide (default, no vertical support) | weld
     out: str | None = None
 
 
 SCENARIO_KEYS = {"walk": ("delta", "duration_s"), "payload": ("delta", "duration_s", "mass_kg"),
                  "letters": ("lower", "upper", "orientation", "query", "trace_s"),
-                 "cart_push": ("delta", "lower", "duration_s"), "cart_pull": ("delta", "lower", "duration_s"),
+                 "cart_push": ("delta", "lower", "duration_s", "grip"), "cart_pull": ("delta", "lower", "duration_s", "grip"),
                  "squat": ("delta", "lower", "duration_s")}  # fmt: skip
 POLICY_KEYS = {"delta": "delta", "lower": "lower", "upper": "upper"}  # key -> the stage its checkpoint must be
 

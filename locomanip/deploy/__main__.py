@@ -37,6 +37,7 @@ class Sim2simArgs:
     duration_s: float = num(20.0, gt=0.0)
     out: str | None = None
     train_side: bool = True
+    grip: str = choice("slide", ("slide", "weld"))  # the cart scenarios (robot/cart.py)
 
 
 def bench(args: dict) -> dict:

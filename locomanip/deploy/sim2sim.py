@@ -199,7 +199,7 @@ def run_deploy(controller, scenario: str, duration_s: float) -> tuple[dict, dict
     return _tick_stats(summary, arr), arr
 
 
-def run_deploy_cart(controller, kind: str, duration_s: float) -> tuple[dict, dict]:
+def run_deploy_cart(controller, kind: str, duration_s: float, grip: str = "slide") -> tuple[dict, dict]:
     """``cart_push`` / ``cart_pull`` with the controller: the ``cart`` model variant at 2 ms x
     10, the palms welded to the cart at the training-side scenario's grasp time, its commands
     (``locomanip.scenario._cart_commands``), the force on the robot from the cart only."""
@@ -209,14 +209,17 @@ def run_deploy_cart(controller, kind: str, duration_s: float) -> tuple[dict, dic
     if controller.delta is None:
         raise ValueError(f"sim2sim {kind}: needs delta=<ref> (the hands hold the bar at {cart.BAR_HEIGHT_M} m "
                          "in the world frame, as the training-side scenario)")  # fmt: skip
-    robot = _Robot(controller, "cart")
+    if grip not in cart.GRIPS:
+        raise ValueError(f"sim2sim {kind}: grip={grip!r}; allowed: {list(cart.GRIPS)}")
+    robot = _Robot(controller, cart.GRIPS[grip])
     m, d = robot.model, robot.data
     jx, dx = m.joint("cart_x").qposadr[0], m.joint("cart_x").dofadr[0]
     cmd = robot.hold_commands(controller, 0.0, 0.0, cart.BAR_HEIGHT_M)
     cmd.force_sign = sc.CART[kind]["sign"]
     controller.reset()
     ticks = round(duration_s * controller.rate_hz)
-    tr = {k: [] for k in ("t", "torso_z", "hand_z", "v_x", "cart_x", "cart_v", "hand_force", "tick_ms")}
+    tr = {k: [] for k in ("t", "torso_z", "hand_z", "v_x", "cart_x", "cart_v", "hand_force", "tick_ms", "grip_force_w",
+                          "grip_torque")}  # fmt: skip
     fell, grasped, moving_since, x0, qv = False, False, None, None, 0.0
     for k in range(ticks):
         t = k / controller.rate_hz
@@ -233,6 +236,9 @@ def run_deploy_cart(controller, kind: str, duration_s: float) -> tuple[dict, dic
         tr["cart_x"].append(float(d.qpos[jx]))
         tr["cart_v"].append(qv)
         tr["hand_force"].append(push if grasped else 0.0)
+        f_grip, tau_grip = cart.grip_wrench(m, d.cfrc_ext, d.subtree_com, d.site_xpos)
+        tr["grip_force_w"].append(f_grip.tolist())
+        tr["grip_torque"].append(tau_grip.tolist())
         if fell:
             break
     arr = {k: np.asarray(v) for k, v in tr.items()}
@@ -245,7 +251,8 @@ def run_deploy_cart(controller, kind: str, duration_s: float) -> tuple[dict, dic
                "cart_speed_mps": float(arr["cart_v"][drive].mean()) if drive.any() else 0.0,
                "hand_force_n": float(arr["hand_force"][drive].mean()) if drive.any() else float("nan"),
                "hand_height_error_m": float(np.abs(arr["hand_z"][held].mean(1) - cart.BAR_HEIGHT_M).mean()) if held.any() else float("nan"),
-               "velocity_command_at_s": moving_since, "grasped": grasped}  # fmt: skip
+               "velocity_command_at_s": moving_since, "grasped": grasped, "grip": grip,
+               **(sc.grip_summary(arr["grip_force_w"][drive], arr["grip_torque"][drive]) if drive.any() else {})}  # fmt: skip
     return _tick_stats(summary, arr), arr
 
 
@@ -343,7 +350,7 @@ def main(args: dict) -> Path:
     from locomanip.deploy.controller import Controller
     from locomanip.log.rerun_log import RerunTrace
 
-    allowed = {"scenario", "lower", "upper", "delta", "duration_s", "out", "train_side"}
+    allowed = {"scenario", "lower", "upper", "delta", "duration_s", "out", "train_side", "grip"}
     unknown = set(args) - allowed  # python -m locomanip.deploy parses them; a caller in Python may not
     if unknown:
         raise ValueError(f"sim2sim: unknown keys {sorted(unknown)}; allowed: {sorted(allowed)}")
@@ -375,14 +382,17 @@ def main(args: dict) -> Path:
     controller = Controller(lower=as_onnx(lower, out / "exported"), upper=as_onnx(upper, out / "exported"),
                             delta=as_onnx(delta, out / "exported"))  # fmt: skip
     cart = scenario in CART_SCENARIOS
-    summary, arr = (run_deploy_cart if cart else run_deploy)(controller, scenario, duration_s)
+    if cart:
+        summary, arr = run_deploy_cart(controller, scenario, duration_s, grip=str(args.get("grip", "slide")))
+    else:
+        summary, arr = run_deploy(controller, scenario, duration_s)
     result = {"scenario": scenario, "physics": {"dt_s": SIM_DT_S, "substeps": SUBSTEPS}, "lower": str(lower),
               "upper": str(upper), "delta": None if delta is None else str(delta), **summary}  # fmt: skip
     if str(args.get("train_side", "true")).lower() == "true":
         if cart and not str(delta).endswith(".onnx"):
             from locomanip.scenario import _run_cart
 
-            side = _run_cart(scenario, delta, duration_s, True)
+            side = _run_cart(scenario, delta, duration_s, True, grip=str(args.get("grip", "slide")))
             side.pop("trace")
             result["training_side"] = side
         elif delta is not None and not str(delta).endswith(".onnx"):

@@ -23,7 +23,7 @@ class RobotState:
         self._sensordata = sim.field("sensordata")
         self._qpos_adr = torch.as_tensor(info.qpos_adr)
         self._dof_adr = torch.as_tensor(info.dof_adr)
-        self.floating = info.variant in ("floating", "cart")
+        self.floating = info.variant in ("floating", "cart", "cart_slide")
 
     def sensor(self, name: str) -> torch.Tensor:
         start, dim = self.info.sensor_adr[name]

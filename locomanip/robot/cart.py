@@ -8,9 +8,18 @@ Choices, each stated because the paper does not give them:
   (loaded polyurethane casters on a hard floor; 22.1 N here) as ``frictionloss`` on both
   slides, plus a little viscous damping for the bearings.
 - Handle bar: a 0.5 m bar across the cart's rear edge at 0.9 m above the floor.
-- Hold: a weld of each palm to the cart body, made at the grasp (the palms' pose relative to
-  the cart at that instant); before it the welds are inactive. A weld carries force and torque
-  like a firm grip; it cannot slip or let go. The cart's geoms do not collide with the robot.
+- Hold, two grips (``GRIPS``), each a weld of each palm made at the grasp (the palms' pose at
+  that instant); before it the welds are inactive. A weld cannot slip or let go, and the cart's
+  geoms do not collide with the robot.
+  - ``weld`` (the variant ``cart``): the palms are welded to the cart body, which cannot move
+    vertically, so the grip can carry the robot's weight: a modelling shortcut that helps
+    (while driving, the welds carried a mean +36 N of the robot's 327 N upward).
+  - ``slide`` (the variant ``cart_slide``): the palms are welded to a handle that slides freely
+    along the cart's vertical axis (no friction, no limit, its weight compensated). It models a
+    handle whose height the robot sets: it transmits the horizontal push and pull and the
+    torques, and no vertical force beyond the handle's 0.5 kg inertia.
+- ``grip_wrench``: the grip's force and torque on the robot, from MuJoCo's ``cfrc_ext`` of the
+  palm bodies, which includes the weld constraints' forces (the palms touch nothing else).
 """
 
 from __future__ import annotations
@@ -29,9 +38,11 @@ DEPTH_M, WIDTH_M = 0.8, 0.6  # platform
 START_X_M = 0.55  # the bar's distance ahead of the pelvis at the start
 WELDS = ("left_hand_grip", "right_hand_grip")
 JOINTS = ("cart_x", "cart_y", "cart_yaw")
+GRIPS = {"weld": "cart", "slide": "cart_slide"}  # grip -> model variant
+HANDLE_MASS_KG = 0.5
 
 
-def add_cart(spec: mujoco.MjSpec, palm_bodies: tuple[str, str]) -> None:
+def add_cart(spec: mujoco.MjSpec, palm_bodies: tuple[str, str], grip: str = "weld") -> None:
     cart = spec.worldbody.add_body(name="cart", pos=[START_X_M + DEPTH_M / 2, 0.0, 0.0])
     for name, jtype, axis in (("cart_x", mujoco.mjtJoint.mjJNT_SLIDE, [1, 0, 0]),
                               ("cart_y", mujoco.mjtJoint.mjJNT_SLIDE, [0, 1, 0]),
@@ -48,9 +59,19 @@ def add_cart(spec: mujoco.MjSpec, palm_bodies: tuple[str, str]) -> None:
     for g in (platform, bar):
         g.contype = 0
         g.conaffinity = 0
+    if grip not in GRIPS:
+        raise ValueError(f"cart grip={grip!r}; allowed: {list(GRIPS)}")
+    target = "cart"
+    if grip == "slide":  # a handle on a frictionless vertical slide at the bar, its weight compensated
+        handle = cart.add_body(name="cart_handle", pos=[-DEPTH_M / 2, 0, BAR_HEIGHT_M], gravcomp=1.0)
+        handle.add_joint(name="cart_handle_z", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1])
+        hg = handle.add_geom(name="cart_handle", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[0.02, BAR_LENGTH_M / 2, 0],
+                             euler=[np.pi / 2, 0, 0], mass=HANDLE_MASS_KG)  # fmt: skip
+        hg.contype = hg.conaffinity = 0
+        target = "cart_handle"
     for name, palm in zip(WELDS, palm_bodies):
         eq = spec.add_equality(name=name, type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY,
-                               name1=palm, name2="cart")  # fmt: skip
+                               name1=palm, name2=target)  # fmt: skip
         eq.active = False
         eq.solref = [0.02, 1.0]
 
@@ -72,17 +93,39 @@ def grasp(model: mujoco.MjModel, data: mujoco.MjData) -> None:
     # the bar sits at cart-local (-DEPTH/2, 0, BAR_HEIGHT): move the cart in x, y so it is at mid
     data.qpos[jx] += mid[0] - bar_pos_w(model, data)[0]
     data.qpos[jy] += mid[1] - bar_pos_w(model, data)[1]
+    if _has_handle(model):  # the handle slides to the palms' height
+        data.qpos[model.joint("cart_handle_z").qposadr[0]] = mid[2] - BAR_HEIGHT_M
     mujoco.mj_kinematics(model, data)
     for name, site in zip(WELDS, palms):
         eq = model.equality(name).id
-        b1 = model.eq_obj1id[eq]
-        # relpose: body2 (cart) frame expressed in body1 (palm body) frame, as MuJoCo's weld data
+        b1, body = model.eq_obj1id[eq], model.eq_obj2id[eq]
+        # relpose: body2 (cart or handle) frame expressed in body1 (palm body) frame, as MuJoCo's weld data
         rel_p, rel_q = _relpose(data.xpos[b1], data.xquat[b1], data.xpos[body], data.xquat[body])
         model.eq_data[eq, 0:3] = 0.0  # anchor at body2's origin
         model.eq_data[eq, 3:6] = rel_p
         model.eq_data[eq, 6:10] = rel_q
         model.eq_data[eq, 10] = 1.0  # torquescale
         data.eq_active[eq] = 1
+
+
+def _has_handle(model: mujoco.MjModel) -> bool:
+    return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "cart_handle_z") >= 0
+
+
+def grip_wrench(model: mujoco.MjModel, cfrc_ext: np.ndarray, subtree_com: np.ndarray, site_xpos: np.ndarray):
+    """(force [3] N, world frame; torque [3] N m about the palms' midpoint) that the grip
+    exerts on the robot, summed over both palms. ``cfrc_ext`` [nbody, 6] (torque, force about
+    the robot's subtree centre of mass ``subtree_com`` [nbody, 3]) after mj_rnePostConstraint;
+    ``site_xpos`` [nsite, 3]."""
+    from locomanip.robot import g1
+
+    bodies = [int(model.site(s).bodyid[0]) for s in g1.HAND_SITES]
+    sites = [model.site(s).id for s in g1.HAND_SITES]
+    root = int(model.body_rootid[bodies[0]])
+    c, p = np.asarray(subtree_com[root]), np.asarray(site_xpos[sites]).mean(0)
+    f = sum(np.asarray(cfrc_ext[b][3:]) for b in bodies)
+    tau_c = sum(np.asarray(cfrc_ext[b][:3]) for b in bodies)
+    return f, tau_c + np.cross(c - p, f)
 
 
 def _relpose(p1, q1, p2, q2):
@@ -109,13 +152,14 @@ def grasp_env(env, i: int = 0) -> None:
     qpos = sim.field("qpos")
     qpos[i, m.joint("cart_x").qposadr[0]] += float(mid[0] - bar[0])
     qpos[i, m.joint("cart_y").qposadr[0]] += float(mid[1] - bar[1])
+    if _has_handle(m):  # the handle slides to the palms' height
+        qpos[i, m.joint("cart_handle_z").qposadr[0]] = float(mid[2] - BAR_HEIGHT_M)
     sim.forward([i])
     xpos, xquat = sim.field("xpos")[i].double().cpu().numpy(), sim.field("xquat")[i].double().cpu().numpy()
     eq_data, eq_active = sim.model_field("eq_data"), sim.field("eq_active")
-    body = m.body("cart").id
     for name in WELDS:
         eq = m.equality(name).id
-        b1 = m.eq_obj1id[eq]
+        b1, body = m.eq_obj1id[eq], m.eq_obj2id[eq]
         rel_p, rel_q = _relpose(xpos[b1], xquat[b1], xpos[body], xquat[body])
         row = eq_data[i, eq].clone()
         row[0:3] = 0.0

@@ -14,7 +14,8 @@ import numpy as np
 
 from locomanip.robot import g1
 
-VARIANTS = ("floating", "fixed_torso", "cart")  # cart: floating + robot/cart.py
+VARIANTS = ("floating", "fixed_torso", "cart", "cart_slide")  # cart*: floating + robot/cart.py (weld / sliding grip)
+FLOATING = ("floating", "cart", "cart_slide")
 
 
 @dataclass(frozen=True)
@@ -102,7 +103,7 @@ def make_spec(variant: str = "floating") -> mujoco.MjSpec:
     """The G1 MjSpec of a variant, before compilation (see ``build_model``)."""
     if variant not in VARIANTS:
         raise ValueError(f"model variant {variant!r} unknown; allowed: {VARIANTS}")
-    floating = variant in ("floating", "cart")
+    floating = variant in FLOATING
     spec = mujoco.MjSpec.from_file(str(g1.G1_XML))
     spec.option.timestep = g1.PHYSICS_DT_S
     # implicitfast integrates the PD damping implicitly: stable at 5 ms with the gains above.
@@ -168,11 +169,11 @@ def make_spec(variant: str = "floating") -> mujoco.MjSpec:
         act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
 
     _add_sensors(spec, floating)
-    if variant == "cart":
+    if variant in ("cart", "cart_slide"):
         from locomanip.robot import cart
 
         palms = tuple(spec.site(s).parent.name for s in g1.HAND_SITES)
-        cart.add_cart(spec, palms)
+        cart.add_cart(spec, palms, grip="slide" if variant == "cart_slide" else "weld")
     return spec
 
 
@@ -188,7 +189,7 @@ def build_model(variant: str = "floating") -> tuple[mujoco.MjModel, ModelInfo]:
     rigid at the default pose, only the 14 arm joints actuated.
     """
     spec = make_spec(variant)
-    floating = variant in ("floating", "cart")
+    floating = variant in FLOATING
     actuated = g1.JOINT_NAMES if floating else g1.UPPER_JOINTS
     model = spec.compile()
     if floating:

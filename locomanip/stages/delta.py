@@ -57,7 +57,7 @@ class Config(StageConfig):
     randomization: LowerRandomizationConfig = field(default_factory=LowerRandomizationConfig)
     min_pelvis_height_m: float = num(0.4, ge=0.0)
     max_tilt_cos: float = num(0.5, ge=-1.0, le=1.0)
-    model_variant: str = choice("floating", ("floating", "cart"))  # "cart" for the cart scenarios (robot/cart.py)
+    model_variant: str = choice("floating", ("floating", "cart", "cart_slide"))  # the cart scenarios (robot/cart.py)
 
 
 LOWER_KEYS = {"joint_pos_rel": "lower_joint_pos_rel", "joint_vel": "lower_joint_vel",

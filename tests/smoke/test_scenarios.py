@@ -93,10 +93,11 @@ def test_squat_scenario_with_the_height_extension(tmp_path, tiny_delta):
     assert r["lower"] == str(squat_lower) and {"torso_drop_m", "fell"} <= set(r["with_delta"])
 
 
-@pytest.mark.parametrize("name", ["cart_push", "cart_pull"])
-def test_cart_scenarios_write_their_layout(tmp_path, tiny_delta, name):
-    r = scenario.main([name, f"delta={tiny_delta}", "duration_s=2.5", f"out={tmp_path}", f"lower={smoke_lower_policy()}"])
-    assert r["cart"]["mass_kg"] == 112.8 and r["cart"]["bar_height_m"] == 0.9
+@pytest.mark.parametrize(("name", "grip"), [("cart_push", "slide"), ("cart_pull", "weld")])
+def test_cart_scenarios_write_their_layout(tmp_path, tiny_delta, name, grip):
+    r = scenario.main([name, f"delta={tiny_delta}", "duration_s=2.5", f"out={tmp_path}", f"lower={smoke_lower_policy()}",
+                       f"grip={grip}"])  # fmt: skip
+    assert r["cart"]["mass_kg"] == 112.8 and r["cart"]["bar_height_m"] == 0.9 and r["cart"]["grip"] == grip
     assert r["lower"] == smoke_lower_policy()  # lower=: the cart on another lower policy
     for mode in ("with_delta", "without_delta"):
         assert {"cart_displacement_m", "hand_force_n", "fell"} <= set(r[mode])

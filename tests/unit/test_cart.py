@@ -59,3 +59,49 @@ def test_grasp_welds_the_palms_to_the_bar_without_a_jump(model):
     bar = cart.bar_pos_w(m, d)
     palms = d.site_xpos[[m.site("left_palm").id, m.site("right_palm").id]]
     np.testing.assert_allclose(bar[:2], palms.mean(0)[:2], atol=1e-9)
+
+
+def _loaded_grasp(variant: str, steps: int = 300):
+    """The robot grasping the cart at its default pose while its pelvis is pushed down 80 N:
+    the grip's vertical force over the last half, and the last state."""
+    import mujoco
+
+    from locomanip.robot import cart
+    from locomanip.robot.model import build_model
+
+    m, info = build_model(variant)
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    mujoco.mj_forward(m, d)
+    cart.grasp(m, d)
+    d.ctrl[:] = m.key_ctrl[0]
+    fz = []
+    for _ in range(steps):
+        d.xfrc_applied[info.pelvis_body, 2] = -80.0
+        mujoco.mj_step(m, d)
+        fz.append(cart.grip_wrench(m, d.cfrc_ext, d.subtree_com, d.site_xpos)[0][2])
+    return np.mean(fz[steps // 2 :]), m, d
+
+
+def test_the_sliding_handle_gives_no_vertical_support_and_the_weld_does():
+    """The weld holds the robot up (the shortcut the cart scenarios used); the handle that
+    slides freely along the vertical gives no vertical force."""
+    weld, _, _ = _loaded_grasp("cart")
+    slide, _, _ = _loaded_grasp("cart_slide")
+    assert weld > 5.0
+    assert abs(slide) < 0.1
+
+
+def test_the_grip_wrench_is_the_welds_generalized_force_on_the_robot():
+    """grip_wrench (from cfrc_ext of the palms) against J^T f of the weld rows alone: the
+    force on the free joint's translational dofs is the net force the grip puts on the robot."""
+    import mujoco
+
+    from locomanip.robot import cart
+
+    _, m, d = _loaded_grasp("cart", steps=50)
+    f, _ = cart.grip_wrench(m, d.cfrc_ext, d.subtree_com, d.site_xpos)
+    only_welds = np.where(d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY, d.efc_force, 0.0)
+    qfrc = np.zeros(m.nv)
+    mujoco.mj_mulJacTVec(m, d, qfrc, only_welds)
+    np.testing.assert_allclose(f, qfrc[:3], atol=1e-6)
