@@ -272,7 +272,56 @@ def squat(args: dict) -> dict:
         tr = r.pop("trace")
         out[mode] = {**r, **squat_numbers(tr["t"], tr["torso_z"], tr["hand_z"], tr["hand_angle"])}
         traces[mode] = tr
+    # each part's share of the torso drop, without the delta: the posture prior alone on the walking
+    # policy (zero-shot), and the squat-trained lower policy alone
+    out["prior_only"] = lower_squat_alone("pretrained:lower", duration, posture_stance=PRIOR_STANCE_RAD)
+    out["trained_lower_alone"] = lower_squat_alone(args.get("lower") or _env(ref, [])[0].stage.lower_policy, duration)
     return out, traces
+
+
+PRIOR_STANCE_RAD = (0.0, 0.33, -0.155)  # pretrained:lower's measured stance (stage.height.stance_rad of lower_squat)
+
+
+def lower_squat_alone(lower_ref: str, duration_s: float, posture_stance: tuple[float, ...] | None = None) -> dict:
+    """The squat's h* on a lower policy alone, standing in its own stage's env (frozen upper
+    arms, no delta): the torso drop the legs make. ``posture_stance`` imposes the posture prior
+    (``stage.height.posture``) from that stance on a policy trained without a height command,
+    the prior's share of the squat, credited apart from the trained policy's."""
+    from locomanip.rl.policy import load_actor
+    from locomanip.stages.lower import HeightConfig
+    from locomanip.transforms import POLICY_OBS_KEY
+
+    cfg, ckpt, make = _env(lower_ref, [])
+    if posture_stance is not None:
+        h = cfg.stage.height
+        cfg.stage.height = HeightConfig(enabled=True, range_m=tuple(h.range_m), period_s=h.period_s, posture=True,
+                                        nominal_m=h.nominal_m, stance_rad=tuple(posture_stance))  # fmt: skip
+    if not cfg.stage.height.enabled:
+        raise ValueError(f"{lower_ref}: no height command; give posture_stance to impose the posture prior")
+    cfg.stage.episode_length_s = duration_s + 1.0
+    env = make(cfg, seed=0)
+    base = env.base_env
+    stand_still(env)
+    height = base.task.command("height")
+    height.period_steps = 10**9
+    actor = load_actor(ckpt)
+    td = env.reset()
+    t, torso_z, fell = [], [], False
+    with torch.no_grad():
+        for k in range(round(duration_s / base.step_dt_s)):
+            tk = (k + 1) * base.step_dt_s
+            height.pin(squat_height_m(tk))
+            td["action"] = actor.net(td[POLICY_OBS_KEY])[0]
+            td = env.step(td)["next"]
+            t.append(tk)
+            torso_z.append(float(base.state.torso_pos_w[0, 2]))
+            if bool(td["terminated"][0]):
+                fell = True
+                break
+    env.close()
+    hand = np.full((len(t), 2), HAND_HEIGHT_M)  # not measured here: the arms follow their own goals
+    return {"lower": lower_ref, "posture_prior_imposed": posture_stance is not None, "fell": fell,
+            "torso_drop_m": squat_numbers(t, torso_z, hand)["torso_drop_m"]}
 
 
 def squat_numbers(t, torso_z, hand_z, hand_angle=None) -> dict:
