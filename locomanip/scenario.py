@@ -14,7 +14,8 @@ already moves the goal with the torso's measured pose, so a^h = 0 is a stronger 
 ``walk`` holds G^u_ref's x, y and yaw at the hands' default-pose values, as ``deploy sim2sim``
 does (Alg. 1's resampling every 5 s moves the hands' mean height, which the spread would count).
 ``letters`` runs the lower stage's loop (the upper policy on the robot standing under the lower
-policy at a zero command, no delta) with the hands' goals tracing a "T" (left) and a "J" (right),
+policy at a zero command, no delta) with the hands' goals tracing two letters (default a "T" left and a "J" right; ``shapes=[L,U]``,
+any polyline of ``conf/letters.yaml`` or ``letters_file=``),
 the palms pointing forward (``orientation``), each arm driven by a per-arm mirrored query of the
 upper policy (``query=per_arm``, ``locomanip/rl/per_arm.py``; ``joint`` is the plain query).
 Each writes ``scenario.json`` ({"scenario", "with_delta", "without_delta", ...}), a Rerun trace
@@ -345,10 +346,38 @@ def squat_height_m(t_s: float) -> float:
     return SQUAT_FROM_M - SQUAT_BY_M * min(1.0, max(0.0, (t_s - SQUAT_AT_S) / SQUAT_OVER_S))
 
 
-def letter_paths(n: int = 200) -> dict[str, np.ndarray]:
-    """Polylines [n, 3] in the torso frame, 20 cm high and 10 cm wide, in the plane x = 0.35 m:
-    a "T" for the left hand (centre y = +0.2) and a "J" for the right (centre y = -0.2)."""
-    x, z0, z1 = 0.35, 0.0, 0.2
+LETTERS_FILE = Path(__file__).resolve().parents[1] / "conf" / "letters.yaml"
+LETTER_PLANE_X_M, LETTER_CENTRE_Y_M = 0.35, 0.2  # the letters' plane ahead of the torso; each hand's centre |y|
+SIDES = ("left", "right")
+
+
+def letter_shapes(letters_file: str | Path | None = None) -> dict[str, np.ndarray]:
+    """Letter name -> its polyline [k, 2] of (y, z) points [m] (``conf/letters.yaml``, or a
+    file of the same layout); a point list that is not (y, z) pairs fails naming the letter."""
+    import yaml
+
+    path = Path(letters_file) if letters_file else LETTERS_FILE
+    if not path.is_file():
+        raise ValueError(f"scenario letters: letters_file={str(path)!r} does not exist")
+    raw = yaml.safe_load(path.read_text()) or {}
+    out = {}
+    for name, pts in raw.items():
+        a = np.asarray(pts, dtype=np.float64)
+        if a.ndim != 2 or a.shape[1] != 2 or len(a) < 2 or not np.isfinite(a).all():
+            raise ValueError(f"scenario letters: letter {name!r} in {path}: need a list of at least two [y, z] points")
+        out[str(name)] = a
+    return out
+
+
+def letter_paths(n: int = 200, shapes: tuple[str, str] = ("T", "J"), letters_file=None) -> dict[str, np.ndarray]:
+    """Polylines [m, 3] in the torso frame, in the plane x = 0.35 m, sampled every 1/n of their
+    length with the corners kept: ``shapes[0]`` for the left hand (centred at y = +0.2),
+    ``shapes[1]`` for the right (y = -0.2). Keyed by side."""
+    defs = letter_shapes(letters_file)
+    unknown = [s for s in shapes if s not in defs]
+    if unknown:
+        raise ValueError(f"scenario letters: unknown letters {unknown}; known: {sorted(defs)} (add one to "
+                         f"{LETTERS_FILE.name} or give letters_file=)")  # fmt: skip
 
     def along(points):
         p = np.asarray(points, dtype=np.float64)
@@ -357,17 +386,17 @@ def letter_paths(n: int = 200) -> dict[str, np.ndarray]:
         u = np.union1d(np.linspace(0, s[-1], n), s)  # the corners themselves are on the path
         return np.stack([np.interp(u, s, p[:, i]) for i in range(3)], -1)
 
-    yl, yr = 0.2, -0.2
-    t = along([[x, yl - 0.05, z1], [x, yl + 0.05, z1], [x, yl, z1], [x, yl, z0]])
-    hook = [[x, yr + 0.05 * np.cos(a), z0 + 0.04 + 0.04 * np.sin(a) * -1] for a in np.linspace(0, np.pi, 9)]  # odd: the bottom is a vertex
-    j = along([[x, yr + 0.05, z1], [x, yr + 0.05, z0 + 0.04], *hook[1:]])
-    return {"T": t, "J": j}
+    out = {}
+    for side, name, y0 in zip(SIDES, shapes, (LETTER_CENTRE_Y_M, -LETTER_CENTRE_Y_M)):
+        yz = defs[name]
+        out[side] = along([[LETTER_PLANE_X_M, y0 + y, 0.0 + z] for y, z in yz])
+    return out
 
 
 def letter_goal_pos(paths: dict[str, np.ndarray], frac: float) -> torch.Tensor:
     """Both hands' goal positions [2, 3] (torso frame) a fraction ``frac`` of the way along
-    their letters: the T's point for the left hand, the J's for the right."""
-    pts = [paths[k][min(int(frac * len(paths[k])), len(paths[k]) - 1)] for k in ("T", "J")]
+    their letters (left, then right)."""
+    pts = [paths[k][min(int(frac * len(paths[k])), len(paths[k]) - 1)] for k in SIDES]
     return torch.as_tensor(np.stack(pts), dtype=torch.float32)
 
 
@@ -455,12 +484,16 @@ def letters(args: dict) -> dict:
     goal = base.task.command("hand_goal")
     goal.period_steps = 10**9
     actor = load_actor(ckpt)
-    paths = letter_paths()
+    shapes = tuple(args.get("shapes", ("T", "J")))
+    if len(shapes) != 2:
+        raise ValueError(f"scenario letters: shapes={list(shapes)!r}: two letters, the left hand's then the right's")
+    paths = letter_paths(shapes=shapes, letters_file=args.get("letters_file"))
     td = env.reset()
     quat = letter_goal_quat(base.state.hand_quat_torso()[0], orientation)
     steps_settle = round(TRANSIENT_S / base.step_dt_s)
     steps_trace = round(trace_s / base.step_dt_s)
-    hand = {"T": [], "J": []}
+    hand = {"left": [], "right": []}
+    aimed = {"left": [], "right": []}  # the goal point at each instant (the time-aligned error's reference)
     fell = False
     with torch.no_grad():
         for k in range(steps_settle + steps_trace):
@@ -470,19 +503,32 @@ def letters(args: dict) -> dict:
             td = env.step(td)["next"]
             if k >= steps_settle:
                 p = base.state.hand_pos_torso()[0].numpy()
-                hand["T"].append(p[0])
-                hand["J"].append(p[1])
+                for i, side in enumerate(SIDES):
+                    hand[side].append(p[i])
+                    aimed[side].append(goal.pos[0, i].numpy().copy())
             if bool(td["terminated"][0]):
                 fell = True
                 break
     env.close()
-    res = {"scenario": "letters", "upper": upper, "orientation": orientation, "query": query, "fell": fell, "height_m": 0.2,
-           "width_m": 0.1, "plane_x_torso_m": 0.35}
-    for name, side in (("T", "left"), ("J", "right")):
-        h = np.asarray(hand[name]).reshape(-1, 3)
-        res[f"{side}_rms_m"], res[f"{side}_coverage_rms_m"] = path_errors(h, paths[name])
-        res[f"{side}_plane_rms_m"] = plane_rms(h, paths[name])
-    return res, {"paths": paths, "hand": {k: np.asarray(v).reshape(-1, 3) for k, v in hand.items()}}
+    res = {"scenario": "letters", "upper": upper, "orientation": orientation, "query": query, "fell": fell,
+           "shapes": list(shapes), "plane_x_torso_m": LETTER_PLANE_X_M}
+    for name, side in zip(shapes, SIDES):
+        h = np.asarray(hand[side]).reshape(-1, 3)
+        res[f"{side}_letter"] = name
+        res[f"{side}_rms_m"], res[f"{side}_coverage_rms_m"] = path_errors(h, paths[side])
+        res[f"{side}_plane_rms_m"] = plane_rms(h, paths[side])
+        res[f"{side}_time_aligned_rms_m"] = time_aligned_rms(h, np.asarray(aimed[side]).reshape(-1, 3))
+    res["rms_worst_m"] = max(res["left_rms_m"], res["right_rms_m"])
+    return res, {"paths": paths, "hand": {k: np.asarray(v).reshape(-1, 3) for k, v in hand.items()},
+                 "goal": {k: np.asarray(v).reshape(-1, 3) for k, v in aimed.items()}}
+
+
+def time_aligned_rms(hand: np.ndarray, goal: np.ndarray) -> float:
+    """RMS of the hand's distance to the goal point of the same instant (a hand that lags along
+    the letter is counted, which the nearest-point RMS does not see)."""
+    if len(hand) == 0:
+        return float("nan")
+    return float(np.sqrt(np.mean(np.sum((np.asarray(hand) - np.asarray(goal)) ** 2, axis=-1))))
 
 
 # the paper's control-signal figure: rest, force ramp in 5 N steps, then the velocity command
@@ -644,8 +690,9 @@ def _plot(name: str, result: dict, traces: dict, path: Path) -> None:
 
     if name == "letters":
         fig, ax = plt.subplots(1, 2, figsize=(7, 4))
-        for a, (letter, side) in zip(ax, (("T", "left"), ("J", "right"))):
-            p, h = traces["paths"][letter], traces["hand"][letter]
+        for a, side in zip(ax, SIDES):
+            letter = result[f"{side}_letter"]
+            p, h = traces["paths"][side], traces["hand"][side]
             a.plot(p[:, 1], p[:, 2], "k--", lw=2, label=letter)
             if len(h):
                 a.plot(h[:, 1], h[:, 2], "r", lw=1, label=f"{side} hand")
@@ -695,12 +742,14 @@ class ScenarioArgs:
     orientation: str | None = None
     query: str | None = None
     trace_s: float | None = num(None, gt=0.0)
+    shapes: list[str] | None = None  # letters: the left hand's letter, then the right's (conf/letters.yaml)
+    letters_file: str | None = None  # letters: a yaml of your own letters, same layout
     grip: str | None = None  # the cart: slide (default, no vertical support) | weld
     out: str | None = None
 
 
 SCENARIO_KEYS = {"walk": ("delta", "duration_s"), "payload": ("delta", "duration_s", "mass_kg"),
-                 "letters": ("lower", "upper", "orientation", "query", "trace_s"),
+                 "letters": ("lower", "upper", "orientation", "query", "trace_s", "shapes", "letters_file"),
                  "cart_push": ("delta", "lower", "duration_s", "grip"), "cart_pull": ("delta", "lower", "duration_s", "grip"),
                  "squat": ("delta", "lower", "duration_s")}  # fmt: skip
 POLICY_KEYS = {"delta": "delta", "lower": "lower", "upper": "upper"}  # key -> the stage its checkpoint must be
@@ -742,8 +791,8 @@ def main(argv: list[str] | None = None) -> dict:
     np.savez_compressed(out_dir / "trace.npz", **_flat_arrays(traces))  # anyone can recompute a number
     rr = RerunTrace(out_dir / "scenario.rrd", recording=f"scenario-{name}")
     if name == "letters":
-        for side, letter in (("left", "T"), ("right", "J")):
-            for i, p in enumerate(traces["hand"][letter]):
+        for side in SIDES:
+            for i, p in enumerate(traces["hand"][side]):
                 rr.log(i, i * 0.02, {f"hands/{side}_y_torso_m": float(p[1]), f"hands/{side}_z_torso_m": float(p[2])}, {})
     else:
         for mode, tr in traces.items():

@@ -34,11 +34,11 @@ def main(argv: list[str]) -> dict:
     net = PerArmQuery(actor.net, actor.obs_keys, actor.obs_dims) if query == "per_arm" else actor.net
     paths = sc.letter_paths()
     if pair == "mirrored_t":
-        paths["J"] = paths["T"] * np.array([1.0, -1.0, 1.0])
+        paths["right"] = paths["left"] * np.array([1.0, -1.0, 1.0])
     td = env.reset()
     quat = sc.letter_goal_quat(base.state.hand_quat_torso()[0], a.get("orientation", "forward"))
     ns, nt = round(sc.TRANSIENT_S / base.step_dt_s), round(trace_s / base.step_dt_s)
-    hand = {"T": [], "J": []}
+    hand = {"left": [], "right": []}
     with torch.no_grad():
         for k in range(ns + nt):
             goal.pos[0] = sc.letter_goal_pos(paths, max(0, k - ns) / nt)
@@ -47,10 +47,10 @@ def main(argv: list[str]) -> dict:
             td = env.step(td)["next"]
             if k >= ns:
                 p = base.state.hand_pos_torso()[0].numpy()
-                hand["T"].append(p[0])
-                hand["J"].append(p[1])
-    out = {side: [round(100 * v, 2) for v in sc.path_errors(np.asarray(hand[k]), paths[k])]
-           for side, k in (("left", "T"), ("right", "J"))}  # fmt: skip
+                hand["left"].append(p[0])
+                hand["right"].append(p[1])
+    out = {side: [round(100 * v, 2) for v in sc.path_errors(np.asarray(hand[side]), paths[side])]
+           for side in ("left", "right")}  # fmt: skip
     print({"upper": upper, "query": query, "pair": pair, **out})
     return out
 

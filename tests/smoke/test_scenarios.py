@@ -51,7 +51,7 @@ def test_letters_scenario(tmp_path):
 
 
 def test_letter_errors_see_a_hand_that_stays_on_one_stroke():
-    t = scenario.letter_paths()["T"]
+    t = scenario.letter_paths()["left"]  # the T
     stem = t[np.isclose(t[:, 1], 0.2)]  # the T's vertical stroke, y = 0.2
     rms, coverage = scenario.path_errors(stem, t)
     assert rms == pytest.approx(0.0, abs=1e-9)  # every hand point lies on the letter...
@@ -64,9 +64,30 @@ def test_letter_errors_see_a_hand_that_stays_on_one_stroke():
 
 
 def test_letter_paths_are_20_by_10_cm():
-    for p in scenario.letter_paths().values():
-        assert p[:, 2].max() - p[:, 2].min() == pytest.approx(0.2, abs=1e-9)
-        assert p[:, 1].max() - p[:, 1].min() == pytest.approx(0.1, abs=1e-9)
+    for shapes in (("T", "J"), ("L", "U"), ("O", "O")):
+        for p in scenario.letter_paths(shapes=shapes).values():
+            assert p[:, 2].max() - p[:, 2].min() == pytest.approx(0.2, abs=1e-9)
+            assert p[:, 1].max() - p[:, 1].min() == pytest.approx(0.1, abs=1e-9)
+
+
+def test_a_letter_given_in_a_file_is_traced_and_an_unknown_one_is_refused(tmp_path):
+    f = tmp_path / "mine.yaml"
+    f.write_text("V: [[-0.05, 0.2], [0.0, 0.0], [0.05, 0.2]]\n")
+    v = scenario.letter_paths(shapes=("V", "V"), letters_file=f)["right"]
+    assert v[0].tolist() == pytest.approx([0.35, -0.25, 0.2]) and v[:, 2].min() == 0.0
+    with pytest.raises(ValueError, match=r"unknown letters \['Q'\]"):
+        scenario.letter_paths(shapes=("T", "Q"))
+    f.write_text("W: [[0.0, 0.2]]\n")
+    with pytest.raises(ValueError, match="letter 'W'.*at least two"):
+        scenario.letter_paths(shapes=("W", "W"), letters_file=f)
+
+
+def test_the_time_aligned_error_counts_a_hand_that_lags():
+    path = scenario.letter_paths()["left"]
+    lagging = np.concatenate([path[:10], path[:-10]])  # on the letter, 10 samples behind
+    assert scenario.path_errors(lagging, path)[0] == pytest.approx(0.0, abs=1e-9)
+    want = np.sqrt(np.mean(np.sum((lagging - path) ** 2, axis=-1)))
+    assert scenario.time_aligned_rms(lagging, path) == pytest.approx(want) and want > 0.005
 
 
 def test_squat_needs_a_lower_policy_with_a_height_command(tmp_path, tiny_delta):
@@ -118,7 +139,7 @@ def test_cart_commands_follow_the_control_signal_figure():
 
 
 def test_in_plane_letter_error_leaves_out_the_depth_alone():
-    t = scenario.letter_paths()["T"]
+    t = scenario.letter_paths()["left"]  # the T
     deep = t + np.array([0.015, 0.0, 0.0])  # the letter drawn exactly, 1.5 cm too far forward
     assert scenario.path_errors(deep, t)[0] == pytest.approx(0.015, abs=1e-9)
     assert scenario.plane_rms(deep, t) == pytest.approx(0.0, abs=1e-9)
