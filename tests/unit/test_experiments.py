@@ -13,7 +13,8 @@ EXPERIMENTS = sorted(p.stem for p in (Path(__file__).parents[2] / "conf" / "expe
 
 @pytest.mark.parametrize("name", EXPERIMENTS)
 def test_experiment_composes_with_its_stage(name):
-    stage = name.split("_", 1)[0]
+    # <stage>_<what>, or paper_<stage> for the paper's own recipes
+    stage = name.split("_", 1)[1] if name.startswith("paper_") else name.split("_", 1)[0]
     cfg = to_typed(compose([f"stage={stage}", f"experiment={name}"]))
     assert cfg.stage.name == stage
 
