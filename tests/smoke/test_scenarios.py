@@ -109,6 +109,9 @@ def test_squat_scenario_with_the_height_extension(tmp_path, tiny_delta):
     ep.env.close()
     r = scenario.main(["squat", f"delta={delta}", "duration_s=2", f"out={tmp_path / 'out'}"])
     assert {"torso_drop_m", "hand_height_error_m", "fell"} <= set(r["with_delta"])
+    # each part's share: the posture prior alone on the walking policy, the squat lower policy alone
+    assert r["prior_only"]["posture_prior_imposed"] and r["prior_only"]["lower"] == "pretrained:lower"
+    assert not r["trained_lower_alone"]["posture_prior_imposed"] and "torso_drop_m" in r["trained_lower_alone"]
     # lower=: a delta trained on a lower policy without the height command squats on one with it
     r = scenario.main(["squat", f"delta={tiny_delta}", f"lower={squat_lower}", "duration_s=2", f"out={tmp_path / 'o2'}"])
     assert r["lower"] == str(squat_lower) and {"torso_drop_m", "fell"} <= set(r["with_delta"])

@@ -113,16 +113,13 @@ def _nan_policy(tmp_path):
 def test_eval_and_export_refuse_a_nan_policy(tmp_path):
     """Before, an all-NaN actor evaluated to finite-looking errors with a bare NaN in eval.json,
     and exported to ONNX without a word."""
-    import subprocess
-    import sys
-
+    from locomanip import eval as eval_mod
     from locomanip.export import export
 
     ref = _nan_policy(tmp_path)
     with pytest.raises(ckpt_io.CheckpointError, match="is not finite"):
         export(ref, tmp_path / "exp")
     assert not (tmp_path / "exp" / "upper.onnx").exists()
-    p = subprocess.run([sys.executable, "-m", "locomanip.eval", "stage=upper", f"checkpoint={ref}", "eval.num_goals=4",
-                        f"run_dir={tmp_path / 'ev'}"], capture_output=True, text=True, timeout=300, check=False)  # fmt: skip
-    assert p.returncode == 2 and "is not finite" in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
-    assert not (tmp_path / "ev" / "eval.json").exists()
+    with pytest.raises(ckpt_io.CheckpointError, match="is not finite") as e:
+        eval_mod.main(["stage=upper", f"checkpoint={ref}", "eval.num_goals=4", f"run_dir={tmp_path / 'ev'}"])
+    assert "\n" not in str(e.value) and not (tmp_path / "ev" / "eval.json").exists()

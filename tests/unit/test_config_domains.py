@@ -93,6 +93,7 @@ def test_an_out_of_domain_value_is_refused_in_one_line_naming_the_key(key, case)
     (["algo.minibatches=100000"], "algo.minibatches=100000: must be <= env.num_envs * algo.steps_per_env"),
     (["stage=lower", "stage.velocity.lin_vel_x=[1.0,-0.5]"], "stage.velocity.lin_vel_x=[1.0, -0.5]: must be [low, high]"),
     (["algo.gamma=nan"], "algo.gamma=nan: must be"),
+    (["iterations=-1"], "iterations=-1: must be a finite number >= 0"),
 ])  # fmt: skip
 def test_harmful_values_of_the_issue_are_refused(args, expect):
     with pytest.raises(ValueError, match=expect.replace("[", r"\[").replace("*", r"\*")):
@@ -101,7 +102,6 @@ def test_harmful_values_of_the_issue_are_refused(args, expect):
 
 @pytest.mark.parametrize(("args", "expect"), [
     (["env.action_clip=-1"], "env.action_clip=-1.0: must be a finite number > 0.0"),
-    (["iterations=-1"], "iterations=-1: must be a finite number >= 0"),
     (["stage=lower", "stage.force.f_max_init_n=60", "stage.force.cap_n=50"], "stage.force.f_max_init_n=60.0: must be <="),
 ])  # fmt: skip
 def test_the_command_line_refuses_a_harmful_value_before_any_work(tmp_path, args, expect):
