@@ -144,7 +144,7 @@ def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: boo
     ``torso_frame_goal`` (with a^h = 0): from the end of the start transient on, the upper
     policy's goal is held in the torso frame (``HeadingGoalToTorso.torso_frame_height_m`` at
     the torso's height then), the paper's baseline without the delta-command policy."""
-    from locomanip.mdp.math import quat_rotate_inv
+    from locomanip.mdp.math import quat_rotate_inv, yaw_of
     from locomanip.transforms import HeadingGoalToTorso
 
     ep = commanded_episode(delta_ref, vx, duration_s, hold_goal, lower=lower)
@@ -155,8 +155,6 @@ def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: boo
         raise ValueError("scenario squat: the lower policy has no height command; give lower=<ref> of one "
                          "trained with stage.height.enabled=true (experiment=lower_squat_posture)")  # fmt: skip
     from locomanip.mdp.delta import hand_world_errors
-
-    from locomanip.mdp.math import yaw_of
 
     tr = {"t": [], "torso_z": [], "pelvis_z": [], "pelvis_cmd_z": [], "hand_z": [], "hand_angle": [], "v_x": [], "v_err": [],
           "base_xy": [], "base_yaw": [], "hand_pos_w": [], "hand_pos_torso": []}  # fmt: skip
@@ -288,24 +286,15 @@ def lower_squat_alone(lower_ref: str, duration_s: float, posture_stance: tuple[f
     arms, no delta): the torso drop the legs make. ``posture_stance`` imposes the posture prior
     (``stage.height.posture``) from that stance on a policy trained without a height command,
     the prior's share of the squat, credited apart from the trained policy's."""
-    from locomanip.rl.policy import load_actor
-    from locomanip.stages.lower import HeightConfig
     from locomanip.transforms import POLICY_OBS_KEY
 
     cfg, ckpt, make = _env(lower_ref, [])
     if posture_stance is not None:
-        h = cfg.stage.height
-        cfg.stage.height = HeightConfig(enabled=True, range_m=tuple(h.range_m), period_s=h.period_s, posture=True,
-                                        nominal_m=h.nominal_m, stance_rad=tuple(posture_stance))  # fmt: skip
+        impose_posture(cfg, posture_stance)
     if not cfg.stage.height.enabled:
         raise ValueError(f"{lower_ref}: no height command; give posture_stance to impose the posture prior")
     cfg.stage.episode_length_s = duration_s + 1.0
-    env = make(cfg, seed=0)
-    base = env.base_env
-    stand_still(env)
-    height = base.task.command("height")
-    height.period_steps = 10**9
-    actor = load_actor(ckpt)
+    env, base, height, actor = standing_env(cfg, ckpt, make, "height")
     td = env.reset()
     t, torso_z, fell = [], [], False
     with torch.no_grad():
@@ -320,9 +309,8 @@ def lower_squat_alone(lower_ref: str, duration_s: float, posture_stance: tuple[f
                 fell = True
                 break
     env.close()
-    hand = np.full((len(t), 2), HAND_HEIGHT_M)  # not measured here: the arms follow their own goals
     return {"lower": lower_ref, "posture_prior_imposed": posture_stance is not None, "fell": fell,
-            "torso_drop_m": squat_numbers(t, torso_z, hand)["torso_drop_m"]}
+            "torso_drop_m": squat_torso_drop_m(t, torso_z)}
 
 
 def squat_numbers(t, torso_z, hand_z, hand_angle=None) -> dict:
@@ -330,15 +318,23 @@ def squat_numbers(t, torso_z, hand_z, hand_angle=None) -> dict:
     height [T, 2] m, their roll/pitch error [T] rad): the torso's drop from before the squat
     (after the start transient, before SQUAT_AT_S) to its end (from 1 s after h* stops), and
     there the mean |mean hand height - HAND_HEIGHT_M| and roll/pitch error."""
-    t, torso_z, hand_z = np.asarray(t), np.asarray(torso_z), np.asarray(hand_z)
+    t, hand_z = np.asarray(t), np.asarray(hand_z)
     low = t >= SQUAT_AT_S + SQUAT_OVER_S + 1.0
-    before = (t >= TRANSIENT_S) & (t < SQUAT_AT_S)
     nan = float("nan")
-    out = {"torso_drop_m": float(torso_z[before].mean() - torso_z[low].mean()) if low.any() and before.any() else nan,
+    out = {"torso_drop_m": squat_torso_drop_m(t, torso_z),
            "hand_height_error_m": float(np.abs(hand_z[low].mean(1) - HAND_HEIGHT_M).mean()) if low.any() else nan}
     if hand_angle is not None:
         out["hand_orientation_error_rad"] = float(np.asarray(hand_angle)[low].mean()) if low.any() else nan
     return out
+
+
+def squat_torso_drop_m(t, torso_z) -> float:
+    """The torso's drop from before the squat (after the start transient, before SQUAT_AT_S)
+    to its end (from 1 s after h* stops)."""
+    t, torso_z = np.asarray(t), np.asarray(torso_z)
+    low = t >= SQUAT_AT_S + SQUAT_OVER_S + 1.0
+    before = (t >= TRANSIENT_S) & (t < SQUAT_AT_S)
+    return float(torso_z[before].mean() - torso_z[low].mean()) if low.any() and before.any() else float("nan")
 
 
 def squat_height_m(t_s: float) -> float:
@@ -400,6 +396,29 @@ def letter_goal_pos(paths: dict[str, np.ndarray], frac: float) -> torch.Tensor:
     return torch.as_tensor(np.stack(pts), dtype=torch.float32)
 
 
+def impose_posture(cfg, stance_rad) -> None:
+    """Give a lower stage config without a height command the squat's posture prior
+    (``stage.height.posture``) from ``stance_rad``: the zero-shot check of the prior."""
+    from locomanip.stages.lower import HeightConfig
+
+    h = cfg.stage.height
+    cfg.stage.height = HeightConfig(enabled=True, range_m=tuple(h.range_m), period_s=h.period_s, posture=True,
+                                    nominal_m=h.nominal_m, stance_rad=tuple(stance_rad))  # fmt: skip
+
+
+def standing_env(cfg, ckpt, make, command: str):
+    """(env, its base env, the command term ``command`` never resampled, the checkpoint's
+    actor): a lower-stage env standing still, whose ``command`` the caller sets each step."""
+    from locomanip.rl.policy import load_actor
+
+    env = make(cfg, seed=0)
+    base = env.base_env
+    stand_still(env)
+    term = base.task.command(command)
+    term.period_steps = 10**9
+    return env, base, term, load_actor(ckpt)
+
+
 def stand_still(env) -> None:
     """Pin a lower-stage env's commands to standing: v* = 0 and, with a force command, f* = 0
     (push sign)."""
@@ -458,7 +477,6 @@ def plane_rms(hand: np.ndarray, letter: np.ndarray) -> float:
 
 
 def letters(args: dict) -> dict:
-    from locomanip.rl.policy import load_actor
     from locomanip.transforms import POLICY_OBS_KEY
 
     ref = args.get("lower", "pretrained:lower")
@@ -478,12 +496,7 @@ def letters(args: dict) -> dict:
     cfg.stage.upper_query = query
     trace_s = float(args.get("trace_s", 8.0))
     cfg.stage.episode_length_s = TRANSIENT_S + trace_s + 2.0
-    env = make(cfg, seed=0)
-    base = env.base_env
-    stand_still(env)
-    goal = base.task.command("hand_goal")
-    goal.period_steps = 10**9
-    actor = load_actor(ckpt)
+    env, base, goal, actor = standing_env(cfg, ckpt, make, "hand_goal")
     shapes = tuple(args.get("shapes", ("T", "J")))
     if len(shapes) != 2:
         raise ValueError(f"scenario letters: shapes={list(shapes)!r}: two letters, the left hand's then the right's")

@@ -16,31 +16,21 @@ import sys
 import torch
 
 from locomanip import scenario as sc
-from locomanip.rl.policy import load_actor
 from locomanip.transforms import POLICY_OBS_KEY
 
 HEIGHTS_M = (0.68, 0.70, 0.72, 0.74, 0.76, 0.78, 0.80, 0.68)
 
 
 def main(ref: str, vx: float = 0.0, posture: bool = False, stance: tuple[float, ...] | None = None) -> list[float]:
-    from locomanip.stages.lower import HeightConfig
-
     cfg, ckpt, make = sc._env(ref, [])
     cfg.env.num_envs = len(HEIGHTS_M)
     if posture:
-        h = cfg.stage.height
-        cfg.stage.height = HeightConfig(enabled=True, range_m=tuple(h.range_m), period_s=h.period_s, posture=True,
-                                        nominal_m=h.nominal_m, stance_rad=tuple(stance or h.stance_rad))  # fmt: skip
+        sc.impose_posture(cfg, stance or cfg.stage.height.stance_rad)
     if not cfg.stage.height.enabled:
         raise ValueError(f"{ref}: no height command; give posture=true to impose the posture prior")
-    env = make(cfg, seed=0)
-    base = env.base_env
-    sc.stand_still(env)
+    env, base, height, actor = sc.standing_env(cfg, ckpt, make, "height")
     base.task.command("velocity").fixed = (vx, 0.0)
-    height = base.task.command("height")
-    height.period_steps = 10**9
     pinned = torch.tensor(HEIGHTS_M)
-    actor = load_actor(ckpt)
     td = env.reset()
     pelvis, fell = [], torch.zeros(len(HEIGHTS_M), dtype=torch.bool)
     with torch.no_grad():

@@ -41,6 +41,7 @@ import mujoco
 import numpy as np
 
 from locomanip.log.run_dir import output_dir
+from locomanip.measures import amplitude
 
 SCENARIOS = {"walk": (0.7, 0.0), "stand": (0.0, 0.0), "squat": (0.0, 0.0)}  # (v*_x m/s, w*_z rad/s)
 CART_SCENARIOS = ("cart_push", "cart_pull")  # commands of locomanip.scenario's cart loop
@@ -49,19 +50,12 @@ TRANSIENT_S = 2.0  # start transient left out of the oscillation and error stati
 MIN_PELVIS_Z_M, MAX_TILT_COS = 0.4, 0.5  # the training fall rule
 
 
-def _oscillation(h: np.ndarray) -> float:
-    """Amplitude of a height trace: half the 5-95 % spread (``locomanip.measures.amplitude``)."""
-    from locomanip.measures import amplitude
-
-    return amplitude(h)
-
-
 def _summary(t, v_err, hand_z, fell, duration_s, scenario) -> dict:
     keep = t >= TRANSIENT_S
     out = {"duration_s": float(duration_s), "fell": bool(fell),
            "lin_vel_error_mps": float(np.mean(v_err[keep])) if keep.any() else float("nan")}  # fmt: skip
     if scenario == "walk":
-        out["hand_height_oscillation_m"] = _oscillation(hand_z[keep].mean(axis=1)) if keep.any() else float("nan")
+        out["hand_height_oscillation_m"] = amplitude(hand_z[keep].mean(axis=1)) if keep.any() else float("nan")
     return out
 
 

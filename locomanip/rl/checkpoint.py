@@ -145,13 +145,19 @@ def frozen_ref(stage_cfg, key: str) -> str | None:
     """``stage.<key>`` (a frozen policy's reference) with the sha256 the run recorded for it
     (``stage.frozen_sha256``) appended as a pin, so it resolves to the policy the run was
     trained with or fails in one line; unpinned where the run recorded none for that reference."""
-    ref = getattr(stage_cfg, key, None) if not isinstance(stage_cfg, dict) else stage_cfg.get(key)
-    if not ref:
-        return ref
-    pins = (getattr(stage_cfg, "frozen_sha256", None) if not isinstance(stage_cfg, dict)
-            else stage_cfg.get("frozen_sha256")) or {}  # fmt: skip
-    pin = pins.get(str(ref))
-    return f"{ref}@{pin}" if pin and not PIN.match(str(ref)) else str(ref)
+    ref = _field(stage_cfg, key)
+    return _pinned(str(ref), dict(_field(stage_cfg, "frozen_sha256") or {})) if ref else ref
+
+
+def _field(cfg, key: str):
+    """``cfg.key`` of a dataclass, or ``cfg[key]`` of a dict / DictConfig (None if absent)."""
+    return cfg.get(key) if hasattr(cfg, "get") else getattr(cfg, key, None)
+
+
+def _pinned(ref: str, pins: dict) -> str:
+    """``ref@<its recorded pin>`` where ``pins`` has one and ``ref`` names no pin of its own."""
+    pin = pins.get(ref)
+    return f"{ref}@{pin}" if pin and not PIN.match(ref) else ref
 
 
 def pin_frozen_policies(stage_cfg, *saved_stages) -> list[str]:
@@ -160,16 +166,15 @@ def pin_frozen_policies(stage_cfg, *saved_stages) -> list[str]:
     changed since. Pins recorded in ``saved_stages`` (a resumed or init_from checkpoint's stage
     config) for the same reference are kept, and checked. Returns a log line per policy."""
     pins: dict[str, str] = {}
-    for saved in saved_stages:
+    for saved in (*saved_stages, stage_cfg):  # the run's own (a user's explicit pin) last
         if saved is not None:
-            pins.update(dict((saved.get("frozen_sha256") if isinstance(saved, dict) else getattr(saved, "frozen_sha256", None)) or {}))
-    pins.update(dict(getattr(stage_cfg, "frozen_sha256", None) or {}))
+            pins.update(dict(_field(saved, "frozen_sha256") or {}))
     used, lines = {}, []
     for key in FROZEN_KEYS:
         ref = getattr(stage_cfg, key, None)
         if not ref:
             continue
-        path = resolve(f"{ref}@{pins[ref]}" if ref in pins and not PIN.match(ref) else ref)  # refuses a changed file
+        path = resolve(_pinned(ref, pins))  # refuses a changed file
         used[ref] = pins.get(ref) or policy_sha256(path)
         lines.append(f"frozen stage.{key}={ref} -> {path} (sha256 {used[ref]})")
     if hasattr(stage_cfg, "frozen_sha256"):
