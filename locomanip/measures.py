@@ -64,3 +64,15 @@ def displacement_m(xy: np.ndarray) -> float:
     """Straight-line distance from the first to the last sample."""
     p = np.asarray(xy, dtype=np.float64)
     return float(np.linalg.norm(p[-1] - p[0])) if len(p) > 1 else 0.0
+
+
+def hand_drops(t: np.ndarray, hand_z: np.ndarray, at_s: float, end_s: float, window_s: float = 1.5) -> np.ndarray:
+    """Each hand's drop [2] m under a load attached at ``at_s``: its mean world height over the
+    ``window_s`` before ``at_s`` minus its mean over the last ``window_s`` before ``end_s``
+    (NaN for a hand whose windows are empty, e.g. after a fall)."""
+    t, z = np.asarray(t), np.asarray(hand_z, dtype=np.float64).reshape(len(t), -1)
+    before, last = (t >= at_s - window_s) & (t < at_s), t >= end_s - window_s
+    if not before.any() or not last.any():
+        return np.full(z.shape[1], np.nan)
+    # a 1-D mean per hand (numpy's pairwise sum), the arithmetic of the one-hand measure before
+    return np.array([z[before, i].mean() - z[last, i].mean() for i in range(z.shape[1])])

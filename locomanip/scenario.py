@@ -61,8 +61,10 @@ MODES = (("with_delta", True), ("without_delta", False), ("torso_frame_goal", Fa
 amplitude = measures.amplitude  # half the 5-95 % spread, defined in locomanip/measures.py
 
 
-def _env(stage_ref: str, overrides: list[str]):
-    """The training env of ``stage_ref``'s stage (its saved config), 1 env, nominal model."""
+def _env(stage_ref: str, overrides: list[str], seed: int = 0):
+    """The training env of ``stage_ref``'s stage (its saved config), 1 env: the nominal model
+    for seed 0; a seed > 0 draws the stage's Table III (initial joints, friction, masses, the
+    base's pushes) from that seed, without the hand pushes (the scenarios measure the hands)."""
     from locomanip.config import compose, to_typed
     from locomanip.envs import make_training_env
     from locomanip.eval import config_from_checkpoint
@@ -72,7 +74,9 @@ def _env(stage_ref: str, overrides: list[str]):
     cfg = config_from_checkpoint(ckpt, to_typed(compose([f"stage={ckpt['stage']}", *overrides])))
     cfg.env.num_envs = 1
     cfg.env.nan_actions = "reset"
-    cfg.stage.randomization.enabled = False
+    cfg.stage.randomization.enabled = seed > 0
+    if seed > 0:
+        cfg.stage.randomization.hand_force_n = (0.0, 0.0)
     for k in ("upper_ramp_iterations", "disturbance_ramp_iterations"):
         if hasattr(cfg.stage, k):
             setattr(cfg.stage, k, 0)
@@ -83,18 +87,19 @@ class _DeltaEpisode:
     """One env of the delta stage's loop on the nominal model (``_env``), its trained delta
     policy, and its force command; ``act`` runs one policy step (a^h = 0 without the delta)."""
 
-    def __init__(self, delta_ref: str, duration_s: float, variant: str | None = None, lower: str | None = None) -> None:
+    def __init__(self, delta_ref: str, duration_s: float, variant: str | None = None, lower: str | None = None,
+                 seed: int = 0) -> None:  # fmt: skip
         """``lower``: a lower policy in place of the one the delta was trained with (the squat's
         height-commanded lower; the delta policy's inputs do not include the lower's)."""
         from locomanip.rl.policy import load_actor
 
-        cfg, ckpt, make = _env(delta_ref, [])
+        cfg, ckpt, make = _env(delta_ref, [], seed)
         if variant is not None:
             cfg.stage.model_variant = variant
         if lower is not None:
             cfg.stage.lower_policy = lower
         cfg.stage.episode_length_s = duration_s + 1.0
-        self.env = make(cfg, seed=0)
+        self.env = make(cfg, seed=seed)
         self.base = self.env.base_env
         self.force = next((t for t in self.env.transform.transforms if hasattr(t, "rule")), None)
         self.actor = load_actor(ckpt)
@@ -117,12 +122,12 @@ class _DeltaEpisode:
 
 
 def commanded_episode(delta_ref: str, vx: float, duration_s: float, hold_goal: bool = False,
-                      lower: str | None = None) -> _DeltaEpisode:  # fmt: skip
+                      lower: str | None = None, seed: int = 0) -> _DeltaEpisode:  # fmt: skip
     """A reset ``_DeltaEpisode`` under the scenarios' commands: v*_x = ``vx``, w* = 0, f* = 0,
     both hands' targets at HAND_HEIGHT_M with zero roll and pitch. ``hold_goal``: G^u_ref's x, y
     and yaw are the hands' default-pose values and never resampled (as ``deploy sim2sim``
     commands them)."""
-    ep = _DeltaEpisode(delta_ref, duration_s, lower=lower)
+    ep = _DeltaEpisode(delta_ref, duration_s, lower=lower, seed=seed)
     base = ep.base
     base.task.command("velocity").fixed = (vx, 0.0)
     base.task.command("delta").fixed = (HAND_HEIGHT_M, 0.0, 0.0)
@@ -139,7 +144,8 @@ def commanded_episode(delta_ref: str, vx: float, duration_s: float, hold_goal: b
 
 
 def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: bool, payload=None, squat=False,
-                    hold_goal: bool = False, torso_frame_goal: bool = False, lower: str | None = None) -> dict:  # fmt: skip
+                    hold_goal: bool = False, torso_frame_goal: bool = False, lower: str | None = None,
+                    seed: int = 0) -> dict:  # fmt: skip
     """One episode of the delta stage's loop (``commanded_episode``).
     ``torso_frame_goal`` (with a^h = 0): from the end of the start transient on, the upper
     policy's goal is held in the torso frame (``HeadingGoalToTorso.torso_frame_height_m`` at
@@ -147,7 +153,7 @@ def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: boo
     from locomanip.mdp.math import quat_rotate_inv, yaw_of
     from locomanip.transforms import HeadingGoalToTorso
 
-    ep = commanded_episode(delta_ref, vx, duration_s, hold_goal, lower=lower)
+    ep = commanded_episode(delta_ref, vx, duration_s, hold_goal, lower=lower, seed=seed)
     env, base = ep.env, ep.base
     to_torso = next(t for t in env.transform.transforms if isinstance(t, HeadingGoalToTorso))
     height = base.task.command_manager.terms.get("height") if squat else None
@@ -195,10 +201,11 @@ def _run_delta_loop(delta_ref: str, vx: float, duration_s: float, use_delta: boo
 def walk(args: dict) -> dict:
     ref = _require(args, "delta")
     duration = float(args.get("duration_s", 20.0))
-    out = {"scenario": "walk", "command": {"v_x_mps": 0.7, "hand_height_m": HAND_HEIGHT_M}, "transient_s": TRANSIENT_S}
+    seed = int(args.get("seed", 0))
+    out = {"scenario": "walk", "seed": seed, "command": {"v_x_mps": 0.7, "hand_height_m": HAND_HEIGHT_M}, "transient_s": TRANSIENT_S}
     traces = {}
     for mode, use in MODES:
-        r = _run_delta_loop(ref, 0.7, duration, use, hold_goal=True, torso_frame_goal=mode == "torso_frame_goal")
+        r = _run_delta_loop(ref, 0.7, duration, use, hold_goal=True, torso_frame_goal=mode == "torso_frame_goal", seed=seed)
         tr = r.pop("trace")
         keep = tr["t"] >= TRANSIENT_S
         h = tr["hand_z"][keep].mean(axis=1) if keep.any() else np.zeros(0)
@@ -232,15 +239,15 @@ def payload(args: dict) -> dict:
     model = build_model("floating")[0]
     body = int(model.site("left_palm").bodyid[0])
     at = 4.0
-    out = {"scenario": "payload", "mass_kg": mass, "hand": "left", "attached_at_s": at}
+    seed = int(args.get("seed", 0))
+    out = {"scenario": "payload", "mass_kg": mass, "hand": "left", "attached_at_s": at, "seed": seed}
     traces = {}
     for mode, use in (("with_delta", True), ("without_delta", False)):
-        r = _run_delta_loop(ref, 0.0, duration, use, payload={"at_s": at, "body": body, "mass_kg": mass})
+        r = _run_delta_loop(ref, 0.0, duration, use, payload={"at_s": at, "body": body, "mass_kg": mass}, seed=seed)
         tr = r.pop("trace")
-        z = tr["hand_z"][:, 0]
-        before = z[(tr["t"] >= at - 1.5) & (tr["t"] < at)]
-        after = z[tr["t"] >= duration - 1.5]
-        out[mode] = {**r, "hand_height_drop_m": float(before.mean() - after.mean()) if before.size and after.size else float("nan")}
+        drops = measures.hand_drops(tr["t"], tr["hand_z"], at, duration)
+        out[mode] = {**r, "hand_height_drop_m": drops[0], "hand_height_drop_right_m": drops[1],
+                     "hand_height_drop_worst_m": float(np.max(np.abs(drops)))}  # fmt: skip
         traces[mode] = tr
     return out, traces
 
@@ -262,39 +269,42 @@ def squat(args: dict) -> dict:
     if "lower" not in args:
         args["lower"] = _default_squat_lower(ref)
     duration = float(args.get("duration_s", 10.0))
-    out = {"scenario": "squat", "lower": args.get("lower"), "pelvis_command_m": [SQUAT_FROM_M, SQUAT_FROM_M - SQUAT_BY_M], "hand_height_m": HAND_HEIGHT_M}
+    seed = int(args.get("seed", 0))
+    out = {"scenario": "squat", "seed": seed, "lower": args.get("lower"), "pelvis_command_m": [SQUAT_FROM_M, SQUAT_FROM_M - SQUAT_BY_M], "hand_height_m": HAND_HEIGHT_M}
     traces = {}
     for mode, use in MODES:
         # hold_goal as in walk: Alg. 1's resampling at 5 s would move the hands mid-squat
         r = _run_delta_loop(ref, 0.0, duration, use, squat=True, hold_goal=True,
-                            torso_frame_goal=mode == "torso_frame_goal", lower=args.get("lower"))  # fmt: skip
+                            torso_frame_goal=mode == "torso_frame_goal", lower=args.get("lower"), seed=seed)  # fmt: skip
         tr = r.pop("trace")
         out[mode] = {**r, **squat_numbers(tr["t"], tr["torso_z"], tr["hand_z"], tr["hand_angle"])}
         traces[mode] = tr
     # each part's share of the torso drop, without the delta: the posture prior alone on the walking
     # policy (zero-shot), and the squat-trained lower policy alone
-    out["prior_only"] = lower_squat_alone("pretrained:lower", duration, posture_stance=PRIOR_STANCE_RAD)
-    out["trained_lower_alone"] = lower_squat_alone(args.get("lower") or _env(ref, [])[0].stage.lower_policy, duration)
+    out["prior_only"] = lower_squat_alone("pretrained:lower", duration, posture_stance=PRIOR_STANCE_RAD, seed=seed)
+    out["trained_lower_alone"] = lower_squat_alone(args.get("lower") or _env(ref, [])[0].stage.lower_policy, duration,
+                                                   seed=seed)  # fmt: skip
     return out, traces
 
 
 PRIOR_STANCE_RAD = (0.0, 0.33, -0.155)  # pretrained:lower's measured stance (stage.height.stance_rad of lower_squat)
 
 
-def lower_squat_alone(lower_ref: str, duration_s: float, posture_stance: tuple[float, ...] | None = None) -> dict:
+def lower_squat_alone(lower_ref: str, duration_s: float, posture_stance: tuple[float, ...] | None = None,
+                      seed: int = 0) -> dict:  # fmt: skip
     """The squat's h* on a lower policy alone, standing in its own stage's env (frozen upper
     arms, no delta): the torso drop the legs make. ``posture_stance`` imposes the posture prior
     (``stage.height.posture``) from that stance on a policy trained without a height command,
     the prior's share of the squat, credited apart from the trained policy's."""
     from locomanip.transforms import POLICY_OBS_KEY
 
-    cfg, ckpt, make = _env(lower_ref, [])
+    cfg, ckpt, make = _env(lower_ref, [], seed)
     if posture_stance is not None:
         impose_posture(cfg, posture_stance)
     if not cfg.stage.height.enabled:
         raise ValueError(f"{lower_ref}: no height command; give posture_stance to impose the posture prior")
     cfg.stage.episode_length_s = duration_s + 1.0
-    env, base, height, actor = standing_env(cfg, ckpt, make, "height")
+    env, base, height, actor = standing_env(cfg, ckpt, make, "height", seed)
     td = env.reset()
     t, torso_z, fell = [], [], False
     with torch.no_grad():
@@ -406,12 +416,12 @@ def impose_posture(cfg, stance_rad) -> None:
                                     nominal_m=h.nominal_m, stance_rad=tuple(stance_rad))  # fmt: skip
 
 
-def standing_env(cfg, ckpt, make, command: str):
+def standing_env(cfg, ckpt, make, command: str, seed: int = 0):
     """(env, its base env, the command term ``command`` never resampled, the checkpoint's
     actor): a lower-stage env standing still, whose ``command`` the caller sets each step."""
     from locomanip.rl.policy import load_actor
 
-    env = make(cfg, seed=0)
+    env = make(cfg, seed=seed)
     base = env.base_env
     stand_still(env)
     term = base.task.command(command)
@@ -491,12 +501,13 @@ def letters(args: dict) -> dict:
     query = args.get("query", "per_arm")
     if query not in QUERIES:
         raise ValueError(f"scenario letters: query={query!r}; allowed: {list(QUERIES)}")
-    cfg, ckpt, make = _env(ref, [])
+    seed = int(args.get("seed", 0))
+    cfg, ckpt, make = _env(ref, [], seed)
     cfg.stage.upper_policy = upper
     cfg.stage.upper_query = query
     trace_s = float(args.get("trace_s", 8.0))
     cfg.stage.episode_length_s = TRANSIENT_S + trace_s + 2.0
-    env, base, goal, actor = standing_env(cfg, ckpt, make, "hand_goal")
+    env, base, goal, actor = standing_env(cfg, ckpt, make, "hand_goal", seed)
     shapes = tuple(args.get("shapes", ("T", "J")))
     if len(shapes) != 2:
         raise ValueError(f"scenario letters: shapes={list(shapes)!r}: two letters, the left hand's then the right's")
@@ -523,7 +534,7 @@ def letters(args: dict) -> dict:
                 fell = True
                 break
     env.close()
-    res = {"scenario": "letters", "upper": upper, "orientation": orientation, "query": query, "fell": fell,
+    res = {"scenario": "letters", "seed": seed, "upper": upper, "orientation": orientation, "query": query, "fell": fell,
            "shapes": list(shapes), "plane_x_torso_m": LETTER_PLANE_X_M}
     for name, side in zip(shapes, SIDES):
         h = np.asarray(hand[side]).reshape(-1, 3)
@@ -566,14 +577,14 @@ def _cart_commands(kind: str, t: float, moving_since: float | None) -> tuple[flo
 
 
 def _run_cart(kind: str, delta_ref: str, duration_s: float, use_delta: bool, lower: str | None = None,
-              grip: str = "slide") -> dict:  # fmt: skip
+              grip: str = "slide", seed: int = 0) -> dict:  # fmt: skip
     """``grip``: ``slide`` (the palms on a handle free to slide vertically: no vertical support)
     or ``weld`` (the palms welded to the cart, which can carry the robot's weight); robot/cart.py."""
     from locomanip.robot import cart, g1
 
     if grip not in cart.GRIPS:
         raise ValueError(f"scenario {kind}: grip={grip!r}; allowed: {list(cart.GRIPS)}")
-    ep = _DeltaEpisode(delta_ref, duration_s, variant=cart.GRIPS[grip], lower=lower)
+    ep = _DeltaEpisode(delta_ref, duration_s, variant=cart.GRIPS[grip], lower=lower, seed=seed)
     env, base, fc = ep.env, ep.base, ep.force
     if fc is None:
         raise ValueError(f"scenario {kind}: the delta checkpoint {delta_ref!r} was trained with stage.force.enabled=false; "
@@ -584,6 +595,9 @@ def _run_cart(kind: str, delta_ref: str, duration_s: float, use_delta: bool, low
     m = base.model
     jx, dx = m.joint("cart_x").qposadr[0], m.joint("cart_x").dofadr[0]
     sign = CART[kind]["sign"]
+    # a seed > 0 draws the cart's mass and rolling resistance x U(0.9, 1.1) each
+    mass_kg, resistance_n = cart.draw(seed)
+    cart.set_cart_env(base.sim, m, mass_kg, resistance_n)
     ep.reset()
     tr = {k: [] for k in ("t", "torso_z", "hand_z", "v_x", "cart_x", "cart_v", "hand_force", "cmd_v", "cmd_f",
                           "grip_force_w", "grip_torque", "feet_force_z", "hand_pos_w", "hand_pos_torso")}  # fmt: skip
@@ -611,7 +625,7 @@ def _run_cart(kind: str, delta_ref: str, duration_s: float, use_delta: bool, low
             acc = float(base.sim.field("qacc")[0, dx])
             qv = float(base.sim.field("qvel")[0, dx])
             # the hands' net horizontal push on the cart: its m a plus what resists the motion
-            push = cart.MASS_KG * acc + cart.BEARING_DAMPING * qv + (cart.RESISTANCE_N * np.sign(qv) if abs(qv) > 1e-3 else 0.0)
+            push = mass_kg * acc + cart.BEARING_DAMPING * qv + (resistance_n * np.sign(qv) if abs(qv) > 1e-3 else 0.0)
             tr["t"].append(t + base.step_dt_s)
             tr["torso_z"].append(float(s.torso_pos_w[0, 2]))
             tr["hand_z"].append(s.hand_pos_w()[0, :, 2].tolist())
@@ -642,7 +656,8 @@ def _run_cart(kind: str, delta_ref: str, duration_s: float, use_delta: bool, low
            "cart_speed_mps": float(arr["cart_v"][drive].mean()) if drive.any() else 0.0,
            "hand_force_n": float(arr["hand_force"][drive].mean()) if drive.any() else float("nan"),
            "hand_height_error_m": float(np.abs(arr["hand_z"][t >= GRASP_S].mean(1) - cart.BAR_HEIGHT_M).mean()) if (t >= GRASP_S).any() else float("nan"),
-           "velocity_command_at_s": moving_since, "grip_offset_m": grip_offset, "grip": grip, **wrench}  # fmt: skip
+           "velocity_command_at_s": moving_since, "grip_offset_m": grip_offset, "grip": grip,
+           "cart_mass_kg": mass_kg, "cart_resistance_n": resistance_n, **wrench}  # fmt: skip
     return {**out, "trace": arr}
 
 
@@ -663,15 +678,16 @@ def cart_scenario(kind: str, args: dict) -> dict:
     ref = _require(args, "delta")
     duration = float(args.get("duration_s", 20.0))
     grip = args.get("grip", "slide")
+    seed = int(args.get("seed", 0))
     hold = {"slide": "each palm welded at the grasp (t = 2 s) to a handle free to slide vertically (no vertical support)",
             "weld": "each palm welded at the grasp (t = 2 s) to the cart, which cannot move vertically (it can carry the robot)"}
     out = {"scenario": kind, "cart": {"mass_kg": cart.MASS_KG, "bar_height_m": cart.BAR_HEIGHT_M,
                                       "rolling_resistance": cart.ROLLING_RESISTANCE, "resistance_n": cart.RESISTANCE_N,
                                       "grip": grip, "hold": hold.get(grip, grip)},
-           "commands": CART[kind], "lower": args.get("lower")}  # fmt: skip
+           "commands": CART[kind], "lower": args.get("lower"), "seed": seed}  # fmt: skip
     traces = {}
     for mode, use in (("with_delta", True), ("without_delta", False)):
-        r = _run_cart(kind, ref, duration, use, lower=args.get("lower"), grip=grip)
+        r = _run_cart(kind, ref, duration, use, lower=args.get("lower"), grip=grip, seed=seed)
         traces[mode] = r.pop("trace")
         out[mode] = r
     return out, traces
@@ -758,6 +774,9 @@ class ScenarioArgs:
     shapes: list[str] | None = None  # letters: the left hand's letter, then the right's (conf/letters.yaml)
     letters_file: str | None = None  # letters: a yaml of your own letters, same layout
     grip: str | None = None  # the cart: slide (default, no vertical support) | weld
+    # 0: the nominal model; > 0 draws Table III (no hand pushes) and the cart's mass and
+    # rolling resistance from this seed (docs/benchmark.md)
+    seed: int | None = num(None, ge=0)
     out: str | None = None
 
 
@@ -780,9 +799,9 @@ def parse_args(argv: list[str]) -> tuple[str, dict]:
         raise ValueError(f"scenario {argv[0]!r} unknown; allowed: {list(SCENARIOS)}")
     parsed = cli_args.given(cli_args.parse("scenario", ScenarioArgs, argv, positional="name"))
     name = parsed.pop("name", "walk")
-    extra = sorted(set(parsed) - set(SCENARIO_KEYS[name]) - {"out"})
+    extra = sorted(set(parsed) - set(SCENARIO_KEYS[name]) - {"out", "seed"})
     if extra:
-        raise ValueError(f"scenario {name}: does not take {extra}; it takes {list(SCENARIO_KEYS[name]) + ['out']}")
+        raise ValueError(f"scenario {name}: does not take {extra}; it takes {list(SCENARIO_KEYS[name]) + ['seed', 'out']}")
     for key, stage in POLICY_KEYS.items():
         if key in parsed and not str(parsed[key]).endswith(".onnx"):
             ckpt_io.require_stage(parsed[key], stage, key)

@@ -87,6 +87,10 @@ class RandomizationConfig:
     hand_force_interval_s: tuple[float, float] = pair((2.0, 5.0), gt=0.0)
     hand_force_n: tuple[float, float] = pair((0.0, 35.0), ge=0.0)
     hand_force_duration_s: float = num(0.5, ge=0.0)
+    # only the start of an episode is drawn (initial joints, and the floating base's initial
+    # velocity): the nominal model with a seed that changes where each episode starts, the
+    # benchmark's nominal rows (docs/benchmark.md)
+    start_only: bool = False
 
 
 RAMP_MODES = ("linear", "step", "off")

@@ -37,6 +37,7 @@ class Sim2simArgs:
     out: str | None = None
     train_side: bool = True
     grip: str = choice("slide", ("slide", "weld"))  # the cart scenarios (robot/cart.py)
+    seed: int = num(0, ge=0)  # > 0: the start and the pushes drawn from it (sim2sim.StartAndPushes)
 
 
 def bench(args: dict) -> dict:

@@ -66,6 +66,34 @@ def _sim_model(model: mujoco.MjModel) -> mujoco.MjModel:
     return m
 
 
+class StartAndPushes:
+    """What a seed > 0 changes in sim-to-sim, Table III's floating-base terms drawn from it: the
+    joints start at the default pose x U(0.5, 1.5) per joint, the root at an xy velocity and yaw
+    rate ~ U(-0.5, 0.5), and every U(10, 15) s the root's xy velocity is set to U(-1, 1) m/s
+    (the training env's ``InitialJointScale``, ``RootVelocityReset`` and ``PushRobot``)."""
+
+    JOINT_SCALE, ROOT_VELOCITY, PUSH_INTERVAL_S, PUSH_VELOCITY = (0.5, 1.5), (-0.5, 0.5), (10.0, 15.0), (-1.0, 1.0)
+
+    def __init__(self, seed: int) -> None:
+        self.rng = np.random.default_rng([seed, 0x5125])
+        self.next_push_s = float(self.rng.uniform(*self.PUSH_INTERVAL_S))
+        self.pushes = 0
+
+    def start(self, robot: "_Robot") -> None:
+        d = robot.data
+        d.qpos[robot.qadr] = d.qpos[robot.qadr] * self.rng.uniform(*self.JOINT_SCALE, size=len(robot.qadr))
+        v = self.rng.uniform(*self.ROOT_VELOCITY, size=3)
+        d.qvel[robot.root_v + 0], d.qvel[robot.root_v + 1], d.qvel[robot.root_v + 5] = v
+        mujoco.mj_forward(robot.model, d)
+
+    def tick(self, robot: "_Robot", dt_s: float) -> None:
+        self.next_push_s -= dt_s
+        if self.next_push_s <= 0.0:
+            robot.data.qvel[robot.root_v : robot.root_v + 2] = self.rng.uniform(*self.PUSH_VELOCITY, size=2)
+            self.next_push_s = float(self.rng.uniform(*self.PUSH_INTERVAL_S))
+            self.pushes += 1
+
+
 class _Robot:
     """The 2 ms x 10 MuJoCo robot the controller drives: what it reads (a ``RobotState``:
     encoders, IMU sensors, the torso pose a state estimate gives) and how a ``JointCommand``
@@ -164,12 +192,16 @@ def _tick_stats(summary: dict, arr: dict) -> dict:
     return summary
 
 
-def run_deploy(controller, scenario: str, duration_s: float) -> tuple[dict, dict]:
-    """The controller in a 2 ms x 10 MuJoCo; returns (summary, traces)."""
+def run_deploy(controller, scenario: str, duration_s: float, seed: int = 0) -> tuple[dict, dict]:
+    """The controller in a 2 ms x 10 MuJoCo; returns (summary, traces). ``seed`` > 0: the start
+    and the pushes of ``StartAndPushes`` (after the hands' goals are read at the default pose)."""
     from locomanip.scenario import squat_height_m, squat_numbers
 
     robot = _Robot(controller)
     cmd = robot.hold_commands(controller, *SCENARIOS[scenario])
+    disturb = StartAndPushes(seed) if seed > 0 else None
+    if disturb is not None:
+        disturb.start(robot)
     controller.reset()
     ticks = round(duration_s * controller.rate_hz)
     tr = {k: [] for k in ("t", "torso_z", "hand_z", "v_x", "v_err", "tick_ms")}
@@ -180,6 +212,8 @@ def run_deploy(controller, scenario: str, duration_s: float) -> tuple[dict, dict
     for k in range(ticks):
         if scenario == "squat":  # h* at the tick's end, as the training-side loop sets it before its step
             cmd.height_m = squat_height_m((k + 1) / controller.rate_hz)
+        if disturb is not None:
+            disturb.tick(robot, 1 / controller.rate_hz)
         v_b, fell = robot.tick(controller, cmd, tr, (k + 1) / controller.rate_hz)
         tr["v_err"].append(float(np.hypot(cmd.lin_vel_x - v_b[0], v_b[1])))
         if fell:
@@ -190,6 +224,11 @@ def run_deploy(controller, scenario: str, duration_s: float) -> tuple[dict, dict
                        fell_at if fell_at is not None else duration_s, scenario)  # fmt: skip
     if scenario == "squat":
         summary.update(squat_numbers(arr["t"], arr["torso_z"], arr["hand_z"]))
+    if scenario == "walk" and len(arr["t"]):
+        from locomanip import measures
+
+        summary.update(measures.per_hand_oscillation(arr["t"], arr["hand_z"], TRANSIENT_S))
+    summary["seed"], summary["pushes"] = seed, disturb.pushes if disturb is not None else 0
     return _tick_stats(summary, arr), arr
 
 
@@ -344,7 +383,7 @@ def main(args: dict) -> Path:
     from locomanip.deploy.controller import Controller
     from locomanip.log.rerun_log import RerunTrace
 
-    allowed = {"scenario", "lower", "upper", "delta", "duration_s", "out", "train_side", "grip"}
+    allowed = {"scenario", "lower", "upper", "delta", "duration_s", "out", "train_side", "grip", "seed"}
     unknown = set(args) - allowed  # python -m locomanip.deploy parses them; a caller in Python may not
     if unknown:
         raise ValueError(f"sim2sim: unknown keys {sorted(unknown)}; allowed: {sorted(allowed)}")
@@ -379,7 +418,7 @@ def main(args: dict) -> Path:
     if cart:
         summary, arr = run_deploy_cart(controller, scenario, duration_s, grip=str(args.get("grip", "slide")))
     else:
-        summary, arr = run_deploy(controller, scenario, duration_s)
+        summary, arr = run_deploy(controller, scenario, duration_s, seed=int(args.get("seed", 0)))
     result = {"scenario": scenario, "physics": {"dt_s": SIM_DT_S, "substeps": SUBSTEPS}, "lower": str(lower),
               "upper": str(upper), "delta": None if delta is None else str(delta), **summary}  # fmt: skip
     if str(args.get("train_side", "true")).lower() == "true":

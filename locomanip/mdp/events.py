@@ -85,8 +85,16 @@ def randomization_events(cfg: RandomizationConfig) -> dict[str, TermBase]:
     """Table III's upper-body column as events, in the order they draw from ``env.rng``."""
     if not cfg.enabled:
         return {}
-    return {"model": ModelRandomization(cfg), "hand_pushes": HandPushEvent(cfg),
-            "initial_joints": InitialJointScale(cfg.joint_pos_scale)}  # fmt: skip
+    return start_only(cfg, {"model": ModelRandomization(cfg), "hand_pushes": HandPushEvent(cfg),
+                            "initial_joints": InitialJointScale(cfg.joint_pos_scale)})  # fmt: skip
+
+
+START_EVENTS = ("initial_joints", "root_velocity")  # what ``start_only`` keeps
+
+
+def start_only(cfg: RandomizationConfig, events: dict[str, TermBase]) -> dict[str, TermBase]:
+    """``events`` less everything but the start's draws where ``cfg.start_only`` is set."""
+    return {k: v for k, v in events.items() if k in START_EVENTS} if cfg.start_only else events
 
 
 class FeetContactTracker(TermBase):

@@ -171,6 +171,38 @@ def grasp_env(env, i: int = 0) -> None:
     sim.forward([i])
 
 
+SEED_SCALE = (0.9, 1.1)  # a benchmark seed's draw of the cart's mass and rolling resistance
+
+
+def draw(seed: int) -> tuple[float, float]:
+    """(mass [kg], rolling resistance [N]) of the cart for ``seed``: the nominal MASS_KG and
+    RESISTANCE_N for seed 0, else each x U(0.9, 1.1) (independently; the resistance also
+    scales with the drawn mass, C_rr m g)."""
+    if seed == 0:
+        return MASS_KG, RESISTANCE_N
+    rng = np.random.default_rng([seed, 0xCA27])
+    m_scale, c_scale = rng.uniform(*SEED_SCALE, size=2)
+    mass = MASS_KG * float(m_scale)
+    return mass, ROLLING_RESISTANCE * float(c_scale) * mass * GRAVITY
+
+
+def set_cart_env(sim, model: mujoco.MjModel, mass_kg: float, resistance_n: float) -> None:
+    """Give every env of a batched simulation (``G1Env.sim``) the cart's ``mass_kg`` (its
+    inertia scaled with it) and ``resistance_n`` on both slides; the nominal values leave the
+    model untouched."""
+    if mass_kg == MASS_KG and resistance_n == RESISTANCE_N:
+        return
+    body = model.body("cart").id
+    scale = mass_kg / float(model.body_mass[body])
+    mass, inertia = sim.model_field("body_mass"), sim.model_field("body_inertia")
+    mass[:, body] = torch_like(np.full(mass.shape[0], float(model.body_mass[body]) * scale), mass)
+    inertia[:, body] = torch_like(np.tile(model.body_inertia[body] * scale, (inertia.shape[0], 1)), inertia)
+    loss = sim.model_field("dof_frictionloss")
+    for j in ("cart_x", "cart_y"):
+        loss[:, model.joint(j).dofadr[0]] = resistance_n
+    sim.set_const()
+
+
 def torch_like(x, ref):
     import torch
 

@@ -1,0 +1,182 @@
+"""``python -m locomanip.benchmark``: every headline measure, over seeds, with intervals and gates.
+
+    python -m locomanip.benchmark [tier=quick|full|smoke] [seeds=[1,2,3]] [split=test|validation]
+                                  [measures=[walk_oscillation_worst_m,...]] [out=<dir>]
+                                  [upper=<ref>] [lower=<ref>] [delta=<ref>] [upper_precise=<ref>]
+                                  [lower_squat=<ref>] [letters=[T,J,L,U,O]]
+
+Each measure group (``groups.py``) runs once per seed; its raw values go to
+``<out>/raw/<group>_s<seed>.json``, and a run given the same ``out=`` reuses the groups it has
+already finished (a killed benchmark resumes). Then ``benchmark.json`` and ``benchmark.md`` hold
+one row per measure: the policy and its sha256, n, mean, std, the Student-t 95 % interval, min,
+max, the paper's value, the gate and whether it holds at the interval's unfavourable end. The
+measures, units, paper values, gates and tiers are in ``conf/benchmark/measures.yaml``; the
+protocol (seeds, what they change, how checkpoints are chosen) is in ``docs/benchmark.md``.
+Test seeds are 1..N, validation seeds 1001..1000+N: a checkpoint is chosen on validation seeds.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import platform
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from locomanip.benchmark import stats
+from locomanip.benchmark.groups import GROUPS, ROLES, Context
+from locomanip.config.domain import choice
+from locomanip.log.run_dir import output_dir
+
+MEASURES_FILE = Path(__file__).resolve().parents[2] / "conf" / "benchmark" / "measures.yaml"
+TIERS = ("smoke", "quick", "full")
+SPLITS = {"test": 0, "validation": 1000}  # seed offset
+STAGE_OF_ROLE = {"upper": "upper", "upper_precise": "upper", "lower": "lower", "lower_squat": "lower", "delta": "delta"}
+
+
+@dataclass
+class BenchmarkArgs:
+    tier: str = choice("quick", TIERS)
+    seeds: list[int] | None = None  # default: the tier's count, 1..N (test) or 1001.. (validation)
+    split: str = choice("test", tuple(SPLITS))
+    measures: list[str] | None = None  # default: all of conf/benchmark/measures.yaml
+    letters: list[str] | None = None  # default: every letter of conf/letters.yaml
+    out: str | None = None
+    upper: str = "pretrained:upper"
+    lower: str = "pretrained:lower"
+    delta: str = "pretrained:delta"
+    upper_precise: str = "pretrained:upper_precise"
+    lower_squat: str = "pretrained:lower_squat"
+
+
+def load_spec(path: Path = MEASURES_FILE) -> dict:
+    spec = yaml.safe_load(path.read_text())
+    for name, m in spec["measures"].items():
+        if m["group"] not in GROUPS:
+            raise ValueError(f"{path}: measure {name!r} names group {m['group']!r}; groups: {sorted(GROUPS)}")
+        gate = m.get("gate")
+        if gate is not None and gate["op"] not in stats.GATE_OPS:
+            raise ValueError(f"{path}: measure {name!r}: gate op {gate['op']!r}; allowed: {list(stats.GATE_OPS)}")
+    return spec
+
+
+def check_args(a: BenchmarkArgs, spec: dict) -> tuple[list[int], list[str]]:
+    """(seeds, measures) of the request, or one line naming the key and what is allowed."""
+    known = list(spec["measures"])
+    measures = list(a.measures) if a.measures else known
+    unknown = [m for m in measures if m not in spec["measures"]]
+    if unknown:
+        raise ValueError(f"benchmark: measures={unknown} unknown; allowed: {known}")
+    if a.seeds is not None:
+        bad = [s for s in a.seeds if not isinstance(s, int) or s <= 0]
+        if bad or not a.seeds:
+            raise ValueError(f"benchmark: seeds={list(a.seeds)}: each seed must be an integer > 0 (seed 0 is the "
+                             "nominal model of the single-run commands, not a benchmark seed)")  # fmt: skip
+        if len(set(a.seeds)) != len(a.seeds):
+            raise ValueError(f"benchmark: seeds={list(a.seeds)} repeats a seed")
+        seeds = list(a.seeds)
+    else:
+        n = spec["tiers"][a.tier]["seeds"]
+        seeds = [SPLITS[a.split] + i for i in range(1, n + 1)]
+    if a.split == "test" and any(s > 1000 for s in seeds) or a.split == "validation" and any(s <= 1000 for s in seeds):
+        raise ValueError(f"benchmark: seeds={seeds} are not all {a.split} seeds (test: 1..1000, validation: > 1000)")
+    if a.letters is not None:
+        from locomanip.scenario import letter_shapes
+
+        have = letter_shapes()
+        unknown = [x for x in a.letters if x not in have]
+        if unknown or not a.letters:
+            raise ValueError(f"benchmark: letters={list(a.letters)}: unknown {unknown}; known: {sorted(have)}")
+    return seeds, measures
+
+
+def check_policies(a: BenchmarkArgs, roles: set[str]) -> dict[str, dict]:
+    """Each role's reference, resolved path and file sha256; a policy of the wrong stage fails
+    in one line naming its key."""
+    from locomanip.rl import checkpoint as ckpt_io
+
+    out = {}
+    for role in sorted(roles):
+        ref = getattr(a, role)
+        ckpt_io.require_stage(ref, STAGE_OF_ROLE[role], role)
+        path = ckpt_io.resolve(ref)
+        shown = path.resolve()
+        root = MEASURES_FILE.parents[2]
+        shown = shown.relative_to(root) if shown.is_relative_to(root) else shown  # the repo's own files, relative
+        out[role] = {"ref": ref, "path": str(shown), "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
+    return out
+
+
+def run(a: BenchmarkArgs) -> dict:
+    spec = load_spec()
+    seeds, measures = check_args(a, spec)
+    groups = sorted({spec["measures"][m]["group"] for m in measures}, key=list(GROUPS).index)
+    policies = check_policies(a, {r for g in groups for r in ROLES[g]} | {spec["measures"][m]["policy"] for m in measures})
+    tier = spec["tiers"][a.tier]
+    out = output_dir(a.out, Path("runs") / "benchmark", "{stamp}_" + a.tier)
+    raw_dir = out / "raw"
+    raw_dir.mkdir(exist_ok=True)
+    scratch = out / "scratch"
+    scratch.mkdir(exist_ok=True)
+    ctx = Context({k: v["ref"] for k, v in policies.items()}, tier, scratch,
+                  letters=tuple(a.letters) if a.letters else ("T", "J", "L", "U", "O"))  # fmt: skip
+    from tqdm import tqdm
+
+    values: dict[str, dict[int, float]] = {m: {} for m in measures}
+    wall: dict[str, float] = {}
+    jobs = [(g, s) for g in groups for s in seeds]
+    for g, s in tqdm(jobs, desc="benchmark", unit="run", file=sys.stderr):
+        path = raw_dir / f"{g}_s{s}.json"
+        shas = {r: policies[r]["sha256"] for r in ROLES[g]}
+        rec = json.loads(path.read_text()) if path.is_file() else None
+        if rec is None or rec.get("sha256") != shas or rec.get("tier") != a.tier:
+            t0 = time.perf_counter()
+            try:
+                vals, error = GROUPS[g](ctx, s), None
+            except Exception as exc:  # a group that fails counts as missing for its seed, never as a pass
+                vals, error = {}, f"{type(exc).__name__}: {exc}"
+                print(f"benchmark: group {g} seed {s} failed: {error}", file=sys.stderr)
+            rec = {"group": g, "seed": s, "tier": a.tier, "sha256": shas, "values": vals, "error": error,
+                   "wall_s": time.perf_counter() - t0}  # fmt: skip
+            if error is None:
+                tmp = path.with_suffix(".tmp")
+                tmp.write_text(json.dumps(rec, indent=1))
+                tmp.replace(path)  # atomic: a killed run leaves no half-written record
+        wall[g] = wall.get(g, 0.0) + rec["wall_s"]
+        for m, v in rec["values"].items():
+            if m in values:
+                values[m][s] = v
+    rows = {}
+    for m in measures:
+        ms = spec["measures"][m]
+        row = stats.summarise([values[m].get(s) for s in seeds])
+        role = ms["policy"]
+        row.update({"unit": ms["unit"], "paper": ms.get("paper"), "gate": ms.get("gate"),
+                    "pass": stats.passes(ms.get("gate"), row), "margin": stats.margin(ms.get("gate"), row),
+                    "policy": policies[role]["ref"], "sha256": policies[role]["sha256"], "group": ms["group"],
+                    "values": [values[m].get(s) for s in seeds]})  # fmt: skip
+        rows[m] = row
+    result = {"tier": a.tier, "split": a.split, "seeds": seeds, "measures": rows,
+              "policies": policies, "group_wall_s": wall,
+              "host": {"machine": platform.machine(), "processor": platform.processor(), "python": platform.python_version()},
+              "command": "python -m locomanip.benchmark " + " ".join(sys.argv[1:])}  # fmt: skip
+    (out / "benchmark.json").write_text(json.dumps(result, indent=2))
+    from locomanip.benchmark.report import markdown
+
+    (out / "benchmark.md").write_text(markdown(result))
+    gated = [r for r in rows.values() if r["gate"] is not None]
+    print(f"benchmark {a.tier}: {sum(bool(r['pass']) for r in gated)} of {len(gated)} gates pass "
+          f"({len(seeds)} seeds, {len(rows)} measures)")  # fmt: skip
+    print(f"run dir: {out}")
+    return result
+
+
+def main(argv: list[str] | None = None) -> dict:
+    from locomanip import cli_args
+
+    a = cli_args.parse("benchmark", BenchmarkArgs, sys.argv[1:] if argv is None else argv)
+    return run(a)

@@ -1,0 +1,119 @@
+"""The benchmark's statistics, gates, argument checks and seeded draws (no policy runs)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from locomanip.benchmark import stats
+from locomanip.benchmark.run import BenchmarkArgs, check_args, load_spec
+
+
+def test_t_interval_matches_a_hand_computation():
+    # x = 1, 2, 3, 4: mean 2.5, s = sqrt(5/3), t_{0.975, 3} = 3.182446305284263
+    lo, hi = stats.t_interval([1.0, 2.0, 3.0, 4.0])
+    half = 3.182446305284263 * math.sqrt(5 / 3) / 2
+    assert lo == pytest.approx(2.5 - half, rel=1e-12) and hi == pytest.approx(2.5 + half, rel=1e-12)
+
+
+def test_summary_counts_missing_seeds_and_ignores_them_in_the_interval():
+    r = stats.summarise([1.0, None, float("nan"), 3.0])
+    assert r["n"] == 2 and r["n_missing"] == 2 and r["mean"] == 2.0 and r["min"] == 1.0 and r["max"] == 3.0
+    assert r["std"] == pytest.approx(math.sqrt(2.0))
+
+
+def test_gate_holds_at_the_unfavourable_end_only():
+    row = stats.summarise([0.9, 1.0, 1.1])  # mean 1.0, interval about [0.75, 1.25]
+    assert stats.passes({"op": "<=", "value": 1.1}, row) is False  # the mean passes, the upper end does not
+    assert stats.passes({"op": "<=", "value": 1.3}, row) is True
+    assert stats.passes({"op": ">=", "value": 0.9}, row) is False
+    assert stats.passes({"op": ">=", "value": 0.7}, row) is True
+    assert stats.passes({"op": "between", "value": [0.7, 1.3]}, row) is True
+    assert stats.passes({"op": "between", "value": [0.8, 1.3]}, row) is False
+    assert stats.margin({"op": "<=", "value": 1.3}, row) == pytest.approx(1.3 - row["ci95"][1])
+    assert stats.margin({"op": ">=", "value": 0.9}, row) == pytest.approx(row["ci95"][0] - 0.9)
+    assert stats.passes(None, row) is None
+
+
+def test_a_missing_seed_fails_its_gate_and_every_seed_counts_for_equality():
+    assert stats.passes({"op": "<=", "value": 10.0}, stats.summarise([1.0, 1.0, None])) is False
+    assert stats.passes({"op": "==", "value": 0.0}, stats.summarise([0.0] * 10)) is True
+    assert stats.passes({"op": "==", "value": 0.0}, stats.summarise([0.0] * 9 + [1.0])) is False
+
+
+def test_every_required_measure_is_in_the_measures_file_with_a_known_group():
+    spec = load_spec()
+    required = """upper_position_error_m upper_orientation_error_rad upper_action_rate lower_f0_lin_vel_error_mps
+    lower_f0_ang_vel_error_radps lower_f0_fall_rate lower_f40_lin_vel_error_mps lower_f40_fall_rate
+    lower_f0_lin_vel_error_mps_dr lower_f0_ang_vel_error_radps_dr lower_f0_fall_rate_dr lower_f40_lin_vel_error_mps_dr
+    lower_f40_fall_rate_dr walk_oscillation_left_m walk_oscillation_right_m walk_oscillation_worst_m
+    walk_reduction_worst_vs_zero walk_reduction_worst_vs_torso_frame walk_yaw_drift_radps walk_speed_mps
+    payload_hand_drop_worst_m cart_push_displacement_10s_m cart_pull_displacement_10s_m cart_push_fall_rate
+    cart_pull_fall_rate cart_vertical_support_n cart_hand_force_n letters_rms_worst_m squat_torso_drop_m
+    squat_hand_height_error_m squat_prior_only_torso_drop_m sim2sim_walk_fall_rate""".split()
+    assert set(required) <= set(spec["measures"])
+    assert {"smoke", "quick", "full"} <= set(spec["tiers"]) and spec["tiers"]["full"]["seeds"] == 10
+    assert spec["tiers"]["quick"]["seeds"] >= 3
+
+
+@pytest.mark.parametrize(("kw", "needle"), [
+    ({"measures": ["walk_wobble"]}, "measures=['walk_wobble'] unknown"),
+    ({"seeds": [0, 1]}, "seeds=[0, 1]"),
+    ({"seeds": [-2]}, "integer > 0"),
+    ({"seeds": [1, 1]}, "repeats"),
+    ({"seeds": [1001], "split": "test"}, "not all test seeds"),
+    ({"seeds": [3], "split": "validation"}, "not all validation seeds"),
+    ({"letters": ["T", "Q"]}, "unknown ['Q']"),
+])  # fmt: skip
+def test_bad_requests_fail_in_one_line_naming_the_key(kw, needle):
+    with pytest.raises(ValueError) as e:
+        check_args(BenchmarkArgs(**kw), load_spec())
+    assert needle in str(e.value) and "\n" not in str(e.value)
+
+
+def test_seeds_default_to_the_tier_and_split():
+    spec = load_spec()
+    assert check_args(BenchmarkArgs(tier="full"), spec)[0] == list(range(1, 11))
+    assert check_args(BenchmarkArgs(tier="quick", split="validation"), spec)[0] == [1001, 1002, 1003]
+
+
+def test_a_policy_of_the_wrong_stage_is_refused_naming_its_key():
+    from locomanip.benchmark.run import check_policies
+
+    with pytest.raises(Exception, match="upper"):
+        check_policies(BenchmarkArgs(upper="pretrained:lower"), {"upper"})
+
+
+def test_cli_refuses_an_unknown_key_and_tier():
+    from locomanip import cli_args
+
+    with pytest.raises(Exception, match="unknown keys"):
+        cli_args.parse("benchmark", BenchmarkArgs, ["tiers=full"])
+    with pytest.raises(Exception, match="tier"):
+        cli_args.parse("benchmark", BenchmarkArgs, ["tier=huge"])
+
+
+def test_cart_draw_is_nominal_at_seed_0_and_within_ten_percent_otherwise():
+    from locomanip.robot import cart
+
+    assert cart.draw(0) == (cart.MASS_KG, cart.RESISTANCE_N)
+    draws = [cart.draw(s) for s in range(1, 50)]
+    masses = np.array([m for m, _ in draws])
+    crr = np.array([r / (m * cart.GRAVITY) for m, r in draws])
+    assert (masses >= 0.9 * cart.MASS_KG).all() and (masses <= 1.1 * cart.MASS_KG).all() and masses.std() > 1.0
+    assert (crr >= 0.9 * cart.ROLLING_RESISTANCE).all() and (crr <= 1.1 * cart.ROLLING_RESISTANCE + 1e-12).all()
+    assert cart.draw(3) == cart.draw(3) and cart.draw(3) != cart.draw(4)
+
+
+def test_markdown_report_marks_pass_and_fail():
+    from locomanip.benchmark.report import markdown
+
+    row = {**stats.summarise([0.01, 0.012, 0.011]), "unit": "m", "paper": 0.015, "gate": {"op": "<=", "value": 0.015},
+           "policy": "pretrained:delta", "sha256": "ab" * 32}
+    row["pass"], row["margin"] = stats.passes(row["gate"], row), stats.margin(row["gate"], row)
+    bad = {**row, "pass": False}
+    md = markdown({"tier": "quick", "split": "test", "seeds": [1, 2, 3], "measures": {"a_m": row, "b_m": bad},
+                   "policies": {"delta": {"ref": "pretrained:delta", "path": "x.pt", "sha256": "ab" * 32}}})
+    assert "| `a_m` | cm | 1.1 |" in md and "pass" in md and "FAIL" in md and "1 of 2 gates pass" in md
