@@ -58,8 +58,23 @@ def manifest_entry(name: str) -> dict:
         "iteration": ckpt["iteration"], "env_steps": ckpt["env_steps"],
         "experiment": f"{run}/config.yaml",  # the resolved config of the run that trained it
         "frozen_policies": {k: {"ref": ref, "content_sha256": pins.get(ref)} for k, ref in frozen.items()},
-        "benchmark": None,  # the benchmark row, once python -m locomanip.benchmark exists
+        "benchmark": benchmark_rows(hashlib.sha256(path.read_bytes()).hexdigest()),
     }
+
+
+BENCHMARK = REPO / "docs" / "data" / "benchmark" / "full.json"
+
+
+def benchmark_rows(file_sha256: str) -> dict | None:
+    """The rows of the committed full-tier benchmark measured on this very file (matched by its
+    sha256, so a re-shipped policy has none until the benchmark is run again)."""
+    import json
+
+    if not BENCHMARK.is_file():
+        return None
+    result = json.loads(BENCHMARK.read_text())
+    rows = sorted(name for name, r in result["measures"].items() if r.get("sha256") == file_sha256)
+    return {"file": _relative(BENCHMARK), "tier": result["tier"], "seeds": result["seeds"], "rows": rows}
 
 
 def write_manifest() -> dict:

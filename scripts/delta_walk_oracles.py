@@ -20,14 +20,16 @@ import sys
 import numpy as np
 import torch
 
-from locomanip import scenario as S
+from locomanip import measures
+from locomanip.scenarios import base as S
+from locomanip.scenarios.training import commanded_episode
 
 V_X_MPS, DURATION_S = 0.7, 20.0
 
 
 def run(ref: str, table: np.ndarray | None, kp: float, ki: float) -> tuple[float, np.ndarray | None, bool]:
     """One 20 s walk: (oscillation m, per-step errors [steps, 2] or None on a fall, fell)."""
-    ep = S.commanded_episode(ref, V_X_MPS, DURATION_S, hold_goal=True)
+    ep = commanded_episode(ref, V_X_MPS, DURATION_S, hold_goal=True)
     base = ep.base
     dt, scale = base.step_dt_s, ep.action_scale
     integral, errs, heights = np.zeros(2), np.zeros((ep.steps, 2)), []
@@ -46,7 +48,7 @@ def run(ref: str, table: np.ndarray | None, kp: float, ki: float) -> tuple[float
                 return float("nan"), None, True
             heights.append(float(base.state.hand_pos_w()[0, :, 2].mean()))
     h = np.asarray(heights)
-    return S.amplitude(h[np.arange(len(h)) * dt >= S.TRANSIENT_S]), errs, False
+    return measures.amplitude(h[np.arange(len(h)) * dt >= S.TRANSIENT_S]), errs, False
 
 
 def main(argv: list[str]) -> None:

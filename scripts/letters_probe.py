@@ -14,7 +14,9 @@ import sys
 import numpy as np
 import torch
 
-from locomanip import scenario as sc
+from locomanip.scenarios import letters as sc
+from locomanip.scenarios.base import TRANSIENT_S
+from locomanip.scenarios.training import stage_env
 from locomanip.rl.per_arm import PerArmQuery
 from locomanip.rl.policy import load_actor
 from locomanip.transforms import POLICY_OBS_KEY
@@ -24,7 +26,7 @@ def main(argv: list[str]) -> dict:
     a = dict(s.split("=", 1) for s in argv)
     upper, query, pair = a.get("upper", "pretrained:upper_precise"), a.get("query", "per_arm"), a.get("pair", "letters")
     trace_s = float(a.get("trace_s", 8.0))
-    cfg, ckpt, make = sc._env(upper, [])
+    cfg, ckpt, make = stage_env(upper, [])
     cfg.stage.episode_length_s = 100.0
     env = make(cfg, seed=0)
     base = env.base_env
@@ -37,7 +39,7 @@ def main(argv: list[str]) -> dict:
         paths["right"] = paths["left"] * np.array([1.0, -1.0, 1.0])
     td = env.reset()
     quat = sc.letter_goal_quat(base.state.hand_quat_torso()[0], a.get("orientation", "forward"))
-    ns, nt = round(sc.TRANSIENT_S / base.step_dt_s), round(trace_s / base.step_dt_s)
+    ns, nt = round(TRANSIENT_S / base.step_dt_s), round(trace_s / base.step_dt_s)
     hand = {"left": [], "right": []}
     with torch.no_grad():
         for k in range(ns + nt):

@@ -15,14 +15,14 @@ import sys
 
 import torch
 
-from locomanip import scenario as sc
+from locomanip.scenarios import training as sc
 from locomanip.transforms import POLICY_OBS_KEY
 
 HEIGHTS_M = (0.68, 0.70, 0.72, 0.74, 0.76, 0.78, 0.80, 0.68)
 
 
 def main(ref: str, vx: float = 0.0, posture: bool = False, stance: tuple[float, ...] | None = None) -> list[float]:
-    cfg, ckpt, make = sc._env(ref, [])
+    cfg, ckpt, make = sc.stage_env(ref, [])
     cfg.env.num_envs = len(HEIGHTS_M)
     if posture:
         sc.impose_posture(cfg, stance or cfg.stage.height.stance_rad)

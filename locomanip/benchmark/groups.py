@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-PRIOR_STANCE_RAD = (0.0, 0.33, -0.155)  # pretrained:lower's stance, the squat's zero-shot prior
-LETTER_PAIRS = (("T", "J"), ("L", "U"), ("O", "O"))  # every shipped letter, left then right hand
+from locomanip.scenarios.squat import PRIOR_STANCE_RAD  # pretrained:lower's stance, the squat's zero-shot prior
+
 
 
 @dataclass
@@ -98,9 +98,9 @@ def lower_dr(ctx: Context, seed: int) -> dict:
 def walk(ctx: Context, seed: int) -> dict:
     """``scenario walk`` (v* = 0.7 m/s straight, hands at 0.9 m) at ``seed``: Table III of the
     delta stage without hand pushes (the measure is the hands), its base pushes included."""
-    from locomanip import scenario
+    from locomanip.scenarios import make, training
 
-    out, _ = scenario.walk({"delta": ctx.policies["delta"], "duration_s": ctx.tier["walk_s"], "seed": seed})
+    out, _ = training.run(make("walk", delta=ctx.policies["delta"], duration_s=ctx.tier["walk_s"], seed=seed))
     w, z, tf = out["with_delta"], out["without_delta"], out["torso_frame_goal"]
     return {"walk_oscillation_left_m": w["hand_height_oscillation_left_m"],
             "walk_oscillation_right_m": w["hand_height_oscillation_right_m"],
@@ -117,17 +117,21 @@ def walk(ctx: Context, seed: int) -> dict:
 def payload(ctx: Context, seed: int) -> dict:
     """``scenario payload`` (4 kg on the left palm at 4 s): the worst hand's drop, with the
     delta and at a^h = 0."""
-    from locomanip import scenario
+    from locomanip.scenarios import make, training
 
-    out, _ = scenario.payload({"delta": ctx.policies["delta"], "duration_s": ctx.tier["payload_s"], "seed": seed})
+    out, _ = training.run(make("payload", delta=ctx.policies["delta"], duration_s=ctx.tier["payload_s"], seed=seed))
     return {"payload_hand_drop_worst_m": out["with_delta"]["hand_height_drop_worst_m"],
             "payload_hand_drop_zero_m": out["without_delta"]["hand_height_drop_worst_m"]}
 
 
 def _cart(ctx: Context, seed: int, kind: str, grip: str) -> dict:
-    from locomanip import scenario
+    """The drive with the delta (the a^h = 0 arm is not run)."""
+    from locomanip.scenarios import make, training
 
-    return scenario._run_cart(kind, ctx.policies["delta"], ctx.tier["cart_s"], True, grip=grip, seed=seed)
+    sc = make(kind, delta=ctx.policies["delta"], duration_s=ctx.tier["cart_s"], grip=grip, seed=seed)
+    r = training.run_delta_arm(sc, "with_delta", True)
+    trace = r.pop("trace")
+    return {**r, **sc.measures(trace)}
 
 
 def cart_push(ctx: Context, seed: int) -> dict:
@@ -157,12 +161,12 @@ def cart_push_weld(ctx: Context, seed: int) -> dict:
 def letters(ctx: Context, seed: int) -> dict:
     """``scenario letters`` on every letter (two at a time, standing under the lower policy):
     the worst hand's nearest-point RMS and time-aligned RMS over all of them."""
-    from locomanip import scenario
+    from locomanip.scenarios import make, training
 
     rms, aligned = [], []
     for pair in ctx.letter_pairs():
-        r, _ = scenario.letters({"upper": ctx.policies["upper_precise"], "lower": ctx.policies["lower"],
-                                 "trace_s": ctx.tier["letters_trace_s"], "shapes": list(pair), "seed": seed})  # fmt: skip
+        r, _ = training.run(make("letters", upper=ctx.policies["upper_precise"], lower=ctx.policies["lower"],
+                                 trace_s=ctx.tier["letters_trace_s"], shapes=list(pair), seed=seed))  # fmt: skip
         rms.append(r["rms_worst_m"])
         aligned += [r["left_time_aligned_rms_m"], r["right_time_aligned_rms_m"]]
     return {"letters_rms_worst_m": float(np.max(rms)), "letters_time_aligned_worst_m": float(np.max(aligned))}
@@ -171,15 +175,14 @@ def letters(ctx: Context, seed: int) -> dict:
 def squat(ctx: Context, seed: int) -> dict:
     """``scenario squat`` with the delta on ``lower_squat``, and each part's share of the torso
     drop: the posture prior alone (zero-shot on ``lower``), the squat lower policy alone."""
-    from locomanip import scenario
+    from locomanip.scenarios import make, training
+    from locomanip.scenarios.squat import squat_height_m
 
     d = ctx.tier["squat_s"]
-    r = scenario._run_delta_loop(ctx.policies["delta"], 0.0, d, True, squat=True, hold_goal=True,
-                                 lower=ctx.policies["lower_squat"], seed=seed)  # fmt: skip
-    tr = r["trace"]
-    n = scenario.squat_numbers(tr["t"], tr["torso_z"], tr["hand_z"], tr["hand_angle"])
-    prior = scenario.lower_squat_alone(ctx.policies["lower"], d, posture_stance=PRIOR_STANCE_RAD, seed=seed)
-    trained = scenario.lower_squat_alone(ctx.policies["lower_squat"], d, seed=seed)
+    sc = make("squat", delta=ctx.policies["delta"], lower=ctx.policies["lower_squat"], duration_s=d, seed=seed)
+    n = sc.measures(training.run_delta_arm(sc, "with_delta", True)["trace"])
+    prior = training.lower_squat_alone(ctx.policies["lower"], d, squat_height_m, posture_stance=PRIOR_STANCE_RAD, seed=seed)
+    trained = training.lower_squat_alone(ctx.policies["lower_squat"], d, squat_height_m, seed=seed)
     return {"squat_torso_drop_m": n["torso_drop_m"], "squat_hand_height_error_m": n["hand_height_error_m"],
             "squat_prior_only_torso_drop_m": prior["torso_drop_m"],
             "squat_trained_lower_torso_drop_m": trained["torso_drop_m"]}  # fmt: skip

@@ -85,7 +85,7 @@ def check_args(a: BenchmarkArgs, spec: dict) -> tuple[list[int], list[str]]:
     if a.split == "test" and any(s > 1000 for s in seeds) or a.split == "validation" and any(s <= 1000 for s in seeds):
         raise ValueError(f"benchmark: seeds={seeds} are not all {a.split} seeds (test: 1..1000, validation: > 1000)")
     if a.letters is not None:
-        from locomanip.scenario import letter_shapes
+        from locomanip.scenarios.letters import letter_shapes
 
         have = letter_shapes()
         unknown = [x for x in a.letters if x not in have]

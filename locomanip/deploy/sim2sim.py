@@ -43,8 +43,16 @@ import numpy as np
 from locomanip.log.run_dir import output_dir
 from locomanip.measures import amplitude
 
-SCENARIOS = {"walk": (0.7, 0.0), "stand": (0.0, 0.0), "squat": (0.0, 0.0)}  # (v*_x m/s, w*_z rad/s)
-CART_SCENARIOS = ("cart_push", "cart_pull")  # commands of locomanip.scenario's cart loop
+SCENARIOS = ("walk", "stand", "squat")  # scenario objects of locomanip/scenarios (their commands)
+CART_SCENARIOS = ("cart_push", "cart_pull")
+
+
+def commanded_velocity(scenario: str) -> tuple[float, float]:
+    """(v*_x m/s, w*_z rad/s) of ``scenario`` (constant for walk, stand and squat)."""
+    from locomanip.scenarios import make
+
+    c = make(scenario, delta=None).commands(0.0)
+    return c.lin_vel_x_mps, c.ang_vel_z_radps
 SIM_DT_S, SUBSTEPS = 0.002, 10
 TRANSIENT_S = 2.0  # start transient left out of the oscillation and error statistics
 MIN_PELVIS_Z_M, MAX_TILT_COS = 0.4, 0.5  # the training fall rule
@@ -169,7 +177,7 @@ class _Robot:
         delta policy at ``hand_height_m`` (default: the training-side scenario's) with zero
         roll and pitch (x, y, yaw as at the start)."""
         from locomanip.deploy.controller import Commands
-        from locomanip.scenario import HAND_HEIGHT_M
+        from locomanip.scenarios.base import HAND_HEIGHT_M
 
         s = self.sensor
         cmd = Commands(lin_vel_x=vx, ang_vel_z=wz,
@@ -193,12 +201,17 @@ def _tick_stats(summary: dict, arr: dict) -> dict:
 
 
 def run_deploy(controller, scenario: str, duration_s: float, seed: int = 0) -> tuple[dict, dict]:
-    """The controller in a 2 ms x 10 MuJoCo; returns (summary, traces). ``seed`` > 0: the start
-    and the pushes of ``StartAndPushes`` (after the hands' goals are read at the default pose)."""
-    from locomanip.scenario import squat_height_m, squat_numbers
+    """The controller in a 2 ms x 10 MuJoCo under the scenario object ``scenario``'s schedule
+    (``locomanip/scenarios``: walk, stand, squat); returns (summary, traces). ``seed`` > 0: the
+    start and the pushes of ``StartAndPushes`` (after the hands' goals are read at the default
+    pose)."""
+    from locomanip.scenarios import make
+    from locomanip.scenarios.squat import squat_numbers
 
+    sc = make(scenario, delta=None, lower=None, duration_s=duration_s)
+    c0 = sc.commands(0.0)
     robot = _Robot(controller)
-    cmd = robot.hold_commands(controller, *SCENARIOS[scenario])
+    cmd = robot.hold_commands(controller, c0.lin_vel_x_mps, c0.ang_vel_z_radps)
     disturb = StartAndPushes(seed) if seed > 0 else None
     if disturb is not None:
         disturb.start(robot)
@@ -210,8 +223,9 @@ def run_deploy(controller, scenario: str, duration_s: float, seed: int = 0) -> t
             e["key"] for e in controller.lower.layout]:  # fmt: skip
         raise ValueError("sim2sim squat: the lower policy has no height command (experiment=lower_squat_posture)")
     for k in range(ticks):
-        if scenario == "squat":  # h* at the tick's end, as the training-side loop sets it before its step
-            cmd.height_m = squat_height_m((k + 1) / controller.rate_hz)
+        c = sc.commands((k + 1) / controller.rate_hz)  # the tick's end, as the training-side loop reads it
+        if c.pelvis_height_m is not None:
+            cmd.height_m = c.pelvis_height_m
         if disturb is not None:
             disturb.tick(robot, 1 / controller.rate_hz)
         v_b, fell = robot.tick(controller, cmd, tr, (k + 1) / controller.rate_hz)
@@ -233,42 +247,44 @@ def run_deploy(controller, scenario: str, duration_s: float, seed: int = 0) -> t
 
 
 def run_deploy_cart(controller, kind: str, duration_s: float, grip: str = "slide") -> tuple[dict, dict]:
-    """``cart_push`` / ``cart_pull`` with the controller: the ``cart`` model variant at 2 ms x
-    10, the palms welded to the cart at the training-side scenario's grasp time, its commands
-    (``locomanip.scenario._cart_commands``), the force on the robot from the cart only."""
-    from locomanip import scenario as sc
+    """``cart_push`` / ``cart_pull`` with the controller: the cart scenario object's grasp and
+    commands (``locomanip/scenarios/cart.py``) on its grip's model variant at 2 ms x 10, the
+    force on the robot from the cart only, its measures (``drive_measures``)."""
     from locomanip.robot import cart
+    from locomanip.scenarios import make
+    from locomanip.scenarios.cart import drive_measures
 
     if controller.delta is None:
         raise ValueError(f"sim2sim {kind}: needs delta=<ref> (the hands hold the bar at {cart.BAR_HEIGHT_M} m "
                          "in the world frame, as the training-side scenario)")  # fmt: skip
     if grip not in cart.GRIPS:
         raise ValueError(f"sim2sim {kind}: grip={grip!r}; allowed: {list(cart.GRIPS)}")
-    robot = _Robot(controller, cart.GRIPS[grip])
+    sc = make(kind, delta=None, grip=grip, duration_s=duration_s)
+    robot = _Robot(controller, sc.variant)
     m, d = robot.model, robot.data
     jx, dx = m.joint("cart_x").qposadr[0], m.joint("cart_x").dofadr[0]
     cmd = robot.hold_commands(controller, 0.0, 0.0, cart.BAR_HEIGHT_M)
-    cmd.force_sign = sc.CART[kind]["sign"]
+    cmd.force_sign = sc.commands(0.0).force_sign
     controller.reset()
     ticks = round(duration_s * controller.rate_hz)
     tr = {k: [] for k in ("t", "torso_z", "hand_z", "v_x", "cart_x", "cart_v", "hand_force", "tick_ms", "grip_force_w",
                           "grip_torque")}  # fmt: skip
-    fell, grasped, moving_since, x0, qv = False, False, None, None, 0.0
+    fell, dt = False, 1 / controller.rate_hz
+    sc.start()
     for k in range(ticks):
-        t = k / controller.rate_hz
-        if not grasped and t >= sc.GRASP_S:
+        t = k * dt
+        for e in sc.events(t, dt):  # the grasp
+            hand_z = float(np.mean([robot.sensor(f"{h}_hand_pos_w")[2] for h in ("left", "right")]))
             cart.grasp(m, d)
-            grasped, x0 = True, float(d.qpos[jx])
-        if grasped and moving_since is None and t >= sc.REST_S and (abs(qv) > sc.MOVE_SPEED_MPS or t >= sc.RAMP_END_S):
-            moving_since = t
-        cmd.lin_vel_x, cmd.force_n = sc._cart_commands(kind, t, moving_since)
-        _, fell = robot.tick(controller, cmd, tr, t + 1 / controller.rate_hz)
+            sc.observe(t, {"event": e.name, "cart_x_m": float(d.qpos[jx]), "hand_z_m": hand_z})
+        c = sc.commands(t)
+        cmd.lin_vel_x, cmd.force_n = c.lin_vel_x_mps, c.force_n
+        _, fell = robot.tick(controller, cmd, tr, t + dt)
         qv, acc = float(d.qvel[dx]), float(d.qacc[dx])
-        # the hands' net horizontal push on the cart: its m a plus what resists the motion
-        push = cart.MASS_KG * acc + cart.BEARING_DAMPING * qv + (cart.RESISTANCE_N * np.sign(qv) if abs(qv) > 1e-3 else 0.0)
+        sc.observe(t, {"cart_v_mps": qv})
         tr["cart_x"].append(float(d.qpos[jx]))
         tr["cart_v"].append(qv)
-        tr["hand_force"].append(push if grasped else 0.0)
+        tr["hand_force"].append(sc.push_n(acc, qv) if sc.grasped else 0.0)
         f_grip, tau_grip = cart.grip_wrench(m, d.cfrc_ext, d.subtree_com, d.site_xpos)
         tr["grip_force_w"].append(f_grip.tolist())
         tr["grip_torque"].append(tau_grip.tolist())
@@ -276,16 +292,10 @@ def run_deploy_cart(controller, kind: str, duration_s: float, grip: str = "slide
             break
     arr = {k: np.asarray(v) for k, v in tr.items()}
     t = arr["t"]
-    drive = (t >= (moving_since or 1e9)) & (t < (moving_since or 1e9) + sc.DRIVE_S)
-    held = t >= sc.GRASP_S
     summary = {"duration_s": float(t[-1]) if t.size else 0.0, "fell": bool(fell),
-               "cart_displacement_m": float(arr["cart_x"][-1] - x0) if x0 is not None else 0.0,
-               "cart_displacement_10s_m": float(arr["cart_x"][drive][-1] - x0) if drive.any() else 0.0,
-               "cart_speed_mps": float(arr["cart_v"][drive].mean()) if drive.any() else 0.0,
-               "hand_force_n": float(arr["hand_force"][drive].mean()) if drive.any() else float("nan"),
-               "hand_height_error_m": float(np.abs(arr["hand_z"][held].mean(1) - cart.BAR_HEIGHT_M).mean()) if held.any() else float("nan"),
-               "velocity_command_at_s": moving_since, "grasped": grasped, "grip": grip,
-               **(sc.grip_summary(arr["grip_force_w"][drive], arr["grip_torque"][drive]) if drive.any() else {})}  # fmt: skip
+               **drive_measures(t, arr["cart_x"], arr["cart_v"], arr["hand_force"], arr["hand_z"], arr["grip_force_w"],
+                                arr["grip_torque"], sc.x0, sc.moving_since),
+               "grasped": sc.grasped, "grip": grip}  # fmt: skip
     return _tick_stats(summary, arr), arr
 
 
@@ -311,7 +321,7 @@ def run_training_side(lower_ckpt: str, upper_ref: str, scenario: str, duration_s
     cfg.stage.force.enabled = True
     env = make_training_env(cfg, seed=0)
     base = env.base_env
-    vx, wz = SCENARIOS[scenario]
+    vx, wz = commanded_velocity(scenario)
     base.task.command("velocity").fixed = (torch.tensor([vx]), torch.tensor([wz]))
     fc = next(t for t in env.transform.transforms if hasattr(t, "rule"))
     fc.rule.fixed = (0.0, 1.0)
@@ -343,11 +353,13 @@ def run_training_side(lower_ckpt: str, upper_ref: str, scenario: str, duration_s
 
 
 def run_training_side_delta(delta_ref: str, scenario: str, duration_s: float, lower: str | None = None) -> dict:
-    """The delta stage's loop with the commands of ``run_deploy`` (torch policies, 5 ms x 4)."""
-    from locomanip.scenario import _run_delta_loop, squat_numbers
+    """The delta stage's loop under the same scenario object as ``run_deploy`` (torch policies,
+    5 ms x 4), with the delta."""
+    from locomanip.scenarios import make
+    from locomanip.scenarios.squat import squat_numbers
+    from locomanip.scenarios.training import run_delta_arm
 
-    r = _run_delta_loop(delta_ref, SCENARIOS[scenario][0], duration_s, True, hold_goal=True, squat=scenario == "squat",
-                        lower=lower)  # fmt: skip
+    r = run_delta_arm(make(scenario, delta=delta_ref, lower=lower, duration_s=duration_s), "with_delta", True)
     tr = r["trace"]
     out = _summary(tr["t"], tr["v_err"], tr["hand_z"], r["fell"], r["duration_s"], scenario)
     return {**out, **squat_numbers(tr["t"], tr["torso_z"], tr["hand_z"])} if scenario == "squat" else out
@@ -367,7 +379,7 @@ def _plot(arr: dict, path: Path, scenario: str) -> None:
     ax[0].legend(loc="lower right")
     ax[1].plot(arr["t"], arr["v_x"], "k", label="v_x")
     if scenario in SCENARIOS:
-        ax[1].axhline(SCENARIOS[scenario][0], color="g", ls="--", label="v*_x")
+        ax[1].axhline(commanded_velocity(scenario)[0], color="g", ls="--", label="v*_x")
     else:
         ax[1].plot(arr["t"], arr["cart_v"], "m", label="cart v_x")
     ax[1].set_ylabel("[m/s]")
@@ -395,7 +407,7 @@ def main(args: dict) -> Path:
         raise ValueError("sim2sim: scenario=squat needs delta=<ref> (the hands hold 0.9 m in the world frame while "
                          "the torso lowers, as in python -m locomanip.scenario squat)")  # fmt: skip
     if scenario == "squat" and "lower" not in args:
-        from locomanip.scenario import SQUAT_LOWER
+        from locomanip.scenarios.squat import SQUAT_LOWER
 
         args = {**args, "lower": SQUAT_LOWER}
     if scenario in CART_SCENARIOS and delta is None:
@@ -423,11 +435,13 @@ def main(args: dict) -> Path:
               "upper": str(upper), "delta": None if delta is None else str(delta), **summary}  # fmt: skip
     if str(args.get("train_side", "true")).lower() == "true":
         if cart and not str(delta).endswith(".onnx"):
-            from locomanip.scenario import _run_cart
+            from locomanip.scenarios import make
+            from locomanip.scenarios.training import run_delta_arm
 
-            side = _run_cart(scenario, delta, duration_s, True, grip=str(args.get("grip", "slide")))
-            side.pop("trace")
-            result["training_side"] = side
+            sc = make(scenario, delta=delta, duration_s=duration_s, grip=str(args.get("grip", "slide")))
+            side = run_delta_arm(sc, "with_delta", True)
+            trace = side.pop("trace")
+            result["training_side"] = {**side, **sc.measures(trace)}
         elif delta is not None and not str(delta).endswith(".onnx"):
             result["training_side"] = run_training_side_delta(delta, scenario, duration_s,
                                                               lower=args["lower"] if scenario == "squat" else None)  # fmt: skip
@@ -435,13 +449,14 @@ def main(args: dict) -> Path:
             result["training_side"] = run_training_side(lower, upper, scenario, duration_s)
     (out / "sim2sim.json").write_text(json.dumps(result, indent=2))
     trace = RerunTrace(out / "sim2sim.rrd", recording=f"sim2sim-{scenario}")
+    v_cmd = None if cart else commanded_velocity(scenario)[0]
     for i in range(0, len(arr["t"]), 2):
         scalars = {"torso/height_m": float(arr["torso_z"][i]), "hands/left_height_m": float(arr["hand_z"][i, 0]),
                    "hands/right_height_m": float(arr["hand_z"][i, 1]), "base/v_x_mps": float(arr["v_x"][i])}
         if cart:
             scalars.update({"cart/x_m": float(arr["cart_x"][i]), "cart/hand_force_n": float(arr["hand_force"][i])})
         else:
-            scalars["command/v_x_mps"] = SCENARIOS[scenario][0]
+            scalars["command/v_x_mps"] = v_cmd
         trace.log(i, float(arr["t"][i]), scalars, {})
     trace.close()
     _plot(arr, out / "sim2sim.png", scenario)

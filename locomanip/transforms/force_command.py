@@ -70,6 +70,19 @@ class ForceCommand(Transform):
         self.register_buffer("cycles_done", torch.zeros((), dtype=torch.long))
         self.gen = generator(seed)
 
+    # --- the public face: what eval and the scenarios command ------------------------------
+    def pin(self, force_n: float, sign: float = 1.0) -> None:
+        """Every env's f* is ``force_n`` with push/pull ``sign`` from its next cycle (or reset)
+        on, instead of the rule's draw."""
+        self.rule.fixed = (float(force_n), float(sign))
+
+    def hold(self, force_n: float, sign: float = 1.0) -> None:
+        """``pin`` and set f* and the sign now, mid-cycle (a scenario's schedule)."""
+        self.pin(force_n, sign)
+        self.force[:] = force_n
+        if hasattr(self.rule, "sign"):
+            self.rule.sign[:] = sign
+
     # the generator is part of the state: a resumed run draws the same forces
     def get_extra_state(self):
         rule = self.rule.state_dict() if hasattr(self.rule, "state_dict") else {}
@@ -154,3 +167,8 @@ class ForceCommand(Transform):
                 "force/f_max_p10_n": float(q[0]), "force/f_max_p50_n": float(q[1]), "force/f_max_p90_n": float(q[2]),
                 "force/share_at_cap": float((self.f_max >= getattr(self.rule, "cap_n", float("inf"))).float().mean()),
                 "force/command_mean_n": float(self.force.mean()), "force/cycles_done": int(self.cycles_done)}  # fmt: skip
+
+
+def force_command(env) -> ForceCommand | None:
+    """The ``ForceCommand`` of a transformed env (None where the stage has no force command)."""
+    return next((t for t in env.transform.transforms if isinstance(t, ForceCommand)), None)

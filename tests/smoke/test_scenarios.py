@@ -8,6 +8,10 @@ import numpy as np
 import pytest
 
 from locomanip import scenario
+from locomanip.scenarios import cart as cart_sc
+from locomanip.scenarios import letters as letters_sc
+from locomanip.scenarios import squat as squat_sc
+from locomanip.scenarios.training import DeltaEpisode
 from locomanip.rl.trainer import train
 from tests.helpers import smoke_cfg, smoke_lower_policy
 
@@ -87,7 +91,7 @@ def test_the_time_aligned_error_counts_a_hand_that_lags():
     lagging = np.concatenate([path[:10], path[:-10]])  # on the letter, 10 samples behind
     assert scenario.path_errors(lagging, path)[0] == pytest.approx(0.0, abs=1e-9)
     want = np.sqrt(np.mean(np.sum((lagging - path) ** 2, axis=-1)))
-    assert scenario.time_aligned_rms(lagging, path) == pytest.approx(want) and want > 0.005
+    assert letters_sc.time_aligned_rms(lagging, path) == pytest.approx(want) and want > 0.005
 
 
 def test_squat_needs_a_lower_policy_with_a_height_command(tmp_path, tiny_delta):
@@ -101,9 +105,9 @@ def test_squat_scenario_with_the_height_extension(tmp_path, tiny_delta):
                                   "stage.height.rate_mps=0.1", stage="lower"))  # fmt: skip
     delta = train(smoke_cfg(tmp_path / "delta", f"stage.lower_policy={squat_lower}", stage="delta"))
     # the delta stage runs the frozen lower policy's height command as it was trained, posture included
-    assert scenario._default_squat_lower(str(delta)) is None  # its own lower has h*: kept
-    assert scenario._default_squat_lower(tiny_delta) == scenario.SQUAT_LOWER
-    ep = scenario._DeltaEpisode(str(delta), 1.0)
+    assert squat_sc.default_squat_lower(str(delta)) is None  # its own lower has h*: kept
+    assert squat_sc.default_squat_lower(tiny_delta) == squat_sc.SQUAT_LOWER
+    ep = DeltaEpisode(str(delta), 1.0)
     height = ep.base.task.command("height")
     assert (height.posture, height.rate_mps) == (True, 0.1) and ep.base.task.pose_offset is not None
     ep.env.close()
@@ -129,25 +133,25 @@ def test_cart_scenarios_write_their_layout(tmp_path, tiny_delta, name, grip):
 
 
 def test_cart_commands_follow_the_control_signal_figure():
-    push = [scenario._cart_commands("cart_push", t, None) for t in (0.0, 3.69, 3.7, 5.0, 6.29)]
+    push = [cart_sc.cart_commands("cart_push", t, None) for t in (0.0, 3.69, 3.7, 5.0, 6.29)]
     assert push[0] == push[1] == (0.0, 0.0)
     assert push[2] == (0.0, 5.0) and push[-1] == (0.0, 40.0)
-    ramp = [scenario._cart_commands("cart_push", 3.7 + 0.01 * k, None)[1] for k in range(300)]
+    ramp = [cart_sc.cart_commands("cart_push", 3.7 + 0.01 * k, None)[1] for k in range(300)]
     assert all(b - a in (0.0, 5.0) for a, b in zip(ramp, ramp[1:]))  # 5 N steps
     assert ramp[0] == 5.0 and max(ramp) == 40.0
-    assert scenario._cart_commands("cart_push", 7.0, 6.5) == (0.8, 40.0)
-    assert scenario._cart_commands("cart_push", 16.8, 6.5) == (0.0, 40.0)  # stop: v first
-    assert scenario._cart_commands("cart_push", 17.6, 6.5) == (0.0, 0.0)  # then the force
-    assert scenario._cart_commands("cart_pull", 8.0, 6.3) == (-0.4, 35.0)
+    assert cart_sc.cart_commands("cart_push", 7.0, 6.5) == (0.8, 40.0)
+    assert cart_sc.cart_commands("cart_push", 16.8, 6.5) == (0.0, 40.0)  # stop: v first
+    assert cart_sc.cart_commands("cart_push", 17.6, 6.5) == (0.0, 0.0)  # then the force
+    assert cart_sc.cart_commands("cart_pull", 8.0, 6.3) == (-0.4, 35.0)
 
 
 def test_in_plane_letter_error_leaves_out_the_depth_alone():
     t = scenario.letter_paths()["left"]  # the T
     deep = t + np.array([0.015, 0.0, 0.0])  # the letter drawn exactly, 1.5 cm too far forward
     assert scenario.path_errors(deep, t)[0] == pytest.approx(0.015, abs=1e-9)
-    assert scenario.plane_rms(deep, t) == pytest.approx(0.0, abs=1e-9)
+    assert letters_sc.plane_rms(deep, t) == pytest.approx(0.0, abs=1e-9)
     side = t + np.array([0.015, 0.01, 0.0])  # and 1 cm sideways as well: only that is left
-    assert scenario.plane_rms(side, t) <= 0.01 + 1e-9 and scenario.plane_rms(side, t) > 0.005
+    assert letters_sc.plane_rms(side, t) <= 0.01 + 1e-9 and letters_sc.plane_rms(side, t) > 0.005
 
 
 def test_letter_goal_points_the_palms_forward_by_the_smallest_rotation():
@@ -159,12 +163,12 @@ def test_letter_goal_points_the_palms_forward_by_the_smallest_rotation():
     reset = torch.tensor([[0.9168, 0.0897, 0.3864, 0.0463], [0.9168, -0.0897, 0.3864, -0.0463]])
     reset = reset / reset.norm(dim=-1, keepdim=True)
     ex = torch.tensor([[1.0, 0.0, 0.0]]).expand(2, 3)
-    fwd = scenario.letter_goal_quat(reset, "forward")
+    fwd = letters_sc.letter_goal_quat(reset, "forward")
     torch.testing.assert_close(quat_rotate(fwd, ex), ex, atol=1e-6, rtol=0)  # the hands point forward
     # the turn is the angle between the old pointing direction and forward: nothing more (no roll)
     x_reset = quat_rotate(reset, ex)
     torch.testing.assert_close(quat_error_angle(fwd, reset), torch.acos(x_reset[:, 0]), atol=1e-5, rtol=0)
-    torch.testing.assert_close(scenario.letter_goal_quat(reset, "reset"), reset)
+    torch.testing.assert_close(letters_sc.letter_goal_quat(reset, "reset"), reset)
     with pytest.raises(ValueError, match="orientation='up'.*forward"):
         scenario.main(["letters", f"lower={smoke_lower_policy()}", "orientation=up", "trace_s=0.1"])
 
@@ -176,6 +180,6 @@ def test_the_squat_defaults_resolve_in_a_fresh_interpreter():
     import subprocess
     import sys
 
-    code = "from locomanip import scenario; print(scenario._default_squat_lower('pretrained:delta'))"
+    code = "from locomanip.scenarios import squat; print(squat.default_squat_lower('pretrained:delta'))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip().splitlines()[-1] == "pretrained:lower_squat"

@@ -42,3 +42,14 @@ def test_path_speed_counts_the_path_not_the_displacement():
     xy = np.stack([r * np.sin(w * t), r * (1 - np.cos(w * t))], -1)
     assert M.path_speed_mps(t, xy, 2.0) == pytest.approx(0.7, rel=1e-3)
     assert M.displacement_m(xy) < 0.7 * 20
+
+
+def test_hand_drops_by_hand_computation():
+    t = np.arange(1, 601) * 0.02  # 12 s
+    z = np.full((600, 2), 0.9)
+    z[t >= 4.0, 0] = 0.85  # the left hand sinks 5 cm under the load, the right rises 1 cm
+    z[t >= 4.0, 1] = 0.91
+    drops = M.hand_drops(t, z, 4.0, 12.0)
+    assert drops[0] == pytest.approx(0.05) and drops[1] == pytest.approx(-0.01)
+    # a run that ended (fell) before the last window: no number, not a flattering one
+    assert np.isnan(M.hand_drops(t[:400], z[:400], 4.0, 12.0)).all()
