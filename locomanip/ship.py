@@ -56,7 +56,10 @@ def manifest_entry(name: str) -> dict:
         "sha256": hashlib.sha256(path.read_bytes()).hexdigest(), "content_sha256": ckpt_io.policy_sha256(path),
         "source_run": run, "source_checkpoint": ckpt.get("source_checkpoint"),
         "iteration": ckpt["iteration"], "env_steps": ckpt["env_steps"],
-        "experiment": f"{run}/config.yaml",  # the resolved config of the run that trained it
+        # the flat experiment file of its recipe (scripts/shipped_experiments.py), else the run's resolved config
+        "experiment": (f"conf/experiment/shipped/{name}.yaml" if (REPO / "conf" / "experiment" / "shipped" / f"{name}.yaml").is_file()
+                       else f"{run}/config.yaml"),
+        "source_config": f"{run}/config.yaml",
         "frozen_policies": {k: {"ref": ref, "content_sha256": pins.get(ref)} for k, ref in frozen.items()},
         "benchmark": benchmark_rows(hashlib.sha256(path.read_bytes()).hexdigest()),
     }

@@ -41,6 +41,10 @@ def evaluate(group: str, seed: int) -> dict | None:
     ck = checkpoint(group, seed)
     if not ck.is_file():
         return None
+    import torch
+
+    if torch.load(ck, map_location="cpu", weights_only=True)["iteration"] + 1 != ITERATION:
+        return None  # a run still training: not at the common budget yet
     subprocess.run([sys.executable, "-m", "locomanip.eval", "stage=upper", f"checkpoint={ck}", f"run_dir={out}"],
                    check=True, cwd=ROOT)  # fmt: skip
     (out / "eval.rrd").unlink(missing_ok=True)  # the trace is not needed for the table

@@ -64,10 +64,10 @@ TABLES = {"README.md": {"policies": policies_table}, "docs/results.md": {"headli
 
 
 def render(text: str, name: str, body: str) -> str:
-    pat = re.compile(rf"(<!-- benchmark:{name} -->\n).*?(\n<!-- /benchmark:{name} -->)", re.S)
+    pat = re.compile(rf"(<!-- benchmark:{name} -->\n)(?:.*?\n)?(<!-- /benchmark:{name} -->)", re.S)
     if not pat.search(text):
         raise ValueError(f"no <!-- benchmark:{name} --> ... <!-- /benchmark:{name} --> block")
-    return pat.sub(lambda m: m.group(1) + body + m.group(2), text)
+    return pat.sub(lambda m: m.group(1) + body + "\n" + m.group(2), text)
 
 
 def rendered(path: str, result: dict, manifest: dict) -> str:

@@ -323,8 +323,9 @@ def run_training_side(lower_ckpt: str, upper_ref: str, scenario: str, duration_s
     base = env.base_env
     vx, wz = commanded_velocity(scenario)
     base.task.command("velocity").fixed = (torch.tensor([vx]), torch.tensor([wz]))
-    fc = next(t for t in env.transform.transforms if hasattr(t, "rule"))
-    fc.rule.fixed = (0.0, 1.0)
+    from locomanip.transforms.force_command import find_force_command
+
+    find_force_command(env).pin(0.0, 1.0)
     goal = base.task.command("hand_goal")
     td = env.reset()
     s = base.state

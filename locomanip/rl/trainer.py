@@ -165,10 +165,12 @@ class Trainer:
         return out
 
     def _curriculum_fmax(self) -> float | None:
+        """What the stateful transforms put into a checkpoint's header (the force curriculum's
+        ``curriculum_fmax_n``); the trainer reads it through the generic ``checkpoint_info``."""
+        info: dict = {}
         for t in self._stateful_transforms():
-            if hasattr(t, "f_max"):
-                return float(t.f_max.mean())
-        return None
+            info.update(t.checkpoint_info() if hasattr(t, "checkpoint_info") else {})
+        return info.get("curriculum_fmax_n")
 
     def _schedule_phase(self) -> int | None:
         curricula = getattr(self.env.task, "curriculum_manager", None)

@@ -49,7 +49,7 @@ class DeltaEpisode:
         """``lower``: a lower policy in place of the one the delta was trained with (the squat's
         height-commanded lower; the delta policy's inputs do not include the lower's)."""
         from locomanip.rl.policy import load_actor
-        from locomanip.transforms.force_command import force_command
+        from locomanip.transforms.force_command import find_force_command
 
         cfg, ckpt, make = stage_env(delta_ref, [], seed)
         if variant is not None:
@@ -59,7 +59,7 @@ class DeltaEpisode:
         cfg.stage.episode_length_s = duration_s + 1.0
         self.env = make(cfg, seed=seed)
         self.base = self.env.base_env
-        self.force = force_command(self.env)
+        self.force = find_force_command(self.env)
         self.actor = load_actor(ckpt)
         self.action_scale = float(cfg.stage.action_scale)  # a^h x scale -> m / rad
         self.steps = round(duration_s / self.base.step_dt_s)
@@ -219,10 +219,10 @@ def impose_posture(cfg, stance_rad) -> None:
 def stand_still(env) -> None:
     """Pin a lower-stage env's commands to standing: v* = 0 and, with a force command, f* = 0
     (push sign)."""
-    from locomanip.transforms.force_command import force_command
+    from locomanip.transforms.force_command import find_force_command
 
     env.base_env.task.command("velocity").fixed = (0.0, 0.0)
-    fc = force_command(env)
+    fc = find_force_command(env)
     if fc is not None:
         fc.pin(0.0, 1.0)
 

@@ -273,9 +273,11 @@ def evaluate(cfg, ckpt: dict, run_dir) -> dict:
         base = env.base_env
         base.task.command("velocity").fixed = (vx, torch.zeros_like(vx))
         base.task.command("delta").fixed = (0.9, 0.0, 0.0)
-        fc = next((t for t in env.transform.transforms if hasattr(t, "rule")), None)
+        from locomanip.transforms.force_command import find_force_command
+
+        fc = find_force_command(env)
         if fc is not None:
-            fc.rule.fixed = (0.0, 1.0)
+            fc.pin(0.0, 1.0)
         from locomanip.mdp.delta import hand_world_errors
 
         td = env.reset()

@@ -313,7 +313,9 @@ def pinned_env(ckpt: dict, vx: torch.Tensor, wz: torch.Tensor, force_n: float = 
     cfg.stage.episode_length_s = max(cfg.stage.episode_length_s, seconds + 1.0)
     env = make_training_env(cfg, seed=seed)
     env.base_env.task.command("velocity").fixed = (vx, wz)
-    next(t for t in env.transform.transforms if hasattr(t, "rule")).rule.fixed = (force_n, sign)
+    from locomanip.transforms.force_command import find_force_command
+
+    find_force_command(env).pin(force_n, sign)
     return env
 
 
@@ -330,6 +332,7 @@ def evaluate(cfg, ckpt: dict, run_dir) -> dict:
     from locomanip.rl.policy import load_actor
     from locomanip.robot import g1
     from locomanip.transforms import POLICY_OBS_KEY
+    from locomanip.transforms.force_command import find_force_command
 
     ev = cfg.eval
     cells = list(itertools.product(VX, WZ))
@@ -354,8 +357,7 @@ def evaluate(cfg, ckpt: dict, run_dir) -> dict:
         env = make_training_env(cfg, seed=ev.seed)
         base = env.base_env
         base.task.command("velocity").fixed = (vx, wz)
-        fc = next(t for t in env.transform.transforms if hasattr(t, "rule"))
-        fc.rule.fixed = (force, 1.0)
+        find_force_command(env).pin(force, 1.0)
         td = env.reset()
         lin_sum, ang_sum = torch.zeros(cfg.env.num_envs), torch.zeros(cfg.env.num_envs)
         alive_steps, touchdowns = torch.zeros(cfg.env.num_envs), torch.zeros(cfg.env.num_envs)

@@ -160,6 +160,10 @@ class ForceCommand(Transform):
         tensordict.set("wrench", w if self.apply_wrench else torch.zeros_like(w))
         return tensordict
 
+    def checkpoint_info(self) -> dict[str, float]:
+        """The header a checkpoint carries for this transform (its mean f_max)."""
+        return {"curriculum_fmax_n": float(self.f_max.mean())}
+
     def metrics(self) -> dict[str, float]:
         extra = self.rule.metrics() if hasattr(self.rule, "metrics") else {}
         q = torch.quantile(self.f_max, torch.tensor([0.1, 0.5, 0.9]))
@@ -169,6 +173,6 @@ class ForceCommand(Transform):
                 "force/command_mean_n": float(self.force.mean()), "force/cycles_done": int(self.cycles_done)}  # fmt: skip
 
 
-def force_command(env) -> ForceCommand | None:
+def find_force_command(env) -> ForceCommand | None:
     """The ``ForceCommand`` of a transformed env (None where the stage has no force command)."""
     return next((t for t in env.transform.transforms if isinstance(t, ForceCommand)), None)

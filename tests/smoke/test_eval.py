@@ -97,11 +97,10 @@ def test_pretrained_delta_is_shipped_with_its_feedback_inputs_on_the_shipped_bas
     from omegaconf import OmegaConf
 
     ckpt = ckpt_io.load("pretrained:delta")
-    assert ckpt["stage"] == "delta" and ckpt["iteration"] == 979 and ckpt["env_steps"] == 24_109_056
+    assert ckpt["stage"] == "delta"  # its iteration and env steps: the manifest's test (test_provenance.py)
     assert {"gait_phase", "delta_height_error"} <= set(ckpt["obs_dims"]["policy_keys"]) and ckpt["act_dim"] == 6
     st = OmegaConf.create(ckpt["config_yaml"]).stage
     assert st.upper_policy == "pretrained:upper" and st.lower_policy == "pretrained:lower"
-    assert st.rewards.hand_vel_z.weight == -30.0
     assert "optimizer" not in ckpt["ppo"] and set(ckpt["ppo"]) == {"actor", "critic"}
 
 
@@ -114,10 +113,9 @@ def test_pretrained_upper_precise_is_shipped_and_is_the_letters_default(tmp_path
     from locomanip import scenario
 
     ckpt = ckpt_io.load("pretrained:upper_precise")
-    assert ckpt["stage"] == "upper" and ckpt["iteration"] == 4859 and ckpt["env_steps"] == 59_731_968
+    assert ckpt["stage"] == "upper"
     assert ckpt["obs_dims"] == ckpt_io.load("pretrained:upper")["obs_dims"]
     cfg = OmegaConf.create(ckpt["config_yaml"])
-    assert cfg.stage.rewards.hand_position_exp.weight == 1.0 and cfg.stage.rewards.hand_position_exp.params.std == 0.04
     assert cfg.algo.max_std == 0.1 and cfg.stage.workspace.get("mirror", True)
     assert "optimizer" not in ckpt["ppo"] and set(ckpt["ppo"]) == {"actor", "critic"}
     r = scenario.main(["letters", "trace_s=0.2", f"out={tmp_path}"])
@@ -129,7 +127,6 @@ def test_pretrained_lower_is_shipped_with_its_curriculum_at_the_cap():
     50 N. Its gate (100 episodes per cell) is docs/results.md's eval command, ~23 min on a core."""
     ckpt = ckpt_io.load("pretrained:lower")
     assert ckpt["stage"] == "lower" and ckpt["curriculum_fmax_n"] == 50.0
-    assert ckpt["env_steps"] == 154_361_856 and ckpt["iteration"] == 6279
     assert "optimizer" not in ckpt["ppo"] and set(ckpt["ppo"]) == {"actor", "critic"}
 
 
@@ -183,7 +180,7 @@ def test_pretrained_lower_squat_is_shipped_with_its_posture_and_is_the_squat_def
     from locomanip.robot.squat import leg_offsets
 
     ckpt = ckpt_io.load("pretrained:lower_squat")
-    assert ckpt["stage"] == "lower" and ckpt["iteration"] == 899 and ckpt["env_steps"] == 22_142_976
+    assert ckpt["stage"] == "lower"
     h = OmegaConf.create(ckpt["config_yaml"]).stage.height
     assert h.enabled and h.posture and h.rate_mps == 0.1 and list(h.stance_rad) == [0.0, 0.33, -0.155]
     assert "height_command" in ckpt["obs_dims"]["policy_keys"]

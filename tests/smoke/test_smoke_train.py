@@ -84,6 +84,27 @@ def test_upper_resume_equals_uninterrupted(tmp_path):
     assert metrics_without_timing(resumed) == metrics_without_timing(full)
 
 
+def test_a_committed_run_with_a_compressed_log_resumes(tmp_path):
+    """A run kept as the repository keeps it (config, ``metrics.jsonl.gz``, one checkpoint)
+    resumes, and its log reads on as if it had never been compressed."""
+    import gzip
+    import shutil
+
+    from tests.helpers import metrics_without_timing
+
+    full = train(smoke_cfg(tmp_path / "full", "iterations=4", stage="upper"))
+    part = train(smoke_cfg(tmp_path / "part", "iterations=2", stage="upper"))
+    log = Path(part) / "metrics.jsonl"
+    with open(log, "rb") as src, gzip.open(str(log) + ".gz", "wb") as dst:
+        shutil.copyfileobj(src, dst)
+    log.unlink()
+    from locomanip.log.metrics import read_metrics
+
+    assert [r["iteration"] for r in read_metrics(log)] == [0, 1]  # read from the .gz
+    resumed = train(smoke_cfg(tmp_path / "part", "iterations=4", f"resume={part}", stage="upper"))
+    assert metrics_without_timing(resumed) == metrics_without_timing(full)
+
+
 def test_long_override_lists_get_short_unique_folder_names(tmp_path):
     """A long override list used to raise OSError: File name too long (255 bytes)."""
     many = [f"algo.gamma=0.99{'0' * 40}{i}" for i in range(1)] + [

@@ -211,7 +211,7 @@ def test_force_sign_input_reads_as_the_frozen_lower_policy_was_trained(tmp_path)
     env = make_training_env(cfg, seed=2)
     fc = next(t for t in env.transform.transforms if isinstance(t, ForceCommand))
     assert fc.sign_obs == "with_force"
-    fc.rule.fixed = (0.0, 1.0)
+    fc.pin(0.0, 1.0)
     td = env.reset()
     td["action"] = torch.zeros(N, 6)
     nxt = env.step(td)["next"]
@@ -266,6 +266,3 @@ def test_hand_vertical_velocity_term_is_the_palms_world_z_rate(delta_env):
     assert (rate - mean_v).square().mean().sqrt() < 0.3 * rate.square().mean().sqrt()
     v = base.state.hand_lin_vel_w()[..., 2]
     torch.testing.assert_close(REWARDS["hand_vel_z_l2"](base), v.square().sum(-1))
-    cfg = to_typed(compose(["stage=delta", "experiment=delta_fine_fb_vz_std"]))
-    assert cfg.stage.rewards["hand_vel_z"].func == "hand_vel_z_l2" and cfg.stage.rewards["hand_vel_z"].weight == -10.0
-    assert cfg.algo.max_std == 0.2

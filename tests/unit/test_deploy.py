@@ -17,6 +17,7 @@ pytest.importorskip("onnxruntime")
 
 from locomanip.deploy import Commands, Controller, RobotState
 from locomanip.export import export
+from locomanip.transforms.force_command import find_force_command
 from tests.helpers import smoke_cfg
 
 
@@ -101,7 +102,7 @@ def test_golden_trace_observations_and_actions_match_training(which, request):
     cfg.stage.force.f_max_init_n = 30.0  # forces of 0 N (p = 0.1) and above in the trace
     env = make_training_env(cfg, seed=5)
     base = env.base_env
-    fc = next(t for t in env.transform.transforms if hasattr(t, "rule"))
+    fc = find_force_command(env)
     fp = next(t for t in env.transform.transforms if hasattr(t, "frozen_action"))
     lower = load_actor(str(run))
     td = env.reset()
@@ -248,7 +249,7 @@ def test_delta_chain_golden_trace_matches_training(which, request):
     cfg.stage.velocity.period_s = 0.5
     env = make_training_env(cfg, seed=3)
     base = env.base_env
-    fc = next(t for t in env.transform.transforms if hasattr(t, "rule"))
+    fc = find_force_command(env)
     delta = load_actor(str(run))
     td = env.reset()
     checked = 0
@@ -352,7 +353,7 @@ def test_gait_phase_observation_matches_training(tmp_path):
     cfg = to_typed(compose(["stage=lower", "env.num_envs=1", *over]))
     env = make_training_env(cfg, seed=1)
     base = env.base_env
-    fc = next(t for t in env.transform.transforms if hasattr(t, "rule"))
+    fc = find_force_command(env)
     td = env.reset()
     for k in range(1, 30):
         td["action"] = torch.zeros(1, 15)

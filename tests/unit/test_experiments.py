@@ -1,6 +1,7 @@
 """Every named experiment composes into the typed config with its stage (a broken defaults
-chain or a key the schema lacks would otherwise fail only when someone resumes a run), and the
-walking phase of the lower recipe carries the weights its docs state."""
+chain or a key the schema lacks would otherwise fail only when someone resumes a run), each
+branch differs from its parent by what its file says, and the shipped policies' flat files hold
+their source runs' values."""
 
 from pathlib import Path
 
@@ -17,19 +18,6 @@ def test_experiment_composes_with_its_stage(name):
     stage = name.split("_", 1)[1] if name.startswith("paper_") else name.split("_", 1)[0]
     cfg = to_typed(compose([f"stage={stage}", f"experiment={name}"]))
     assert cfg.stage.name == stage
-
-
-def test_lower_walk_turns_the_shaping_off_filters_the_arms_and_caps_the_std():
-    jointref_cfg = to_typed(compose(["stage=lower", "experiment=lower_jointref"]))
-    walk_cfg = to_typed(compose(["stage=lower", "experiment=lower_walk"]))
-    assert jointref_cfg.stage.upper_action_ema == 1.0 and walk_cfg.stage.upper_action_ema == 0.3
-    assert jointref_cfg.algo.max_std is None and walk_cfg.algo.max_std == 0.2
-    jointref, walk = jointref_cfg.stage.rewards, walk_cfg.stage.rewards
-    assert jointref["swing_joint_ref"].weight == 5.0 and walk["swing_joint_ref"].weight == 0.0
-    assert jointref["feet_phase"].weight == 5.0 and walk["feet_phase"].weight == 0.0
-    # everything else is lower_jointref's
-    assert {k: v.weight for k, v in walk.items() if k not in ("swing_joint_ref", "feet_phase")} == \
-        {k: v.weight for k, v in jointref.items() if k not in ("swing_joint_ref", "feet_phase")}
 
 
 def test_lower_force_is_lower_walk_with_one_f_max_for_the_batch():
@@ -72,3 +60,35 @@ def test_lower_force_fine_adds_zero_share_and_two_narrow_kernels_and_ang2_double
         ang2["stage"]["rewards"].pop(k)
     assert (fine["stage"]["rewards"]["track_ang_vel_z"].pop("weight"), ang2["stage"]["rewards"]["track_ang_vel_z"].pop("weight")) == (1.0, 2.0)
     assert fine == ang2
+
+
+@pytest.mark.parametrize("name", ["upper", "upper_precise", "lower", "lower_squat", "delta"])
+def test_shipped_experiment_files_hold_the_source_runs_values(name):
+    """``experiment=shipped/<name>`` composes to the shipped policy's source run, value for value
+    (the keys the run recorded; fields added to the schemas since keep their defaults)."""
+    import json
+    from pathlib import Path
+
+    import yaml
+    from omegaconf import OmegaConf
+
+    from locomanip.config import compose, to_typed
+
+    root = Path(__file__).resolve().parents[2]
+    entry = json.loads((root / "locomanip" / "pretrained" / "manifest.json").read_text())["policies"][name]
+    assert entry["experiment"] == f"conf/experiment/shipped/{name}.yaml"
+    run = yaml.safe_load((root / entry["source_config"]).read_text())
+    cfg = OmegaConf.to_container(OmegaConf.structured(to_typed(compose([f"stage={entry['stage']}", f"experiment=shipped/{name}"]))))
+
+    def same(want, have, path):
+        if isinstance(want, dict):
+            for k, v in want.items():
+                assert k in have, f"{path}.{k} missing"
+                same(v, have[k], f"{path}.{k}")
+        elif isinstance(want, list):
+            assert [list(x) if isinstance(x, tuple) else x for x in have] == want, path
+        else:
+            assert have == want or (isinstance(have, tuple) and list(have) == want), f"{path}: {have!r} != {want!r}"
+
+    for key in ("stage", "env", "algo"):
+        same(run[key], cfg[key], key)
