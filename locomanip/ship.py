@@ -51,9 +51,10 @@ def manifest_entry(name: str) -> dict:
     frozen = {k: stage.get(k) for k in ckpt_io.FROZEN_KEYS if stage.get(k)}
     pins = dict(stage.get("frozen_sha256") or {})
     run = _relative(ckpt.get("run_dir") or "")
+    file_sha = hashlib.sha256(path.read_bytes()).hexdigest()
     return {
         "file": _relative(path), "stage": ckpt["stage"],
-        "sha256": hashlib.sha256(path.read_bytes()).hexdigest(), "content_sha256": ckpt_io.policy_sha256(path),
+        "sha256": file_sha, "content_sha256": ckpt_io.policy_sha256(path),
         "source_run": run, "source_checkpoint": ckpt.get("source_checkpoint"),
         "iteration": ckpt["iteration"], "env_steps": ckpt["env_steps"],
         # the flat experiment file of its recipe (scripts/shipped_experiments.py), else the run's resolved config
@@ -61,7 +62,7 @@ def manifest_entry(name: str) -> dict:
                        else f"{run}/config.yaml"),
         "source_config": f"{run}/config.yaml",
         "frozen_policies": {k: {"ref": ref, "content_sha256": pins.get(ref)} for k, ref in frozen.items()},
-        "benchmark": benchmark_rows(hashlib.sha256(path.read_bytes()).hexdigest()),
+        "benchmark": benchmark_rows(file_sha),
     }
 
 

@@ -49,7 +49,7 @@ def policies_table(result: dict, manifest: dict) -> str:
     return "\n".join(rows)
 
 
-def headline_table(result: dict) -> str:
+def headline_table(result: dict, manifest: dict | None = None) -> str:
     rows = ["| measure | mean | 95 % interval | unit | paper | gate | holds | margin |", "|---|---:|---|---|---:|---|---|---:|"]
     for name, r in result["measures"].items():
         u = r["unit"]
@@ -73,7 +73,7 @@ def render(text: str, name: str, body: str) -> str:
 def rendered(path: str, result: dict, manifest: dict) -> str:
     text = (ROOT / path).read_text()
     for name, fn in TABLES[path].items():
-        body = fn(result, manifest) if fn is policies_table else fn(result)
+        body = fn(result, manifest)
         text = render(text, name, body)
     return text
 

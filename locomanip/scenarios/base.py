@@ -88,7 +88,8 @@ class Scenario:
         return []
 
     def observe(self, t_s: float, obs: dict) -> None:
-        """What the schedule reacts to (the cart's speed), after each step."""
+        """What the schedule reacts to: an event's outcome (the grasp's cart position) and, after
+        a step, the cart's speed; the runners pass them in."""
 
     def header(self) -> dict:
         """The scenario's settings, at the top of ``scenario.json``."""

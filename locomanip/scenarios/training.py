@@ -179,8 +179,7 @@ def run_delta_arm(sc: Scenario, mode: str, use_delta: bool) -> dict:
             tr["v_err"].append(float(torch.hypot(c.lin_vel_x_mps - v_b[0], v_b[1])))
             tr["cmd_v"].append(c.lin_vel_x_mps)
             tr["cmd_f"].append(c.force_n)
-            sc.record(ep, tr, extra)
-            sc.observe(t, {})
+            sc.record(ep, tr, extra)  # a scenario that reacts to the step observes it here (the cart's speed)
             if fell:
                 break
     env.close()
