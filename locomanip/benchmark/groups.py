@@ -15,8 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from locomanip.scenarios.squat import PRIOR_STANCE_RAD  # pretrained:lower's stance, the squat's zero-shot prior
-
+from locomanip.scenarios.squat import (
+    PRIOR_STANCE_RAD,  # pretrained:lower's stance, the squat's zero-shot prior
+)
 
 
 @dataclass
