@@ -58,7 +58,7 @@ def manifest_entry(name: str) -> dict:
         "source_run": run, "source_checkpoint": ckpt.get("source_checkpoint"),
         "iteration": ckpt["iteration"], "env_steps": ckpt["env_steps"],
         # the flat experiment file of its recipe (scripts/shipped_experiments.py), else the run's resolved config
-        "experiment": (f"conf/experiment/shipped/{name}.yaml" if (REPO / "conf" / "experiment" / "shipped" / f"{name}.yaml").is_file()
+        "experiment": (f"conf/experiment/{name}.yaml" if (REPO / "conf" / "experiment" / f"{name}.yaml").is_file()
                        else f"{run}/config.yaml"),
         "source_config": f"{run}/config.yaml",
         "frozen_policies": {k: {"ref": ref, "content_sha256": pins.get(ref)} for k, ref in frozen.items()},
@@ -94,14 +94,62 @@ def write_manifest() -> dict:
     return out
 
 
+def finish(run: str, *, resumable: bool = False) -> list[str]:
+    """Bring a run folder to the shape the repository keeps (``.gitignore`` lists it): its
+    ``config.yaml``, its log compressed as ``metrics.jsonl.gz``, and one checkpoint: the
+    stripped ``policy.pt`` (weights, normaliser, config, provenance; enough to evaluate it or
+    freeze it under a later stage) or, with ``resumable``, ``checkpoints/last.pt`` whole, to
+    continue it. Everything else (milestones, train.log, wandb, rerun, Hydra's files) goes.
+    Refused while a training holds the folder. Returns what was removed."""
+    import shutil
+    from pathlib import Path
+
+    from locomanip.log.metrics import compress
+    from locomanip.log.run_dir import LOCK_FILE, RunFolderLock
+
+    folder = Path(run)
+    last = folder / "checkpoints" / "last.pt"
+    if not (folder / "config.yaml").is_file() or not (last.is_file() or (folder / ckpt_io.FINISHED).is_file()):
+        raise SystemExit(f"finish {run!r}: not a run folder (it needs config.yaml and checkpoints/last.pt)")
+    removed = []
+    with RunFolderLock(folder):  # a training still writing here makes this fail in one line
+        if (folder / "metrics.jsonl").is_file():
+            compress(folder / "metrics.jsonl")
+        if last.is_file() and not resumable:
+            ckpt_io.save_atomic(strip(ckpt_io.load(str(last))), folder / ckpt_io.FINISHED)
+        keep = {"config.yaml", "metrics.jsonl.gz", LOCK_FILE} | ({"checkpoints"} if resumable else {ckpt_io.FINISHED})
+        for p in sorted(folder.iterdir()):
+            if p.name in keep:
+                continue
+            removed.append(p.name)
+            shutil.rmtree(p) if p.is_dir() else p.unlink()
+        if resumable:
+            for p in sorted((folder / "checkpoints").iterdir()):
+                if p.name != "last.pt":
+                    removed.append(f"checkpoints/{p.name}")
+                    p.unlink()
+    (folder / LOCK_FILE).unlink(missing_ok=True)
+    return removed
+
+
+USAGE = ("usage: python -m locomanip.ship <run dir | .pt> [name] | manifest | finish <run dir> [--resumable]")
+
+
 def main(argv: list[str] | None = None) -> str:
     args = sys.argv[1:] if argv is None else argv
+    if args[:1] == ["finish"]:
+        runs = [a for a in args[1:] if a != "--resumable"]
+        if len(runs) != 1:
+            raise SystemExit(USAGE)
+        removed = finish(runs[0], resumable="--resumable" in args)
+        print(f"finished {runs[0]}: removed {', '.join(removed) or 'nothing'}")
+        return runs[0]
     if args == ["manifest"]:
         write_manifest()
         print(f"wrote {MANIFEST}")
         return str(MANIFEST)
     if len(args) not in (1, 2):
-        raise SystemExit("usage: python -m locomanip.ship <run dir | .pt> [name] | manifest")
+        raise SystemExit(USAGE)
     ckpt = ckpt_io.load(args[0])
     name = args[1] if len(args) == 2 else ckpt["stage"]
     path = ckpt_io.PRETRAINED_DIR / f"{name}.pt"

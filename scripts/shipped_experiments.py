@@ -1,8 +1,8 @@
 """One flat experiment file per shipped policy, from its source run's resolved config.
 
-    python scripts/shipped_experiments.py      # writes conf/experiment/shipped/<name>.yaml
+    python scripts/shipped_experiments.py      # writes conf/experiment/<name>.yaml
 
-``python -m locomanip.train stage=<stage> experiment=shipped/<name>`` then trains with every value
+``python -m locomanip.train stage=<stage> experiment=<name>`` then trains with every value
 the shipped policy's last run used (its stage, env and algo), in one file, no inheritance.
 A lineage that branched used other values before its last branch: the manifest's
 ``source_run`` and docs/runs.md name the runs; ``tests/unit/test_experiments.py`` checks that the
@@ -18,7 +18,7 @@ from pathlib import Path
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
-OUT = ROOT / "conf" / "experiment" / "shipped"
+OUT = ROOT / "conf" / "experiment"
 KEEP = ("stage", "env", "algo", "ablation", "seed", "iterations", "save_every", "milestone_every")  # the recipe, not the run's bookkeeping
 
 
@@ -33,7 +33,7 @@ def main() -> None:
         cfg = yaml.safe_load((ROOT / p.get("source_config", p["experiment"])).read_text())
         head = (f"# @package _global_\n# pretrained:{name}: the resolved config of its source run {p['source_run']} "
                 f"(iteration {p['iteration']}, {p['env_steps']:,} env steps),\n# written by scripts/shipped_experiments.py. "
-                f"Train with: python -m locomanip.train stage={p['stage']} experiment=shipped/{name}\n")  # fmt: skip
+                f"Train with: python -m locomanip.train stage={p['stage']} experiment={name}\n")  # fmt: skip
         (OUT / f"{name}.yaml").write_text(head + yaml.safe_dump(flat(cfg), sort_keys=False))
         print(f"wrote {OUT / name}.yaml")
 

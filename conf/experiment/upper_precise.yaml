@@ -1,23 +1,161 @@
 # @package _global_
-# A precision fine-tune of pretrained:upper (ours), for goals that move by a few centimetres
-# (the letters scenario). The shipped policy stops at 4.1 cm on the held-out goals, where the
-# paper's L1 pose term pays as little per centimetre as at 8 cm, and it explores with
-# std 0.28 (0.14 rad per arm joint at action scale 0.5), which the deterministic mean then
-# pays for. Two changes, each measured in docs/results.md:
-#  - hand_position_exp: sum_i exp(-||d*_i - d_i||^2 / std^2), std 4 cm, weight 1;
-#  - algo.max_std 0.1: the exploration noise capped.
-# Everything else is smooth_mild's (the shipped run): resume a copy of it, e.g.
-#   mkdir -p runs/upper/precise/checkpoints && cp runs/upper/smooth_mild/{config.yaml,metrics.jsonl,train.log} runs/upper/precise/ \
-#     && cp runs/upper/smooth_mild/checkpoints/last.pt runs/upper/precise/checkpoints/
-#   python -m locomanip.train stage=upper experiment=upper_precise resume=runs/upper/precise
-defaults:
-  - upper_recipe
+# pretrained:upper_precise: the resolved config of its source run runs/upper/precise (iteration 4859, 59,731,968 env steps),
+# written by scripts/shipped_experiments.py. Train with: python -m locomanip.train stage=upper experiment=upper_precise
 stage:
-  curriculum:
-    action_rate: {mode: step, iterations: 3000, end: -0.01}
-    joint_vel: {mode: step, iterations: 3000, end: -5.0e-4}
+  name: upper
+  episode_length_s: 10.0
+  action_scale: 0.5
+  policy_obs:
+  - joint_pos_rel
+  - joint_vel
+  - last_action
+  - hand_goal_torso
+  critic_obs:
+  - joint_pos_rel
+  - joint_vel
+  - last_action
+  - hand_goal_torso
+  iterations: 3000
+  obs_std_floor: {}
   rewards:
-    hand_position_exp: {weight: 1.0, params: {std: 0.04}}
+    heuristic_joint:
+      weight: 1.0
+      params:
+        sigma: 2.0
+      func: null
+    heuristic_pose:
+      weight: 0.0
+      params: {}
+      func: null
+    collision:
+      weight: -1.0
+      params:
+        threshold_n: 1.0
+      func: null
+    action_rate:
+      weight: -0.0001
+      params: {}
+      func: null
+    joint_vel:
+      weight: -0.0001
+      params: {}
+      func: null
+    hand_position_exp:
+      weight: 1.0
+      params:
+        std: 0.04
+      func: null
+  goal_period_s: 5.0
+  goal_move_s:
+  - 0.0
+  - 0.0
+  orientation_encoding: rot6d
+  curriculum:
+    phase:
+      enabled: true
+      schedule:
+      - alpha_joint: 1.0
+        alpha_pose: 0.0
+        sigma: 2.0
+      - alpha_joint: 1.0
+        alpha_pose: -0.2
+        sigma: 1.0
+      - alpha_joint: 1.0
+        alpha_pose: -2.0
+        sigma: 0.8
+      window: 100
+      threshold: 1.5
+    action_rate:
+      enabled: true
+      term: action_rate
+      end: -0.01
+      iterations: 3000
+      mode: step
+    joint_vel:
+      enabled: true
+      term: joint_vel
+      end: -0.0005
+      iterations: 3000
+      mode: step
+  workspace:
+    x:
+    - 0.05
+    - 0.55
+    y:
+    - 0.0
+    - 0.55
+    z:
+    - -0.35
+    - 0.45
+    aperture_rad: 3.141592653589793
+    max_elbow_angle_rad: 1.5707963267948966
+    collision_free: true
+    max_tries: 200
+  randomization:
+    enabled: true
+    static_friction:
+    - 0.6
+    - 1.0
+    dynamic_friction:
+    - 0.4
+    - 0.8
+    hand_mass_scale:
+    - 1.0
+    - 1.5
+    joint_pos_scale:
+    - 0.5
+    - 1.5
+    hand_force_interval_s:
+    - 2.0
+    - 5.0
+    hand_force_n:
+    - 0.0
+    - 35.0
+    hand_force_duration_s: 0.5
+env:
+  num_envs: 512
+  num_threads: 1
+  decimation: 4
+  action_clip: 10.0
+  nan_actions: reset
+  backend: mjbatch
+  nconmax: 48
+  njmax: 256
 algo:
+  steps_per_env: 24
+  epochs: 5
+  minibatches: 4
+  gamma: 0.99
+  lam: 0.95
+  clip_eps: 0.2
+  value_coef: 1.0
+  entropy_coef: 0.005
+  max_grad_norm: 1.0
+  learning_rate: 0.001
+  lr_schedule: decay
+  lr_decay_start: 1100
+  lr_decay_iterations: 2000
+  lr_final: 0.0001
+  entropy_final: 0.0
+  desired_kl: 0.01
+  lr_min: 1.0e-05
+  lr_max: 0.01
+  init_std: 1.0
   max_std: 0.1
+  actor_hidden:
+  - 256
+  - 128
+  - 64
+  critic_hidden:
+  - 256
+  - 128
+  - 64
+  activation: elu
+  normalize_obs: true
+  obs_norm_warm_start: rollout
+  torch_threads: 1
+ablation: none
+seed: 0
 iterations: 8000
+save_every: 20
+milestone_every: 100

@@ -282,6 +282,10 @@ class Config:
     checkpoint: str | None = None  # eval: run folder, .pt file or pretrained:<stage>
     eval: EvalConfig = field(default_factory=EvalConfig)
     run_dir: str | None = None  # set by train(); Hydra's output dir by default
+    # "<run folder>@<iteration>": the run this one branched from (resume=<run> run_dir=<new>),
+    # set by the trainer; the branch's folder logs only its own iterations, and
+    # log.metrics.read_lineage reads the whole chain
+    parent: str | None = None
     smoke: bool = False
 
 

@@ -221,7 +221,7 @@ def run_deploy(controller, scenario: str, duration_s: float, seed: int = 0) -> t
     fell_at = None
     if scenario == "squat" and controller.lower.posture is None and "height_command" not in [
             e["key"] for e in controller.lower.layout]:  # fmt: skip
-        raise ValueError("sim2sim squat: the lower policy has no height command (experiment=lower_squat_posture)")
+        raise ValueError("sim2sim squat: the lower policy has no height command (experiment=lower_squat)")
     for k in range(ticks):
         c = sc.commands((k + 1) / controller.rate_hz)  # the tick's end, as the training-side loop reads it
         if c.pelvis_height_m is not None:

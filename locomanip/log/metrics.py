@@ -46,3 +46,39 @@ def read_metrics(path: str | Path) -> list[dict]:
     opener = (lambda: open(path)) if path.exists() or not gz_path(path).exists() else (lambda: gzip.open(gz_path(path), "rt"))
     with opener() as f:
         return [json.loads(line) for line in f if line.strip()]
+
+
+def compress(path: str | Path) -> Path:
+    """Replace ``path`` (a run's ``metrics.jsonl``) by ``path.gz``, written atomically; where
+    both are there (a committed run that was resumed) the plain file is the newer, whole log."""
+    import os
+
+    path = Path(path)
+    out = gz_path(path)
+    tmp = out.with_name(out.name + ".tmp")
+    # mtime 0: the same rows give the same bytes, so recompressing an unchanged log is no change
+    with open(path, "rb") as src, open(tmp, "wb") as raw, gzip.GzipFile(fileobj=raw, mode="wb", mtime=0) as dst:
+        shutil.copyfileobj(src, dst)
+    os.replace(tmp, out)
+    path.unlink()
+    return out
+
+
+def read_lineage(run_dir: str | Path) -> list[dict]:
+    """Every iteration of a run's history: its parent's rows up to the iteration it branched
+    at (``parent: <run>@<iteration>`` in config.yaml, followed up the chain), then its own.
+    A parent folder that is gone (removed side branches live in git history) ends the chain
+    with a clear error rather than a silently short curve."""
+    from omegaconf import OmegaConf
+
+    run_dir = Path(run_dir)
+    rows = read_metrics(run_dir / "metrics.jsonl")
+    config = run_dir / "config.yaml"
+    parent = OmegaConf.load(config).get("parent") if config.is_file() else None
+    if not parent:
+        return rows
+    folder, _, at = str(parent).rpartition("@")
+    if not Path(folder).is_dir():
+        raise FileNotFoundError(f"{run_dir}: parent run {folder!r} (parent: {parent}) is not there")
+    first = rows[0]["iteration"] if rows else int(at) + 1
+    return [r for r in read_lineage(folder) if r["iteration"] <= min(int(at), first - 1)] + rows

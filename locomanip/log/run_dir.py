@@ -113,3 +113,20 @@ class RunFolderLock:
         if self._fd is not None:
             os.close(self._fd)  # closing the descriptor releases the lock
             self._fd = None
+
+
+def portable(path: str | Path) -> str:
+    """``path`` relative to the working directory when it lies inside it (how a committed run
+    names itself and its parent, so the record stays true in any clone), else absolute."""
+    p = Path(path).resolve()
+    try:
+        return str(p.relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(p)
+
+
+def checkpoint_run_folder(checkpoint: str | Path) -> Path:
+    """The run folder a ``resume=`` argument names: the folder itself, or the folder a
+    ``<run>/checkpoints/<file>.pt`` lies in."""
+    p = Path(checkpoint)
+    return p.parent.parent if p.is_file() or p.suffix == ".pt" else p

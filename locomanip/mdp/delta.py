@@ -106,7 +106,7 @@ def delta_last_action(env, command: str = "delta") -> torch.Tensor:
 
 
 def delta_height_error(env, command: str = "delta") -> torch.Tensor:
-    """[N, 2] d*_z - d_z per hand [m], world frame (ours, ``experiment=delta_fine_fb``): the
+    """[N, 2] d*_z - d_z per hand [m], world frame (ours, ``experiment=delta``): the
     feedback the paper's s_t lacks. Deployable where the delta chain already runs: the hand's
     world height is the torso's world pose (the state estimate F needs) applied to the hand's
     torso-frame position from the joint encoders' forward kinematics."""
@@ -152,7 +152,7 @@ def hand_height_l2(env, command: str = "delta") -> torch.Tensor:
 
 
 def hand_height_exp(env, std: float = 0.03, command: str = "delta") -> torch.Tensor:
-    """mean over hands of exp(-(d*_z - d_z)^2 / std^2) (ours, ``experiment=delta_fine``): Table
+    """mean over hands of exp(-(d*_z - d_z)^2 / std^2) (ours, ``experiment=delta``): Table
     II's -10 (d*_z - d_z)^2 is worth 0.004 per step at a 2 cm error, too flat to climb from the
     kinematic baseline's 2 cm oscillation to the gate's 1.2 cm; a narrow kernel has its slope
     there."""
@@ -161,7 +161,7 @@ def hand_height_exp(env, std: float = 0.03, command: str = "delta") -> torch.Ten
 
 def hand_vel_z_l2(env) -> torch.Tensor:
     """sum over hands of v_z^2 [m^2/s^2], the palms' world-frame vertical velocity (ours,
-    ``experiment=delta_fine_fb_vz``). The walk's gate is the hands' gait-frequency oscillation,
+    ``experiment=delta``). The walk's gate is the hands' gait-frequency oscillation,
     a zero-mean part of the height error that the height terms weigh together with its mean
     offset; v_z is that part alone, and its sign at each step says which way a^h must push.
     A 1.7 cm, 2.5 Hz oscillation is v_z^2 ~ 0.036 per hand."""

@@ -182,6 +182,9 @@ def pin_frozen_policies(stage_cfg, *saved_stages) -> list[str]:
     return lines
 
 
+FINISHED = "policy.pt"  # a finished run's stripped checkpoint (python -m locomanip.ship finish)
+
+
 def resolve(ref: str) -> Path:
     """A run folder (its checkpoints/last.pt), a .pt file, or ``pretrained:<name>``; with
     ``@<sha>`` (8 to 64 hex digits of its content sha256) the file must hold that policy: a
@@ -214,8 +217,8 @@ def _resolve_path(ref: str) -> Path:
             raise CheckpointError(f"checkpoint={ref!r}: no shipped policy {name!r}; shipped: {shipped}")
         return path
     p = Path(ref)
-    if p.is_dir():
-        p = p / "checkpoints" / "last.pt"
+    if p.is_dir():  # a run folder: its resumable checkpoint, or a finished run's stripped policy
+        p = p / "checkpoints" / "last.pt" if (p / "checkpoints" / "last.pt").is_file() or not (p / FINISHED).is_file() else p / FINISHED
     if not p.is_file():
         raise CheckpointError(f"checkpoint {str(p)!r} does not exist (from {ref!r})")
     return p

@@ -20,6 +20,7 @@ from locomanip.config.schema import Config
 from locomanip.envs import make_training_env
 from locomanip.log.metrics import MetricsFile
 from locomanip.log.progress import Progress
+from locomanip.log.run_dir import checkpoint_run_folder, portable
 from locomanip.rl import checkpoint as ckpt_io
 from locomanip.rl.ppo import PPO
 from locomanip.sim.device import check_device
@@ -48,7 +49,7 @@ def apply_smoke(cfg: Config) -> Config:
 
 
 # what a branch changes by design, or what says where the run lives: not worth a line
-_UNLOGGED = ("resume", "run_dir", "stage.rewards")
+_UNLOGGED = ("resume", "run_dir", "parent", "stage.rewards")
 
 
 def config_changes(saved, new) -> list[str]:
@@ -83,6 +84,15 @@ def _set_rng_state(state: dict) -> None:
     np.random.set_state(state["numpy"])
 
 
+def _parent_of(cfg: Config, resume: dict) -> str | None:
+    """``<run>@<iteration>`` when ``resume=`` names another run's folder than this run's own
+    (a branch); a run continued in its own folder keeps the parent its checkpoint recorded."""
+    source = checkpoint_run_folder(cfg.resume)
+    if source.resolve() != Path(cfg.run_dir).resolve():
+        return f"{portable(source)}@{resume['iteration']}"
+    return OmegaConf.create(resume["config_yaml"]).get("parent")
+
+
 class Trainer:
     def __init__(self, cfg: Config) -> None:
         if cfg.smoke:
@@ -90,6 +100,7 @@ class Trainer:
         self.cfg = cfg
         if cfg.run_dir is None:
             raise ValueError("cfg.run_dir is not set; train() needs a run folder")
+        cfg.run_dir = portable(cfg.run_dir)
         self.run_dir = Path(cfg.run_dir)
         self.total = cfg.iterations if cfg.iterations is not None else cfg.stage.iterations
         if cfg.algo.torch_threads > 0:
@@ -98,6 +109,8 @@ class Trainer:
         if cfg.resume and cfg.init_from:
             raise ValueError(f"resume={cfg.resume!r} and init_from={cfg.init_from!r}: a resumed run keeps its own "
                              "weights; give one of them")  # fmt: skip
+        if resume is not None:
+            cfg.parent = _parent_of(cfg, resume)
         init = ckpt_io.load(cfg.init_from) if cfg.init_from else None
         saved = [OmegaConf.create(c["config_yaml"]).get("stage") for c in (resume, init) if c is not None]
         self.frozen_lines = ckpt_io.pin_frozen_policies(cfg.stage, *saved)  # train.log; refuses a changed file
@@ -319,7 +332,7 @@ class Trainer:
             log_file.close()
             metrics.close()
             wb.finish()
-        return self.run_dir
+        return self.run_dir.resolve()
 
     @torch.no_grad()
     def eval_trace(self, path: Path) -> None:

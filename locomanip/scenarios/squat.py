@@ -1,5 +1,5 @@
 """``squat``: the hands hold 0.9 m while the pelvis command h* (the lower stage's squat extension
-with its posture prior, ``experiment=lower_squat_posture``; the paper's G^l has no height) lowers
+with its posture prior, ``experiment=lower_squat``; the paper's G^l has no height) lowers
 by 10 cm over 2 s from 4 s; G^u_ref's x, y and yaw held as in ``walk``. Beside the three arms,
 each part's share of the torso drop without the delta: the posture prior alone on the walking
 policy (zero-shot), and the squat-trained lower policy alone.
@@ -15,7 +15,7 @@ import numpy as np
 from locomanip.scenarios.base import HAND_HEIGHT_M, TORSO_FRAME, TRANSIENT_S, WITH, ZERO, Commands, Scenario
 
 SQUAT_FROM_M, SQUAT_BY_M, SQUAT_AT_S, SQUAT_OVER_S = 0.78, 0.10, 4.0, 2.0
-SQUAT_LOWER = "pretrained:lower_squat"  # the squat's default lower policy (experiment=lower_squat_posture)
+SQUAT_LOWER = "pretrained:lower_squat"  # the squat's default lower policy (experiment=lower_squat)
 PRIOR_STANCE_RAD = (0.0, 0.33, -0.155)  # pretrained:lower's measured stance (stage.height.stance_rad of lower_squat)
 
 

@@ -158,7 +158,7 @@ def run_delta_arm(sc: Scenario, mode: str, use_delta: bool) -> dict:
             if c.pelvis_height_m is not None:
                 if height is None:
                     raise ValueError(f"scenario {sc.name}: the lower policy has no height command; give lower=<ref> of "
-                                     "one trained with stage.height.enabled=true (experiment=lower_squat_posture)")  # fmt: skip
+                                     "one trained with stage.height.enabled=true (experiment=lower_squat)")  # fmt: skip
                 height.pin(c.pelvis_height_m)
             if mode == "torso_frame_goal" and to_torso.torso_frame_height_m is None and t >= TRANSIENT_S:
                 to_torso.torso_frame_height_m = float(base.state.torso_pos_w[0, 2])

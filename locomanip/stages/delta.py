@@ -126,7 +126,7 @@ def build(cfg: Config):
         "base_ang_vel_b": (O["base_ang_vel_b"], {}), "projected_gravity_b": (O["projected_gravity_b"], {}),
         "last_action": (O["last_action"], {}),
         "delta_last_action": (D.delta_last_action, {}), "delta_target": (D.delta_target, {}),
-        "delta_height_error": (D.delta_height_error, {}),  # ours (experiment=delta_fine_fb)
+        "delta_height_error": (D.delta_height_error, {}),  # ours (experiment=delta)
         # privileged (critic): root velocity and the hands' world poses (Table I)
         "base_lin_vel_b": (O["base_lin_vel_b"], {}), "hand_pose_w": (D.hand_pose_w, {}),
         # G^u_ref for DeltaGoal
@@ -136,7 +136,7 @@ def build(cfg: Config):
         "lower_last_action": (O["last_action"], lo), "velocity_command": (O["velocity_command"], {}),
         "upper_joint_pos_rel": (O["joint_pos_rel"], up), "upper_joint_vel": (O["joint_vel"], up),
         "upper_last_action": (O["last_action"], up),
-        # read only by an upper policy trained with it (experiment=upper_handpose)
+        # read only by an upper policy trained with it (stage.policy_obs with hand_pose_torso)
         "upper_hand_pose_torso": (O["hand_pose_torso"], {}),
     })  # fmt: skip
     r = cfg.randomization

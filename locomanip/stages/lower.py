@@ -141,7 +141,7 @@ class Config(StageConfig):
     # 1.3 s), without them in 11 %: the policy first learns to walk, then to recover.
     disturbance_ramp_iterations: int = num(0, ge=0)
     # Ours (off = the paper): a gait clock the policy observes (add gait_phase to policy_obs and
-    # critic_obs) and the gait_contact / feet_swing_height rewards read (experiment=lower_gait).
+    # critic_obs) and the gait_contact / feet_swing_height rewards read (experiment=lower).
     gait: GaitConfig = field(default_factory=lambda: GaitConfig())
     # Ours (off = the paper): a pelvis-height command h* for the squat scenario; add
     # height_command to the observation groups and a track_base_height reward to use it.
@@ -189,7 +189,7 @@ def build(cfg: Config):
         # the frozen upper policy's own inputs
         "upper_joint_pos_rel": (O["joint_pos_rel"], up), "upper_joint_vel": (O["joint_vel"], up),
         "upper_last_action": (O["last_action"], up), "hand_goal_torso": (O["hand_goal_torso"], {}),
-        # read only by an upper policy trained with it (experiment=upper_handpose)
+        # read only by an upper policy trained with it (stage.policy_obs with hand_pose_torso)
         "upper_hand_pose_torso": (O["hand_pose_torso"], {}),
     })  # fmt: skip
     r = cfg.randomization

@@ -32,7 +32,7 @@ class Config(StageConfig):
     episode_length_s: float = num(10.0, gt=0.0)
     goal_period_s: float = num(5.0, gt=0.0)  # a new goal every goal_period_s within an episode
     # ours ([0, 0] = the paper: each new goal is a jump): a new goal within an episode moves
-    # there over U(goal_move_s) seconds (HandGoalCommand), for tracing paths (experiment=upper_precise_moving)
+    # there over U(goal_move_s) seconds (HandGoalCommand), for tracing paths (experiment=upper_precise)
     goal_move_s: list[float] = pair([0.0, 0.0], ge=0.0)
     orientation_encoding: str = choice("rot6d", ("rot6d", "euler"))  # euler: the paper's
     curriculum: UpperCurriculumConfig = field(default_factory=UpperCurriculumConfig)

@@ -132,7 +132,7 @@ def test_upper_action_ema_out_of_range_is_refused_before_any_work():
 
 
 def test_an_upper_policy_that_reads_its_hand_pose_runs_frozen_in_the_lower_stage(tmp_path):
-    """experiment=upper_handpose adds hand_pose_torso to the upper policy's inputs: the lower
+    """An upper policy with hand_pose_torso among its inputs: the lower
     stage feeds it the palms' own torso-frame pose (the state's, as the upper stage does) and
     the arms get that policy's action."""
     run = train(smoke_cfg(tmp_path / "up", "iterations=1", "stage.policy_obs=[joint_pos_rel,joint_vel,last_action,hand_goal_torso,hand_pose_torso]",

@@ -105,6 +105,60 @@ def test_a_committed_run_with_a_compressed_log_resumes(tmp_path):
     assert metrics_without_timing(resumed) == metrics_without_timing(full)
 
 
+def test_a_branch_records_its_parent_and_holds_only_its_own_iterations(tmp_path):
+    """``resume=<run> run_dir=<new>`` branches: the new folder records ``parent: <run>@<it>``
+    and logs only its own iterations (no copy of the parent's log), the lineage reads on as
+    one uninterrupted run, and continuing the branch keeps its parent."""
+    from omegaconf import OmegaConf
+
+    from locomanip.log.metrics import read_lineage
+    from tests.helpers import TIMING_KEYS, metrics_without_timing
+
+    full = train(smoke_cfg(tmp_path / "full", "iterations=4", stage="upper"))
+    part = train(smoke_cfg(tmp_path / "part", "iterations=2", stage="upper"))
+    branch = train(smoke_cfg(tmp_path / "branch", "iterations=3", f"resume={part}", stage="upper"))
+    assert OmegaConf.load(branch / "config.yaml").parent == f"{part}@1"
+    assert [r["iteration"] for r in read_metrics(branch / "metrics.jsonl")] == [2]
+    assert [r["iteration"] for r in read_metrics(part / "metrics.jsonl")] == [0, 1]  # the parent is untouched
+
+    branch = train(smoke_cfg(tmp_path / "branch", "iterations=4", f"resume={branch}", stage="upper"))
+    assert OmegaConf.load(branch / "config.yaml").parent == f"{part}@1"  # continued, not re-parented
+    lineage = [{k: v for k, v in r.items() if k not in TIMING_KEYS} for r in read_lineage(branch)]
+    assert lineage == metrics_without_timing(full)
+
+
+def test_finish_leaves_the_committed_shape_and_it_still_evaluates_and_resumes(tmp_path):
+    """``python -m locomanip.ship finish`` keeps config, compressed log and one checkpoint:
+    stripped (loadable, no optimiser) or, with --resumable, the whole last.pt that resumes."""
+    from locomanip import ship
+    from tests.helpers import metrics_without_timing
+
+    done = train(smoke_cfg(tmp_path / "done", "iterations=2", stage="upper"))
+    ship.main(["finish", str(done)])
+    assert sorted(p.name for p in done.iterdir()) == ["config.yaml", "metrics.jsonl.gz", "policy.pt"]
+    ckpt = ckpt_io.load(str(done))
+    assert ckpt["path"].endswith("policy.pt") and "optimizer" not in str(ckpt["ppo"].keys()) and "env" not in ckpt
+    assert [r["iteration"] for r in read_metrics(done / "metrics.jsonl")] == [0, 1]
+
+    full = train(smoke_cfg(tmp_path / "full", "iterations=3", stage="upper"))
+    part = train(smoke_cfg(tmp_path / "part", "iterations=2", stage="upper"))
+    ship.main(["finish", str(part), "--resumable"])
+    assert sorted(p.relative_to(part).as_posix() for p in part.rglob("*")) == [
+        "checkpoints", "checkpoints/last.pt", "config.yaml", "metrics.jsonl.gz"]
+    resumed = train(smoke_cfg(tmp_path / "part", "iterations=3", f"resume={part}", stage="upper"))
+    assert metrics_without_timing(resumed) == metrics_without_timing(full)
+
+
+def test_finish_refuses_a_folder_a_training_holds(tmp_path):
+    from locomanip import ship
+    from locomanip.log.run_dir import RunFolderLock
+
+    run = train(smoke_cfg(tmp_path / "run", "iterations=1", stage="upper"))
+    with RunFolderLock(run), pytest.raises(RuntimeError, match="in use by another training"):
+        ship.finish(str(run))
+    assert (run / "metrics.jsonl").is_file() and (run / "checkpoints" / "last.pt").is_file()
+
+
 def test_long_override_lists_get_short_unique_folder_names(tmp_path):
     """A long override list used to raise OSError: File name too long (255 bytes)."""
     many = [f"algo.gamma=0.99{'0' * 40}{i}" for i in range(1)] + [

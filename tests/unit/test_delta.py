@@ -107,7 +107,7 @@ def test_delta_reward_terms_against_hand_computations():
     torch.testing.assert_close(D.hand_orientation_log(env), torch.tensor([0.5]), atol=1e-5, rtol=0)
     torch.testing.assert_close(D.delta_action_rate(env), torch.tensor([0.01 + 0.04 + 0.01]))
     torch.testing.assert_close(D.delta_action_l2(env), torch.tensor([0.01 + 0.04 + 0.09]))
-    # experiment=delta_fine's kernel: both hands 0.1 m off at std 0.05 -> exp(-4) each, mean
+    # the hand-height kernel (experiment=delta): both hands 0.1 m off at std 0.05 -> exp(-4) each, mean
     torch.testing.assert_close(D.hand_height_exp(env, std=0.05), torch.tensor([math.exp(-4.0)]))
 
 
@@ -245,7 +245,7 @@ def test_level_targets_share(delta_env):
 
 
 def test_hand_vertical_velocity_term_is_the_palms_world_z_rate(delta_env):
-    """``hand_vel_z_l2`` (experiment=delta_fine_fb_vz) is sum over hands of v_z^2, v_z the palm
+    """``hand_vel_z_l2`` (experiment=delta) is sum over hands of v_z^2, v_z the palm
     sites' world vertical velocity: across env steps, the sensor's mean over each step matches
     the world height's finite difference (a torso-frame or horizontal velocity would not)."""
     from locomanip.mdp.rewards import REWARDS

@@ -212,7 +212,7 @@ GAIT_LOWER_OBS = ["joint_pos_rel", "joint_vel", "base_ang_vel_b", "projected_gra
 
 @pytest.fixture(scope="module")
 def exported_delta_fb(tmp_path_factory):
-    """experiment=delta_fine_fb (the gait clock and the hand-height errors as inputs) over a
+    """experiment=delta (the gait clock and the hand-height errors as inputs) over a
     smoke lower policy with the gait clock, all three exported."""
     from locomanip.rl.trainer import train
 
@@ -220,7 +220,7 @@ def exported_delta_fb(tmp_path_factory):
     o = ",".join(GAIT_LOWER_OBS)
     lower = str(train(smoke_cfg(tmp / "lower", "stage.gait.enabled=true", f"stage.policy_obs=[{o}]",
                                 f"stage.critic_obs=[{o}]", stage="lower")))  # fmt: skip
-    run = train(smoke_cfg(tmp / "delta_run", "experiment=delta_fine_fb", f"stage.lower_policy={lower}", stage="delta"))
+    run = train(smoke_cfg(tmp / "delta_run", "experiment=delta", "iterations=2", f"stage.lower_policy={lower}", stage="delta"))
     for ref in (str(run), lower, "pretrained:upper"):
         export(ref, tmp / "exp")
     return run, lower, tmp / "exp"
@@ -243,7 +243,7 @@ def test_delta_chain_golden_trace_matches_training(which, request):
     ctrl = Controller(lower=exp / "lower.onnx", upper=exp / "upper.onnx", delta=exp / "delta.onnx")
     ctrl.delta = _Amplified(ctrl.delta, 3.0)  # as the env's actions below: large offsets, so F matters
     cfg = to_typed(compose(["stage=delta", "env.num_envs=4", f"stage.lower_policy={lower}",
-                            *(["experiment=delta_fine_fb"] if fb else [])]))  # fmt: skip
+                            *(["experiment=delta"] if fb else [])]))  # fmt: skip
     if fb:
         assert {"gait_phase", "delta_height_error"} <= set(cfg.stage.policy_obs)
     cfg.stage.velocity.period_s = 0.5
@@ -317,12 +317,12 @@ def test_sim2sim_smoke_run_completes(exported, tmp_path):
 
 
 def test_sim2sim_training_side_uses_the_checkpoints_observations(tmp_path):
-    """A lower policy trained with the gait clock (experiment=lower_walk: 2 more inputs) runs
+    """A lower policy trained with the gait clock (experiment=lower: 2 more inputs) runs
     on the training side too; it used to be built from the default stage (55 inputs, not 57)."""
     from locomanip.deploy.sim2sim import run_training_side
     from locomanip.rl.trainer import train
 
-    run = train(smoke_cfg(tmp_path / "walk", "experiment=lower_walk", "iterations=1", stage="lower"))
+    run = train(smoke_cfg(tmp_path / "walk", "experiment=lower", "iterations=1", stage="lower"))
     r = run_training_side(str(run), "pretrained:upper", "walk", 0.5)
     assert 0 < r["duration_s"] <= 0.5 and "lin_vel_error_mps" in r
 

@@ -42,3 +42,29 @@ def test_a_folder_in_use_by_a_training_is_refused(tmp_path):
                 pass
     with RunFolderLock(tmp_path):  # released at exit
         pass
+
+
+def test_a_lineage_whose_parent_is_gone_says_so(tmp_path):
+    """A branch of a removed side run (git history keeps it) must not read as a short curve."""
+    import json
+
+    import pytest
+
+    from locomanip.log.metrics import read_lineage
+
+    run = tmp_path / "branch"
+    run.mkdir()
+    (run / "config.yaml").write_text(f"parent: {tmp_path / 'gone'}@9\n")
+    (run / "metrics.jsonl").write_text(json.dumps({"iteration": 10}) + "\n")
+    with pytest.raises(FileNotFoundError, match="parent run .*gone.* is not there"):
+        read_lineage(run)
+
+
+def test_run_folders_are_recorded_relative_to_the_working_directory(tmp_path, monkeypatch):
+    from locomanip.log.run_dir import checkpoint_run_folder, portable
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "runs" / "upper" / "a" / "checkpoints").mkdir(parents=True)
+    assert portable(tmp_path / "runs" / "upper" / "a") == "runs/upper/a"
+    assert portable("/elsewhere/x") == "/elsewhere/x"
+    assert checkpoint_run_folder("runs/upper/a/checkpoints/iter_000100.pt") == checkpoint_run_folder("runs/upper/a")

@@ -1,6 +1,6 @@
 # @package _global_
 # pretrained:upper: the resolved config of its source run runs/upper/smooth_mild (iteration 3699, 45,477,888 env steps),
-# written by scripts/shipped_experiments.py. Train with: python -m locomanip.train stage=upper experiment=shipped/upper
+# written by scripts/shipped_experiments.py. Train with: python -m locomanip.train stage=upper experiment=upper
 stage:
   name: upper
   episode_length_s: 10.0

@@ -1,6 +1,6 @@
 # @package _global_
 # pretrained:delta: the resolved config of its source run runs/delta/fine_fb_vz30_std (iteration 979, 24,109,056 env steps),
-# written by scripts/shipped_experiments.py. Train with: python -m locomanip.train stage=delta experiment=shipped/delta
+# written by scripts/shipped_experiments.py. Train with: python -m locomanip.train stage=delta experiment=delta
 stage:
   name: delta
   episode_length_s: 20.0

@@ -1,6 +1,6 @@
 # @package _global_
-# pretrained:lower_squat: the resolved config of its source run runs/lower/squat_posture (iteration 899, 22,142,976 env steps),
-# written by scripts/shipped_experiments.py. Train with: python -m locomanip.train stage=lower experiment=shipped/lower_squat
+# pretrained:lower: the resolved config of its source run runs/lower/walk_fine6019_ang2 (iteration 6279, 154,361,856 env steps),
+# written by scripts/shipped_experiments.py. Train with: python -m locomanip.train stage=lower experiment=lower
 stage:
   name: lower
   episode_length_s: 20.0
@@ -15,7 +15,6 @@ stage:
   - force_command
   - force_sign
   - gait_phase
-  - height_command
   critic_obs:
   - joint_pos_rel
   - joint_vel
@@ -26,7 +25,6 @@ stage:
   - force_command
   - force_sign
   - gait_phase
-  - height_command
   - base_lin_vel_b
   iterations: 15000
   obs_std_floor:
@@ -172,37 +170,24 @@ stage:
       params:
         std: 0.3
       func: track_ang_vel_z
-    track_base_height:
-      weight: 2.0
-      params:
-        std: 0.05
-      func: null
   upper_action_scale: 0.5
   upper_policy: pretrained:upper
   goal_period_s: 5.0
-  upper_ramp_iterations: 0
+  upper_ramp_iterations: 300
   upper_action_ema: 0.3
-  upper_query: joint
   only_positive_rewards: false
-  disturbance_ramp_iterations: 0
+  disturbance_ramp_iterations: 400
   gait:
     enabled: true
     period_s: 0.8
     offset: 0.5
     stance: 0.55
   height:
-    enabled: true
+    enabled: false
     range_m:
     - 0.68
     - 0.78
     period_s: 10.0
-    rate_mps: 0.1
-    posture: true
-    nominal_m: 0.78
-    stance_rad:
-    - 0.0
-    - 0.33
-    - -0.155
   workspace:
     x:
     - 0.05
@@ -217,8 +202,6 @@ stage:
     max_elbow_angle_rad: 1.5707963267948966
     collision_free: true
     max_tries: 200
-    mirror: true
-    pair_spread_rad: null
   velocity:
     lin_vel_x:
     - -0.6
@@ -232,7 +215,7 @@ stage:
     enabled: true
     curriculum: true
     sampling: paper
-    f_max_init_n: 50.0
+    f_max_init_n: 0.0
     step_n: 2.0
     cap_n: 50.0
     eps_lin: 0.3
@@ -242,13 +225,6 @@ stage:
     mix_prob: 0.2
     zero_prob: 0.3
     sign_obs: with_force
-    load_mass_kg:
-    - 0.0
-    - 0.0
-    load_resistance_scale:
-    - 1.0
-    - 1.0
-    load_filter_s: 0.1
   randomization:
     enabled: true
     static_friction:
@@ -286,7 +262,7 @@ stage:
   max_tilt_cos: 0.5
 env:
   num_envs: 1024
-  num_threads: 2
+  num_threads: 1
   decimation: 4
   action_clip: 10.0
   nan_actions: reset
@@ -303,7 +279,7 @@ algo:
   value_coef: 1.0
   entropy_coef: 0.005
   max_grad_norm: 1.0
-  learning_rate: 0.0001
+  learning_rate: 0.001
   lr_schedule: adaptive
   lr_decay_start: 0
   lr_decay_iterations: 1000
@@ -325,7 +301,7 @@ algo:
   activation: elu
   normalize_obs: true
   obs_norm_warm_start: rollout
-  torch_threads: 2
+  torch_threads: 1
 ablation: none
 seed: 0
 iterations: 15000

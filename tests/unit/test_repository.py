@@ -1,0 +1,82 @@
+"""What the repository keeps of its runs (docs/runs.md): the kept runs named in .gitignore, each
+as config.yaml, metrics.jsonl.gz and one checkpoint; nothing else tracked under runs/ except the
+side branches still to leave (LEAVING); a new run's output ignored."""
+
+import re
+import subprocess
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+
+# side branches still tracked; they leave in a later change (a change may delete only so much)
+LEAVING = {f"runs/delta/{n}" for n in ("ref", "fine", "fine_fb", "fine_fb_level", "fine_fb_vz", "fine_fb_vz_std")} | {
+    "runs/upper/precise_moving"} | {f"runs/lower/{n}" for n in (
+        "cart_ft", "gait_head005", "gait_nocurr", "gait_smooth_arms", "jointref_w5", "jointref_w5_phase5", "ramp_dist",
+        "squat_ft", "squat_ft_wide", "squat_knee", "squat_knee6", "step_ref1", "walk_ema03_fp0", "walk_fine_ang2",
+        "walk_fp0_std02", "walk_global", "walk_mix20", "walk_mix20_lin025", "walk_nocurr", "walk_s0m20_lin2",
+        "walk_s0m20_lin2_zero30", "walk_s0m20_lin3", "walk_sign0", "walk_sign0_mix20", "walk_zero30_fine")}  # fmt: skip
+SHIPPED = ("runs/upper/smooth_mild", "runs/upper/precise", "runs/lower/walk_fine6019_ang2", "runs/lower/squat_posture",
+           "runs/delta/fine_fb_vz30_std")  # fmt: skip
+MILESTONES = {"runs/upper/recipe/checkpoints/iter_000800.pt"}  # Table IV's optimal sigma, seed 0
+
+pytestmark = pytest.mark.skipif(not (REPO / ".git").exists(), reason="needs the git checkout")
+
+
+def _git(*args: str) -> str:
+    return subprocess.run(["git", *args], cwd=REPO, capture_output=True, text=True, check=True).stdout
+
+
+def kept_runs() -> list[str]:
+    """The run folders .gitignore re-includes (``!runs/<stage>/<run>/``)."""
+    text = (REPO / ".gitignore").read_text()
+    return sorted(m.group(1) for m in re.finditer(r"^!(runs/[a-z]+/[A-Za-z0-9_]+)/$", text, re.M))
+
+
+def tracked() -> list[str]:
+    return _git("ls-files", "runs").split()
+
+
+def test_every_tracked_run_file_is_a_kept_runs_config_log_or_checkpoint():
+    kept = set(kept_runs())
+    assert set(SHIPPED) <= kept
+    for path in tracked():
+        run = "/".join(path.split("/")[:3])
+        if run in LEAVING:
+            continue
+        assert run in kept, f"{path}: not in a run .gitignore keeps"
+        rest = path[len(run) + 1:]
+        assert rest in ("config.yaml", "metrics.jsonl.gz", "policy.pt", "checkpoints/last.pt") or path in MILESTONES, path
+
+
+def test_each_kept_run_has_its_config_its_compressed_log_and_one_checkpoint():
+    files = set(tracked())
+    for run in kept_runs():
+        assert f"{run}/config.yaml" in files and f"{run}/metrics.jsonl.gz" in files, run
+        checkpoints = {f"{run}/checkpoints/last.pt", f"{run}/policy.pt"} | MILESTONES
+        assert len(files & {c for c in checkpoints if c.startswith(run + "/")}) == 1, run
+
+
+def test_a_new_runs_output_is_ignored_and_a_kept_runs_files_are_not():
+    probes = ["runs/upper/2026-01-01_00-00-00_seed-1/config.yaml", "runs/upper/smooth_mild/train.log",
+              "runs/upper/smooth_mild/checkpoints/iter_000100.pt", "runs/upper/smooth_mild/metrics.jsonl",
+              "runs/upper/smooth_mild/wandb/run.wandb"]  # fmt: skip
+    out = subprocess.run(["git", "check-ignore", *probes], cwd=REPO, capture_output=True, text=True).stdout.split()
+    assert out == probes
+    keep = ["runs/upper/smooth_mild/config.yaml", "runs/upper/smooth_mild/checkpoints/last.pt",
+            "runs/upper/table4_wo_pose/metrics.jsonl.gz"]  # fmt: skip
+    assert subprocess.run(["git", "check-ignore", *keep], cwd=REPO, capture_output=True).returncode == 1  # none ignored
+
+
+def test_shipped_lineages_resume_and_the_shipped_files_are_stripped():
+    """A shipped policy's source run keeps what resumes it (optimiser and env state); the
+    policy in the package keeps only what inference and a frozen stage need."""
+    import torch
+
+    for run in SHIPPED:
+        ckpt = torch.load(REPO / run / "checkpoints" / "last.pt", map_location="cpu", weights_only=False)
+        assert "optimizer" in ckpt["ppo"] and "env" in ckpt and "rng" in ckpt, run
+    for path in sorted((REPO / "locomanip" / "pretrained").glob("*.pt")):
+        ckpt = torch.load(path, map_location="cpu", weights_only=False)
+        assert set(ckpt["ppo"]) == {"actor", "critic"} and "env" not in ckpt, path.name
