@@ -8,7 +8,8 @@ goal set (1000 goals, eval.seed 12345), reported as mean and Student-t 95 % inte
 Seed 0 of optimal sigma is the recipe run's milestone ``iter_000800.pt`` (the recipe is optimal
 sigma; its anneal starts at 1100); every other run is
 ``python -m locomanip.train stage=upper experiment=upper_recipe iterations=800 ablation=<group> seed=<s>
-run_dir=runs/upper/table4_<group>[_s<s>]`` (optimal sigma: ablation=none). Each eval lands in
+run_dir=runs/upper/table4_<group>[_s<s>]`` (optimal sigma: ablation=none), kept as its stripped
+``policy.pt`` once finished. Each eval lands in
 ``docs/data/upper_v2/table4_seeds/<group>_s<seed>/eval.json``.
 """
 
@@ -31,7 +32,9 @@ def checkpoint(group: str, seed: int) -> Path:
     if group == "optimal_sigma" and seed == 0:
         return ROOT / "runs" / "upper" / "recipe" / "checkpoints" / f"iter_{ITERATION:06d}.pt"
     run = ROOT / "runs" / "upper" / (f"table4_{group}" if seed == 0 else f"table4_{group}_s{seed}")
-    return run / "checkpoints" / "last.pt"
+    # a finished run keeps its stripped policy.pt (python -m locomanip.ship finish), one still
+    # training its checkpoints/last.pt
+    return run / "policy.pt" if (run / "policy.pt").is_file() else run / "checkpoints" / "last.pt"
 
 
 def evaluate(group: str, seed: int) -> dict | None:

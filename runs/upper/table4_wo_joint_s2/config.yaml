@@ -167,7 +167,7 @@ seed: 2
 iterations: 800
 save_every: 20
 milestone_every: 100
-resume: null
+resume: runs/upper/table4_wo_joint_s2
 init_from: null
 checkpoint: null
 eval:
