@@ -4,8 +4,8 @@ __version__ = "0.1.0"
 
 
 def make_env(stage: str, num_envs: int = 64, **overrides):
-    """See ``locomanip.envs.make_env``."""
-    from locomanip.envs import make_env as _make_env
+    """See ``locomanip.factory.make_env``."""
+    from locomanip.factory import make_env as _make_env
 
     return _make_env(stage, num_envs, **overrides)
 

@@ -28,8 +28,8 @@ import time
 
 import torch
 
-from locomanip.config import compose, to_typed
-from locomanip.envs import make_env_from_config
+from locomanip.factory import compose, to_typed
+from locomanip.factory import make_env_from_config
 from locomanip.sim.mjbatch_sim import MjBatchSim
 
 ROUNDS = 5

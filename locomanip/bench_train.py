@@ -19,8 +19,7 @@ import time
 
 import torch
 
-from locomanip.config import compose, to_typed
-from locomanip.envs import make_training_env
+from locomanip.factory import compose, make_training_env, to_typed
 from locomanip.rl.ppo import PPO
 from locomanip.transforms import CRITIC_OBS_KEY, POLICY_OBS_KEY
 

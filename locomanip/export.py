@@ -23,6 +23,7 @@ from omegaconf import OmegaConf
 from locomanip.rl import checkpoint as ckpt_io
 from locomanip.rl.policy import load_actor
 from locomanip.robot import g1
+from locomanip.stages import stage_module
 
 OPSET = 17
 RATE_HZ = 1.0 / (g1.PHYSICS_DT_S * g1.DECIMATION)  # 50 Hz
@@ -45,10 +46,6 @@ OBS_MEANING = {
     "delta_height_error": ("m", "d*_z - d_z per hand, left then right: the target height minus the palm's height above "
                                 "the floor (torso world pose applied to the palm's forward-kinematics position)"),
 }
-# the joints a policy drives; the delta policy drives none: its 29 are those it observes, and its
-# action is a^h (metres and radians once scaled), not joint targets
-POLICY_JOINTS = {"upper": g1.UPPER_JOINTS, "lower": g1.LOWER_JOINTS, "whole_body": g1.JOINT_NAMES,
-                 "delta": g1.JOINT_NAMES}
 
 
 class _Deterministic(torch.nn.Module):
@@ -120,7 +117,7 @@ def command_ranges(stage_cfg) -> dict:
 def metadata(ckpt: dict) -> dict:
     stage = ckpt["stage"]
     saved = OmegaConf.create(ckpt["config_yaml"])
-    joints = list(POLICY_JOINTS[stage])
+    joints = list(stage_module(stage).ACTION_JOINTS)  # each stage declares the joints its policy drives
     idx = [g1.JOINT_NAMES.index(j) for j in joints]
     dims, keys = ckpt["obs_dims"]["policy"], ckpt["obs_dims"]["policy_keys"]
     layout, start = [], 0

@@ -13,8 +13,9 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
-from locomanip.config import CONF_DIR, ensure_registered, to_typed
-from locomanip.rl.trainer import train
+from locomanip.config import CONF_DIR
+from locomanip.factory import ensure_registered, to_typed
+from locomanip.factory import train
 
 ensure_registered()  # @hydra.main composes from the ConfigStore
 

@@ -20,7 +20,7 @@ import sys
 import numpy as np
 import torch
 
-from locomanip import measures
+from locomanip.scenarios import measures
 from locomanip.scenarios import base as S
 from locomanip.scenarios.training import commanded_episode
 

@@ -12,7 +12,7 @@ import torch
 
 
 def ceiling(draws: int = 1_000_000, seed: int = 0) -> float:
-    from locomanip.config import compose, to_typed
+    from locomanip.factory import compose, to_typed
 
     stage = to_typed(compose(["stage=lower"])).stage
     vel, eps = stage.velocity, stage.force.eps_dis_m

@@ -31,7 +31,8 @@ def main(run: str, num_envs: int = 32, seconds: float = 5.0, vx: float = 0.5, wz
     from locomanip.rl import checkpoint as ckpt_io
     from locomanip.rl.policy import load_actor
     from locomanip.robot import g1
-    from locomanip.stages.lower import pinned_env, step_touchdowns
+    from locomanip.scenarios.training import pinned_env
+    from locomanip.stages.lower import step_touchdowns
     from locomanip.transforms import POLICY_OBS_KEY
 
     ck = ckpt_io.load(run)

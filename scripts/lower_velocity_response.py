@@ -8,7 +8,7 @@ prints one markdown row per command:
 Columns: v*_x | mean v_x (base frame, whole episode) | the eval's lin error (mean of the
 instantaneous ||(v*_x, 0) - v_xy||) | the same error of the velocity averaged over 1 s windows
 (the sway inside a gait cycle removed; what is left is bias) | mean |v_y|.
-The env is ``stages.lower.pinned_env`` (the checkpoint's own stage config); f=<N> pushes with that
+The env is ``scenarios.training.pinned_env`` (the checkpoint's own stage config); f=<N> pushes with that
 force's reaction on the torso, as in training, and sign=<+1|-1> is the push/pull sign the
 policy observes (+1, a push, as the eval; at v*_x != 0 training always pairs it with the
 command's sign). Falls are not counted here (the eval's are).
@@ -28,7 +28,7 @@ def main(run: str, force_n: float = 0.0, sign: float = 1.0, seconds: float = 20.
     from locomanip.mdp.math import quat_rotate_inv
     from locomanip.rl import checkpoint as ckpt_io
     from locomanip.rl.policy import load_actor
-    from locomanip.stages.lower import pinned_env
+    from locomanip.scenarios.training import pinned_env
     from locomanip.transforms import POLICY_OBS_KEY
 
     ck = ckpt_io.load(run)

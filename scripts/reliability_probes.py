@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from locomanip.config import compose, to_typed
+from locomanip.factory import compose, to_typed
 from locomanip.rl import checkpoint as ckpt_io
 
 RESULTS: list[tuple[str, bool, str]] = []

@@ -1,6 +1,6 @@
 from pathlib import Path
 
-from locomanip.config import compose, to_typed
+from locomanip.factory import compose, to_typed
 from locomanip.log.metrics import read_metrics
 
 TIMING_KEYS = {"env_steps_per_s", "collect_env_steps_per_s", "collect_s", "update_s"}
@@ -15,7 +15,7 @@ def smoke_lower_policy() -> str:
     if not _SMOKE_LOWER:
         import tempfile
 
-        from locomanip.rl.trainer import train
+        from locomanip.factory import train
 
         run = Path(tempfile.mkdtemp(prefix="smoke_lower_"))
         cfg = to_typed(compose(["stage=lower", "smoke=true", "logger.wandb.mode=disabled"]))

@@ -44,9 +44,10 @@ def upper(ctx: Context, seed: int) -> dict:
     """The upper policy on ``upper_goals`` Alg. 1 goals drawn from ``seed``, the torso fixed;
     the seed also draws Table III's upper column (friction, hand masses, the initial joints),
     without the hand pushes, which would land inside the 0.5 s measuring window."""
-    from locomanip.config import compose, to_typed
-    from locomanip.eval import config_from_checkpoint
+    from locomanip import factory
+    from locomanip.factory import compose, to_typed
     from locomanip.rl import checkpoint as ckpt_io
+    from locomanip.rl.checkpoint import config_from_checkpoint
     from locomanip.stages.upper import evaluate
 
     ckpt = ckpt_io.load(ctx.policies["upper"])
@@ -54,16 +55,17 @@ def upper(ctx: Context, seed: int) -> dict:
                              "eval.randomization=true"]))  # fmt: skip
     cfg = config_from_checkpoint(ckpt, base)
     cfg.stage.randomization.hand_force_n = (0.0, 0.0)
-    r = evaluate(cfg, ckpt, _tmp(ctx, "upper"))
+    r = evaluate(cfg, ckpt, _tmp(ctx, "upper"), factory)
     return {"upper_position_error_m": r["position_error_m"], "upper_orientation_error_rad": r["orientation_error_rad"],
             "upper_action_rate": r["action_rate_per_step"],
             "upper_position_error_worst_hand_m": max(r["left"]["position_error_m"], r["right"]["position_error_m"])}  # fmt: skip
 
 
 def _lower(ctx: Context, seed: int, randomized: bool) -> dict:
-    from locomanip.config import compose, to_typed
-    from locomanip.eval import config_from_checkpoint
+    from locomanip import factory
+    from locomanip.factory import compose, to_typed
     from locomanip.rl import checkpoint as ckpt_io
+    from locomanip.rl.checkpoint import config_from_checkpoint
     from locomanip.stages.lower import evaluate
 
     ckpt = ckpt_io.load(ctx.policies["lower"])
@@ -72,7 +74,7 @@ def _lower(ctx: Context, seed: int, randomized: bool) -> dict:
                              f"eval.episode_s={t['lower_episode_s']}", f"eval.seed={seed}", "eval.randomization=true"]))  # fmt: skip
     cfg = config_from_checkpoint(ckpt, base)
     cfg.stage.randomization.start_only = not randomized
-    r = evaluate(cfg, ckpt, _tmp(ctx, "lower"))
+    r = evaluate(cfg, ckpt, _tmp(ctx, "lower"), factory)
     suffix = "_dr" if randomized else ""
     out = {}
     for f in ("0", "20", "40"):

@@ -316,14 +316,11 @@ def check_config(cfg: Config) -> None:
         raise ValueError(f"stage.force.f_max_init_n={force.f_max_init_n!r}: must be <= stage.force.cap_n={force.cap_n!r}")
 
 
-def stage_schemas() -> dict[str, type[StageConfig]]:
-    """Each registered stage's config schema (defined in its own file, locomanip/stages/)."""
-    from locomanip.stages import STAGES, stage_module
-
-    return {name: stage_module(name).Config for name in STAGES}
-
-
 def register_configs() -> None:
+    """Store the schemas in Hydra's ConfigStore: the root, and each registered stage's
+    (``config/registry.py``; the stages must have been imported, which ``locomanip.factory`` does)."""
+    from locomanip.config.registry import stage_schemas
+
     cs = ConfigStore.instance()
     # schemas live in their own group so that `Available options in 'stage'` lists only
     # the real choices; each YAML pulls its schema in with `- /schema/<group>/<name>@_here_`

@@ -41,7 +41,7 @@ import mujoco
 import numpy as np
 
 from locomanip.log.run_dir import output_dir
-from locomanip.measures import amplitude
+from locomanip.scenarios.measures import amplitude
 
 SCENARIOS = ("walk", "stand", "squat")  # scenario objects of locomanip/scenarios (their commands)
 CART_SCENARIOS = ("cart_push", "cart_pull")
@@ -239,7 +239,7 @@ def run_deploy(controller, scenario: str, duration_s: float, seed: int = 0) -> t
     if scenario == "squat":
         summary.update(squat_numbers(arr["t"], arr["torso_z"], arr["hand_z"]))
     if scenario == "walk" and len(arr["t"]):
-        from locomanip import measures
+        from locomanip.scenarios import measures
 
         summary.update(measures.per_hand_oscillation(arr["t"], arr["hand_z"], TRANSIENT_S))
     summary["seed"], summary["pushes"] = seed, disturb.pushes if disturb is not None else 0
@@ -303,9 +303,9 @@ def run_training_side(lower_ckpt: str, upper_ref: str, scenario: str, duration_s
     """The same commands in the training env (5 ms x 4, torch policies, no randomisation)."""
     import torch
 
-    from locomanip.config import compose, to_typed
-    from locomanip.envs import make_training_env
-    from locomanip.eval import config_from_checkpoint
+    from locomanip.factory import compose, to_typed
+    from locomanip.factory import make_training_env
+    from locomanip.rl.checkpoint import config_from_checkpoint
     from locomanip.mdp.math import quat_rotate_inv
     from locomanip.rl import checkpoint as ckpt_io
     from locomanip.rl.policy import load_actor

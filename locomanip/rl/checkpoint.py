@@ -302,6 +302,25 @@ def load(ref: str) -> dict:
         raise
 
 
+def config_from_checkpoint(ckpt: dict, base):
+    """The training run's stage and algo config (so observations and networks match), with
+    ``base``'s env, eval and logger settings (``base``: the typed ``Config`` of this command)."""
+    import copy
+
+    from omegaconf import OmegaConf
+
+    from locomanip.config.registry import stage_schemas, upgrade_config
+    from locomanip.config.schema import PPOConfig
+
+    saved = OmegaConf.create(ckpt["config_yaml"])
+    name = saved.stage.name
+    stage = upgrade_config(name, OmegaConf.to_container(saved.stage))  # older layouts too
+    cfg = copy.deepcopy(base)
+    cfg.stage = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(stage_schemas()[name]), stage))
+    cfg.algo = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(PPOConfig), saved.algo))
+    return cfg
+
+
 # --- plain containers ---------------------------------------------------------------------
 def to_plain(obj):
     """Tensors and plain containers only: numpy arrays become tensors, TensorDicts dicts

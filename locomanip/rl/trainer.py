@@ -17,7 +17,6 @@ import torch
 from omegaconf import OmegaConf
 
 from locomanip.config.schema import Config
-from locomanip.envs import make_training_env
 from locomanip.log.metrics import MetricsFile
 from locomanip.log.progress import Progress
 from locomanip.log.run_dir import checkpoint_run_folder, portable
@@ -94,14 +93,16 @@ def _parent_of(cfg: Config, resume: dict) -> str | None:
 
 
 class Trainer:
-    def __init__(self, cfg: Config) -> None:
+    def __init__(self, cfg: Config, make_env) -> None:
+        """``make_env(cfg, seed=None)``: the stage's training env (``locomanip.factory``'s
+        ``make_training_env``); handed in, so the trainer needs no stage of its own."""
         if cfg.smoke:
             cfg = apply_smoke(cfg)
         self.cfg = cfg
         if cfg.run_dir is None:
             raise ValueError("cfg.run_dir is not set; train() needs a run folder")
-        cfg.run_dir = portable(cfg.run_dir)
-        self.run_dir = Path(cfg.run_dir)
+        self.run_dir = Path(cfg.run_dir)  # as given: what the command prints and returns
+        cfg.run_dir = portable(cfg.run_dir)  # as recorded: config.yaml and checkpoints hold it
         self.total = cfg.iterations if cfg.iterations is not None else cfg.stage.iterations
         if cfg.algo.torch_threads > 0:
             torch.set_num_threads(cfg.algo.torch_threads)
@@ -120,7 +121,8 @@ class Trainer:
             # device then lands on the GPU, so nothing crosses the bus inside an iteration
             torch.set_default_device(device)
 
-        self.env = make_training_env(cfg)
+        self.make_env = make_env
+        self.env = make_env(cfg)
         self.ppo = PPO(self.env, cfg.algo, cfg.seed, cfg.stage.obs_std_floor)
         self.window: dict[str, deque] = {}
         self.env_steps = 0
@@ -157,7 +159,7 @@ class Trainer:
             "obs_dims": self.obs_dims(),
             "act_dim": self.ppo.num_actions,
             "config_yaml": _config_yaml(self.cfg),
-            "run_dir": str(self.run_dir),
+            "run_dir": self.cfg.run_dir,
             "ppo": self.ppo.state_dict(),
             "env": {**self.env.get_env_state(), "transforms": self.env.transform.state_dict()},
             "window": {k: list(v) for k, v in self.window.items()},
@@ -198,7 +200,7 @@ class Trainer:
                 f"checkpoint {ckpt['path']!r} has {ckpt['env']['sim_state'].shape[0]} envs, "
                 f"this run env.num_envs={self.env.num_envs}"
             )
-        from locomanip.stages import upgrade_state
+        from locomanip.config.registry import upgrade_state
 
         self.ppo.load_state_dict(ckpt["ppo"])
         ckpt["env"]["task"] = upgrade_state(self.cfg.stage.name, ckpt["env"]["task"])  # older layouts
@@ -332,7 +334,7 @@ class Trainer:
             log_file.close()
             metrics.close()
             wb.finish()
-        return self.run_dir.resolve()
+        return self.run_dir
 
     @torch.no_grad()
     def eval_trace(self, path: Path) -> None:
@@ -343,7 +345,7 @@ class Trainer:
 
         cfg = copy.deepcopy(self.cfg)
         cfg.env = dataclasses.replace(cfg.env, num_envs=2, nan_actions="reset")
-        env = make_training_env(cfg, seed=cfg.seed + 10_000)
+        env = self.make_env(cfg, seed=cfg.seed + 10_000)
         trace = RerunTrace(path, recording=f"{cfg.stage.name}-{path.stem}")
         td = env.reset()
         for step in range(cfg.logger.rerun.eval_steps):
@@ -356,9 +358,10 @@ class Trainer:
         env.close()
 
 
-def train(cfg: Config) -> Path:
-    """Train ``cfg.stage``; returns the run folder (also printed as the last line)."""
-    trainer = Trainer(cfg)
+def train(cfg: Config, make_env) -> Path:
+    """Train ``cfg.stage`` on the envs ``make_env`` builds; returns the run folder (also printed
+    as the last line). ``locomanip.factory.train(cfg)`` hands in the stage's training env."""
+    trainer = Trainer(cfg, make_env)
     t0 = time.perf_counter()
     run_dir = trainer.run()
     print(f"trained {trainer.total - trainer.start_iteration} iterations in {time.perf_counter() - t0:.1f} s")

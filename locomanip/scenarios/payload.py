@@ -8,7 +8,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from locomanip import measures
+from locomanip.scenarios import measures
 from locomanip.scenarios.base import Commands, Event, Scenario
 
 ATTACH_S = 4.0

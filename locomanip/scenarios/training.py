@@ -22,10 +22,9 @@ def stage_env(stage_ref: str, overrides: list[str], seed: int = 0):
     env: the nominal model for seed 0; a seed > 0 draws the stage's Table III (initial joints,
     friction, masses, the base's pushes) from that seed, without the hand pushes (the scenarios
     measure the hands)."""
-    from locomanip.config import compose, to_typed
-    from locomanip.envs import make_training_env
-    from locomanip.eval import config_from_checkpoint
+    from locomanip.factory import compose, make_training_env, to_typed
     from locomanip.rl import checkpoint as ckpt_io
+    from locomanip.rl.checkpoint import config_from_checkpoint
 
     ckpt = ckpt_io.load(stage_ref)
     cfg = config_from_checkpoint(ckpt, to_typed(compose([f"stage={ckpt['stage']}", *overrides])))
@@ -38,6 +37,28 @@ def stage_env(stage_ref: str, overrides: list[str], seed: int = 0):
         if hasattr(cfg.stage, k):
             setattr(cfg.stage, k, 0)
     return cfg, ckpt, make_training_env
+
+
+def pinned_env(ckpt: dict, vx: torch.Tensor, wz: torch.Tensor, force_n: float = 0.0, sign: float = 1.0,
+               seconds: float = 20.0, seed: int = 0, overrides: tuple[str, ...] = ()):  # fmt: skip
+    """The probe scripts' env (``scripts/lower_gait_probe.py``, ``lower_velocity_response.py``):
+    the checkpoint's own stage config (observations, filters, normaliser floors) on the nominal
+    model, arms and disturbances at full scale as after training, one env per entry of the
+    commands ``vx`` [n] m/s and ``wz`` [n] rad/s, pinned with f* = ``force_n`` and the push/pull
+    ``sign``, and no time-out inside ``seconds``."""
+    from locomanip.factory import compose, make_training_env, to_typed
+    from locomanip.rl.checkpoint import config_from_checkpoint
+
+    cfg = config_from_checkpoint(ckpt, to_typed(compose(["stage=lower", f"env.num_envs={vx.numel()}", *overrides])))
+    cfg.stage.randomization.enabled = False
+    cfg.stage.upper_ramp_iterations = cfg.stage.disturbance_ramp_iterations = 0
+    cfg.stage.episode_length_s = max(cfg.stage.episode_length_s, seconds + 1.0)
+    env = make_training_env(cfg, seed=seed)
+    env.base_env.task.command("velocity").fixed = (vx, wz)
+    from locomanip.transforms.force_command import find_force_command
+
+    find_force_command(env).pin(force_n, sign)
+    return env
 
 
 class DeltaEpisode:

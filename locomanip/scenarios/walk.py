@@ -15,7 +15,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from locomanip import measures
+from locomanip.scenarios import measures
 from locomanip.scenarios.base import TORSO_FRAME, TRANSIENT_S, WITH, ZERO, Commands, Scenario
 
 WALK_V_MPS = 0.7

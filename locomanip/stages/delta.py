@@ -21,12 +21,15 @@ from __future__ import annotations
 
 import copy
 import math
+import sys
 from dataclasses import dataclass, field
 
 import torch
 
 from locomanip.config.domain import choice, num, pair
+from locomanip.config.registry import register
 from locomanip.config.schema import StageConfig, WorkspaceConfig
+from locomanip.robot import g1 as _g1
 from locomanip.stages.lower import ForceConfig, LowerRandomizationConfig, VelocityConfig
 
 
@@ -202,10 +205,9 @@ def transforms(cfg, base_env) -> list:
     remaining 14), the goal in the torso frame, F."""
     from torchrl.data import Unbounded
 
+    from locomanip.rl import checkpoint as ckpt_io
     from locomanip.stages.lower import force_command
     from locomanip.transforms import DeltaGoal, HeadingGoalToTorso
-
-    from locomanip.rl import checkpoint as ckpt_io
 
     st = cfg.stage
     lower_ref, upper_ref = ckpt_io.frozen_ref(st, "lower_policy"), ckpt_io.frozen_ref(st, "upper_policy")
@@ -243,13 +245,12 @@ def transforms(cfg, base_env) -> list:
 
 
 @torch.no_grad()
-def evaluate(cfg, ckpt: dict, run_dir) -> dict:
+def evaluate(cfg, ckpt: dict, run_dir, factory) -> dict:
     """``python -m locomanip.eval stage=delta``: ``eval.episodes_per_cell`` episodes of
     ``eval.episode_s`` on the nominal model for each v*_x in {0, 0.5} m/s (w*_z 0, f* 0),
     targets d*_z 0.9 m and roll* = pitch* = 0, with the trained delta policy and with a^h = 0
     (the baseline). Reports the mean |d*_z - d_z| and orientation error after a 2 s transient,
     and falls."""
-    from locomanip.envs import make_training_env
     from locomanip.rl.policy import load_actor
     from locomanip.robot import g1
     from locomanip.transforms import POLICY_OBS_KEY
@@ -269,7 +270,7 @@ def evaluate(cfg, ckpt: dict, run_dir) -> dict:
     vx = torch.tensor(vxs).repeat_interleave(per)
     out = {}
     for mode in ("with_delta", "without_delta"):
-        env = make_training_env(cfg, seed=ev.seed)
+        env = factory.make_training_env(cfg, seed=ev.seed)
         base = env.base_env
         base.task.command("velocity").fixed = (vx, torch.zeros_like(vx))
         base.task.command("delta").fixed = (0.9, 0.0, 0.0)
@@ -308,3 +309,9 @@ def summary(r: dict) -> str:
     return (f"hand height error {w['hand_height_error_m']:.3f} m (without delta {b['hand_height_error_m']:.3f}), "
             f"orientation {w['hand_orientation_error_rad']:.3f} rad ({b['hand_orientation_error_rad']:.3f}), "
             f"falls {w['fall_rate']:.1%} ({b['fall_rate']:.1%})")  # fmt: skip
+
+
+# the joints this stage's policy drives (none: its action is a^h (metres and radians once scaled); these are the 29 it observes): export and deploy read it
+ACTION_JOINTS: tuple[str, ...] = tuple(_g1.JOINT_NAMES)
+
+register("delta", sys.modules[__name__])

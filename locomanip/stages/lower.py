@@ -15,12 +15,15 @@ from __future__ import annotations
 import copy
 import itertools
 import math
+import sys
 from dataclasses import dataclass, field
 
 import torch
 
 from locomanip.config.domain import choice, num, pair
+from locomanip.config.registry import register
 from locomanip.config.schema import RandomizationConfig, StageConfig, WorkspaceConfig
+from locomanip.robot import g1 as _g1
 
 LOWER, UPPER = slice(0, 15), slice(15, 29)
 
@@ -296,37 +299,13 @@ def _metrics(lin, ang, fell, steps_hz) -> dict:
             "fall_rate": float(fell.float().mean()), "touchdowns_per_s": float(steps_hz.mean())}  # fmt: skip
 
 
-def pinned_env(ckpt: dict, vx: torch.Tensor, wz: torch.Tensor, force_n: float = 0.0, sign: float = 1.0,
-               seconds: float = 20.0, seed: int = 0, overrides: tuple[str, ...] = ()):  # fmt: skip
-    """The probe scripts' env (``scripts/lower_gait_probe.py``, ``lower_velocity_response.py``):
-    the checkpoint's own stage config (observations, filters, normaliser floors) on the nominal
-    model, arms and disturbances at full scale as after training, one env per entry of the
-    commands ``vx`` [n] m/s and ``wz`` [n] rad/s, pinned with f* = ``force_n`` and the push/pull
-    ``sign``, and no time-out inside ``seconds``."""
-    from locomanip.config import compose, to_typed
-    from locomanip.envs import make_training_env
-    from locomanip.eval import config_from_checkpoint
-
-    cfg = config_from_checkpoint(ckpt, to_typed(compose(["stage=lower", f"env.num_envs={vx.numel()}", *overrides])))
-    cfg.stage.randomization.enabled = False
-    cfg.stage.upper_ramp_iterations = cfg.stage.disturbance_ramp_iterations = 0
-    cfg.stage.episode_length_s = max(cfg.stage.episode_length_s, seconds + 1.0)
-    env = make_training_env(cfg, seed=seed)
-    env.base_env.task.command("velocity").fixed = (vx, wz)
-    from locomanip.transforms.force_command import find_force_command
-
-    find_force_command(env).pin(force_n, sign)
-    return env
-
-
 @torch.no_grad()
-def evaluate(cfg, ckpt: dict, run_dir) -> dict:
+def evaluate(cfg, ckpt: dict, run_dir, factory) -> dict:
     """``python -m locomanip.eval stage=lower``: the command grid v*_x in {0, 0.5, 1.0} m/s x
     w*_z in {0, +1, -1} rad/s x f* in {0, 20, 40} N (pushing: the reaction acts backwards along
     the heading), ``eval.episodes_per_cell`` episodes of ``eval.episode_s`` per cell on the
     nominal model, deterministic policy. Per episode: the mean over its steps before any fall
     of ||(v*_x, 0) - v_xy|| (base frame) and |w*_z - w_z|, and whether it fell."""
-    from locomanip.envs import make_training_env
     from locomanip.log.rerun_log import RerunTrace
     from locomanip.mdp.math import quat_rotate_inv
     from locomanip.rl.policy import load_actor
@@ -354,7 +333,7 @@ def evaluate(cfg, ckpt: dict, run_dir) -> dict:
     trace = RerunTrace(run_dir / "eval.rrd", recording="eval-lower")
     t_offset = 0
     for force in FORCES:
-        env = make_training_env(cfg, seed=ev.seed)
+        env = factory.make_training_env(cfg, seed=ev.seed)
         base = env.base_env
         base.task.command("velocity").fixed = (vx, wz)
         find_force_command(env).pin(force, 1.0)
@@ -408,3 +387,9 @@ def summary(r: dict) -> str:
     parts = [f"f*={f} N: lin {m['lin_vel_error_mps']:.3f} m/s ang {m['ang_vel_error_radps']:.3f} rad/s "
              f"falls {m['fall_rate']:.1%} steps {m['touchdowns_per_s']:.2f}/s" for f, m in r["by_force_n"].items()]  # fmt: skip
     return "; ".join(parts) + f"  ({r['trained_env_steps']:,} env steps, f_max {r['curriculum_fmax_n']})"
+
+
+# the joints this stage's policy drives (the 15 waist and leg joints (the frozen upper policy drives the arms)): export and deploy read it
+ACTION_JOINTS: tuple[str, ...] = tuple(_g1.LOWER_JOINTS)
+
+register("lower", sys.modules[__name__])

@@ -9,18 +9,21 @@ termination (the torso is fixed, nothing can fall), so every episode ends in a t
 from __future__ import annotations
 
 import copy
+import sys
 from dataclasses import dataclass, field
 
 import torch
 from tensordict import TensorDict
 
 from locomanip.config.domain import choice, num, pair
+from locomanip.config.registry import register
 from locomanip.config.schema import (
     RandomizationConfig,
     StageConfig,
     UpperCurriculumConfig,
     WorkspaceConfig,
 )
+from locomanip.robot import g1 as _g1
 
 
 @dataclass
@@ -132,9 +135,9 @@ def upgrade_state(state: dict) -> dict:
 # --- evaluation ------------------------------------------------------------------------------
 
 
-def _eval_env(cfg):
-    """The eval env (one pinned held-out goal per env) and its step counts."""
-    from locomanip.envs import make_env_from_config
+def _eval_env(cfg, factory):
+    """The eval env (one pinned held-out goal per env) and its step counts; ``factory``
+    (``locomanip.factory``) builds it."""
     from locomanip.robot import g1
 
     ev = cfg.eval
@@ -148,7 +151,7 @@ def _eval_env(cfg):
     settle_steps, measure_steps = round(ev.settle_s / step_dt), max(1, round(ev.measure_s / step_dt))
     cfg.stage.episode_length_s = (settle_steps + measure_steps + 1) * step_dt  # no time-out inside
     cfg.stage.goal_period_s = cfg.stage.episode_length_s * 10  # goals are pinned anyway
-    env = make_env_from_config(cfg, seed=ev.seed)
+    env = factory.make_env_from_config(cfg, seed=ev.seed)
     command = env.task.command("hand_goal")
     goals = command.sampler.sample(ev.num_goals, torch.Generator().manual_seed(ev.seed))
     command.set_fixed_goals(goals)
@@ -156,11 +159,11 @@ def _eval_env(cfg):
 
 
 @torch.no_grad()
-def oracle(cfg) -> dict:
+def oracle(cfg, factory) -> dict:
     """The floor of the task on the same goals: the PD targets set straight to the goal's own
     joints q* (no policy, no randomisation unless eval.randomization), measured exactly as a
     policy is. What is left is the PD law's steady-state error under gravity."""
-    cfg, env, goals, settle_steps, measure_steps, _ = _eval_env(cfg)
+    cfg, env, goals, settle_steps, measure_steps, _ = _eval_env(cfg, factory)
     env.reset()
     default = torch.as_tensor(env.info.default_joint_pos, dtype=torch.float32)
     action = (goals.joint_pos - default) / env.action_scale
@@ -178,7 +181,7 @@ def oracle(cfg) -> dict:
 
 
 @torch.no_grad()
-def evaluate(cfg, ckpt: dict, run_dir) -> dict:
+def evaluate(cfg, ckpt: dict, run_dir, factory) -> dict:
     """``python -m locomanip.eval stage=upper``: errors on the fixed held-out goal set
     (``eval.num_goals`` Alg. 1 goals with the fixed seed ``eval.seed``, collision-free, one per
     env, nominal model unless ``eval.randomization``). Each arm starts at the default pose;
@@ -189,7 +192,7 @@ def evaluate(cfg, ckpt: dict, run_dir) -> dict:
     from locomanip.rl.ppo import concat_obs
 
     ev = cfg.eval
-    cfg, env, goals, settle_steps, measure_steps, step_dt = _eval_env(cfg)
+    cfg, env, goals, settle_steps, measure_steps, step_dt = _eval_env(cfg, factory)
     actor = load_actor(ckpt)
     check_obs_dims(actor, env.observation_spec)
     policy, keys = actor.net, actor.obs_keys
@@ -215,7 +218,7 @@ def evaluate(cfg, ckpt: dict, run_dir) -> dict:
         scalars, points = env.task.trace(0)
         trace.log(step, step * step_dt, scalars, points)
     pos, ori = pos_sum / measure_steps, ori_sum / measure_steps  # [goals, hand]
-    floor = oracle(cfg)
+    floor = oracle(cfg, factory)
     reached = env.state.hand_pos_torso()
     trace.log(settle_steps + measure_steps, (settle_steps + measure_steps) * step_dt, {},
               {"all_goals/goal_torso": goals.pos_torso.reshape(-1, 3).numpy(),
@@ -250,3 +253,9 @@ def summary(r: dict) -> str:
         f"({r['num_goals']} goals; oracle floor {r['oracle_position_error_m']:.4f} m / "
         f"{r['oracle_orientation_error_rad']:.4f} rad; {r['trained_env_steps']:,} env steps, phase {r['schedule_phase']})"
     )
+
+
+# the joints this stage's policy drives (the 14 arm joints): export and deploy read it
+ACTION_JOINTS: tuple[str, ...] = tuple(_g1.UPPER_JOINTS)
+
+register("upper", sys.modules[__name__])

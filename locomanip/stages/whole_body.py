@@ -3,10 +3,13 @@ benchmarks and tests use before (and beside) the paper's stages."""
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 from locomanip.config.domain import num
+from locomanip.config.registry import register
 from locomanip.config.schema import StageConfig
+from locomanip.robot import g1 as _g1
 
 
 @dataclass
@@ -36,3 +39,9 @@ def build(cfg: Config):
         rewards=reward_manager(cfg.rewards),
         terminations=TerminationManager({"fell": (fell, {"min_pelvis_height_m": 0.4, "max_tilt_cos": 0.5})}),
     )  # fmt: skip
+
+
+# the joints this stage's policy drives (all 29): export and deploy read it
+ACTION_JOINTS: tuple[str, ...] = tuple(_g1.JOINT_NAMES)
+
+register("whole_body", sys.modules[__name__])

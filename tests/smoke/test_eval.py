@@ -5,8 +5,9 @@ import pytest
 import torch
 
 from locomanip import eval as eval_mod
+from locomanip import factory
 from locomanip.rl import checkpoint as ckpt_io
-from locomanip.rl.trainer import train
+from locomanip.factory import train
 from locomanip.ship import strip
 from locomanip.stages import upper as upper_stage
 from tests.helpers import smoke_cfg
@@ -55,10 +56,10 @@ def test_two_evals_started_in_the_same_second_keep_their_own_results(upper_run, 
 def test_oracle_floor_drives_the_joints_to_the_goal(tmp_path):
     """Driving the PD targets to q* reaches the collision-free goals to ~1.6 cm (issue 7):
     the floor any policy is measured against."""
-    from locomanip.config import compose, to_typed
+    from locomanip.factory import compose, to_typed
 
     cfg = to_typed(compose(["stage=upper", "eval.num_goals=32", "eval.settle_s=2.0", "eval.measure_s=0.2"]))
-    floor = upper_stage.oracle(cfg)
+    floor = upper_stage.oracle(cfg, factory)
     assert floor["oracle_position_error_m"] < 0.03 and floor["oracle_orientation_error_rad"] < 0.1
 
 

@@ -4,11 +4,11 @@ the ablations as configs and as smoke trainings."""
 import pytest
 import torch
 
-from locomanip.config import compose, to_typed
-from locomanip.envs import make_training_env
+from locomanip.factory import compose, to_typed
+from locomanip.factory import make_training_env
 from locomanip.rl.policy import load_actor
 from locomanip.rl.ppo import group_keys
-from locomanip.rl.trainer import train
+from locomanip.factory import train
 from tests.helpers import metrics_without_timing, smoke_cfg
 
 pytestmark = pytest.mark.smoke

@@ -3,8 +3,8 @@ each compose and train (smoke size), and hold none of the options docs/deviation
 
 import pytest
 
-from locomanip.config import compose, to_typed
-from locomanip.rl.trainer import train
+from locomanip.factory import compose, to_typed
+from locomanip.factory import train
 
 pytestmark = pytest.mark.smoke
 

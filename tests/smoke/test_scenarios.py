@@ -12,7 +12,7 @@ from locomanip.scenarios import cart as cart_sc
 from locomanip.scenarios import letters as letters_sc
 from locomanip.scenarios import squat as squat_sc
 from locomanip.scenarios.training import DeltaEpisode
-from locomanip.rl.trainer import train
+from locomanip.factory import train
 from tests.helpers import smoke_cfg, smoke_lower_policy
 
 pytestmark = pytest.mark.smoke

@@ -10,7 +10,7 @@ import pytest
 
 from locomanip.log.metrics import read_metrics
 from locomanip.rl import checkpoint as ckpt_io
-from locomanip.rl.trainer import train
+from locomanip.factory import train
 from locomanip.stages import STAGES
 from tests.helpers import smoke_cfg
 

@@ -8,7 +8,7 @@ import torch
 
 
 def test_start_only_keeps_the_start_draws_and_nothing_else():
-    from locomanip.config import compose, to_typed
+    from locomanip.factory import compose, to_typed
     from locomanip.stages.lower import build
 
     cfg = to_typed(compose(["stage=lower", "env.num_envs=2"]))

@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from locomanip.rl import checkpoint as ckpt_io
-from locomanip.rl.trainer import train
+from locomanip.factory import train
 from tests.helpers import metrics_without_timing, smoke_cfg
 
 

@@ -57,7 +57,7 @@ def test_device_errors_name_the_key_and_the_choices():
 
 
 def test_unknown_backend_fails_at_compose_time():
-    from locomanip.config import compose, to_typed
+    from locomanip.factory import compose, to_typed
 
     with pytest.raises(Exception, match=r"env.backend.*'physx'.*mjbatch.*warp"):
         to_typed(compose(["stage=upper", "env.backend=physx"]))

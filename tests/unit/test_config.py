@@ -1,7 +1,7 @@
 import pytest
 
 from locomanip import make_env
-from locomanip.config import compose, to_typed
+from locomanip.factory import compose, to_typed
 from locomanip.config.schema import Config
 from locomanip.stages.whole_body import WholeBodyStageConfig
 
@@ -44,7 +44,7 @@ def test_every_stage_module_imports_first_in_a_fresh_interpreter(module):
     import subprocess
     import sys
 
-    code = f"import {module}; from locomanip.config import compose, to_typed; print(to_typed(compose(['stage=upper'])).stage.name)"
+    code = f"import {module}; from locomanip.factory import compose, to_typed; print(to_typed(compose(['stage=upper'])).stage.name)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)  # stderr in the assert
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip().splitlines()[-1] == "upper"

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from locomanip.config import compose, to_typed
+from locomanip.factory import compose, to_typed
 from locomanip.config.domain import domain_of
 from locomanip.config.schema import Config, check_config
 from locomanip.stages import STAGES, stage_module

@@ -8,7 +8,7 @@ from types import SimpleNamespace
 import pytest
 import torch
 
-from locomanip.config import compose, to_typed
+from locomanip.factory import compose, to_typed
 from locomanip.mdp import delta as D
 from locomanip.mdp.math import quat_from_euler_xyz, quat_to_euler_xyz, quat_to_rot6d
 from tests.helpers import stage_overrides
@@ -18,7 +18,7 @@ N = 3
 
 @pytest.fixture(scope="module")
 def delta_env():
-    from locomanip.envs import make_training_env
+    from locomanip.factory import make_training_env
 
     cfg = to_typed(compose(["stage=delta", f"env.num_envs={N}", *stage_overrides("delta")]))
     return make_training_env(cfg, seed=2)
@@ -150,8 +150,8 @@ def test_target_sampling_ranges_and_resume_state(delta_env):
 def test_delta_setup_reads_each_frozen_checkpoint_once(monkeypatch):
     """Building the delta env needs each frozen policy's config and weights several times;
     each file is read once (a 2 s torch.load each before)."""
-    from locomanip.config import compose, to_typed
-    from locomanip.envs import make_training_env
+    from locomanip.factory import compose, to_typed
+    from locomanip.factory import make_training_env
     from locomanip.rl import checkpoint as ckpt_io
     from locomanip.stages import delta as delta_stage
     from tests.helpers import smoke_lower_policy
@@ -170,8 +170,8 @@ def test_frozen_arms_are_filtered_as_in_the_frozen_lower_policys_training(tmp_pa
     """A lower policy trained with stage.upper_action_ema=0.5 gets the same arm filter under the
     delta stage: the applied arm action is 0.5 * the upper policy's output + 0.5 * the last
     one (0 after a reset). The paper's lower (no filter) gets the raw output."""
-    from locomanip.envs import make_training_env
-    from locomanip.rl.trainer import train
+    from locomanip.factory import make_training_env
+    from locomanip.factory import train
     from tests.helpers import smoke_cfg
 
     lower = train(smoke_cfg(tmp_path, "stage.upper_action_ema=0.5", stage="lower"))
@@ -200,8 +200,8 @@ def test_force_sign_input_reads_as_the_frozen_lower_policy_was_trained(tmp_path)
     """A lower policy trained with stage.force.sign_obs=with_force reads s = 0 at f* = 0; the
     delta stage used its own default (always: s = +1) and so fed the shipped lower policy an
     input it walks off with. The delta env's force command now takes the lower policy's."""
-    from locomanip.envs import make_training_env
-    from locomanip.rl.trainer import train
+    from locomanip.factory import make_training_env
+    from locomanip.factory import train
     from locomanip.transforms import ForceCommand
     from tests.helpers import smoke_cfg
 

@@ -23,7 +23,7 @@ from tests.helpers import smoke_cfg
 
 def _train_and_export(tmp_path_factory, name: str, *overrides: str):
     """A smoke-trained lower policy (with ``overrides``) and ``pretrained:upper``, exported."""
-    from locomanip.rl.trainer import train
+    from locomanip.factory import train
 
     tmp = tmp_path_factory.mktemp(name)
     run = train(smoke_cfg(tmp / "lower_run", *overrides, stage="lower"))
@@ -86,8 +86,8 @@ def test_golden_trace_observations_and_actions_match_training(which, request):
     sign input zeroed while f* = 0 (``exported_sign``): the user still sets the sign, the
     builder reads the rule from the metadata. And with the squat's posture prior
     (``exported_squat``): the default pose of joint_pos_rel and of the PD targets follows h*."""
-    from locomanip.config import compose, to_typed
-    from locomanip.envs import make_training_env
+    from locomanip.factory import compose, to_typed
+    from locomanip.factory import make_training_env
     from locomanip.rl.policy import load_actor
     from locomanip.stages.lower import UPPER_KEYS
 
@@ -195,7 +195,7 @@ class _Amplified:
 @pytest.fixture(scope="module")
 def exported_delta(tmp_path_factory):
     """A smoke-trained delta policy over a smoke-trained lower one, all three exported."""
-    from locomanip.rl.trainer import train
+    from locomanip.factory import train
     from tests.helpers import smoke_lower_policy
 
     tmp = tmp_path_factory.mktemp("deploy_delta")
@@ -214,7 +214,7 @@ GAIT_LOWER_OBS = ["joint_pos_rel", "joint_vel", "base_ang_vel_b", "projected_gra
 def exported_delta_fb(tmp_path_factory):
     """experiment=delta (the gait clock and the hand-height errors as inputs) over a
     smoke lower policy with the gait clock, all three exported."""
-    from locomanip.rl.trainer import train
+    from locomanip.factory import train
 
     tmp = tmp_path_factory.mktemp("deploy_delta_fb")
     o = ",".join(GAIT_LOWER_OBS)
@@ -233,8 +233,8 @@ def test_delta_chain_golden_trace_matches_training(which, request):
     F, the heading -> torso conversion and both frozen policies) equal the actions the env
     applied in the same state. ``exported_delta_fb``: also the gait clock and the hand-height
     errors, which the builder makes from the torso pose and the palms' torso-frame positions."""
-    from locomanip.config import compose, to_typed
-    from locomanip.envs import make_training_env
+    from locomanip.factory import compose, to_typed
+    from locomanip.factory import make_training_env
     from locomanip.mdp.math import yaw_of
     from locomanip.rl.policy import load_actor
 
@@ -320,7 +320,7 @@ def test_sim2sim_training_side_uses_the_checkpoints_observations(tmp_path):
     """A lower policy trained with the gait clock (experiment=lower: 2 more inputs) runs
     on the training side too; it used to be built from the default stage (55 inputs, not 57)."""
     from locomanip.deploy.sim2sim import run_training_side
-    from locomanip.rl.trainer import train
+    from locomanip.factory import train
 
     run = train(smoke_cfg(tmp_path / "walk", "experiment=lower", "iterations=1", stage="lower"))
     r = run_training_side(str(run), "pretrained:upper", "walk", 0.5)
@@ -338,8 +338,8 @@ def test_sim2sim_rejects_unknown_scenarios():
 
 def test_gait_phase_observation_matches_training(tmp_path):
     """With the gait clock on, the controller's clock gives the training env's gait phase."""
-    from locomanip.envs import make_training_env
-    from locomanip.rl.trainer import train
+    from locomanip.factory import make_training_env
+    from locomanip.factory import train
 
     obs = ["joint_pos_rel", "joint_vel", "base_ang_vel_b", "projected_gravity_b", "last_action",
            "velocity_command", "force_command", "force_sign", "gait_phase"]
@@ -348,7 +348,7 @@ def test_gait_phase_observation_matches_training(tmp_path):
     export(str(run), tmp_path / "exp")
     export("pretrained:upper", tmp_path / "exp")
     ctrl = Controller(lower=tmp_path / "exp" / "lower.onnx", upper=tmp_path / "exp" / "upper.onnx")
-    from locomanip.config import compose, to_typed
+    from locomanip.factory import compose, to_typed
 
     cfg = to_typed(compose(["stage=lower", "env.num_envs=1", *over]))
     env = make_training_env(cfg, seed=1)
@@ -404,7 +404,7 @@ def test_sim2sim_squat_runs_the_chain_on_a_posture_policy(exported_squat, tmp_pa
     import json
 
     from locomanip.deploy.sim2sim import main as sim2sim
-    from locomanip.rl.trainer import train
+    from locomanip.factory import train
 
     lower_run, _ = exported_squat
     delta = train(smoke_cfg(tmp_path / "delta", f"stage.lower_policy={lower_run}", stage="delta"))

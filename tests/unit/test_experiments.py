@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from locomanip.config import compose, to_typed
+from locomanip.factory import compose, to_typed
 
 EXPERIMENTS = sorted(p.stem for p in (Path(__file__).parents[2] / "conf" / "experiment").glob("*.yaml"))
 
@@ -29,7 +29,7 @@ def test_shipped_experiment_files_hold_the_source_runs_values(name):
     import yaml
     from omegaconf import OmegaConf
 
-    from locomanip.config import compose, to_typed
+    from locomanip.factory import compose, to_typed
 
     root = Path(__file__).resolve().parents[2]
     entry = json.loads((root / "locomanip" / "pretrained" / "manifest.json").read_text())["policies"][name]

@@ -59,7 +59,7 @@ def test_smoke_training_on_cuda_and_the_checkpoint_loads_on_cpu(tmp_path, stage)
     pytest.importorskip("mujoco_warp")
     from locomanip.rl import checkpoint as ckpt_io
     from locomanip.rl.policy import load_actor
-    from locomanip.rl.trainer import train
+    from locomanip.factory import train
     from tests.helpers import smoke_cfg
 
     cfg = smoke_cfg(tmp_path, "env.backend=warp", "device=cuda", stage=stage)

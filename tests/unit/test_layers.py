@@ -1,10 +1,10 @@
 """The package's layers import one way: a module imports only its own layer and those below it.
 
-The order, bottom to top, is ``LAYERS``. An import of a higher layer fails this test, unless it
-is one of ``KNOWN`` (the knots the repository issue still has to undo: the config, envs and
-trainer reaching up into the stage registry, the env factories in ``envs``, the stages' and
-scenarios' use of eval's ``config_from_checkpoint``). A new knot is not added there: the code
-that needs it moves up a layer.
+The order, bottom to top, is ``LAYERS``; an import of a higher layer fails this test. The stages
+register themselves in ``config/registry.py``, so the env, the trainer and the checkpoint
+format reach a stage's hooks by name; ``factory`` (compose, the env factories, train) sits above
+the stages and hands itself to the stages' evaluations and the trainer. A new upward import is
+not listed anywhere: the code that needs it moves up a layer.
 """
 
 from __future__ import annotations
@@ -13,15 +13,12 @@ import ast
 from pathlib import Path
 
 PKG = Path(__file__).resolve().parents[2] / "locomanip"
-LAYERS = ["robot", "assets", "sim", "config", "log", "envs", "managers", "mdp", "transforms", "rl", "stages",
-          "scenarios", "deploy", "benchmark", "top"]  # fmt: skip
-KNOWN = {
-    ("config/schema.py", "stages"), ("envs/__init__.py", "stages"), ("envs/__init__.py", "transforms"),
-    ("rl/trainer.py", "stages"),
-    ("rl/checkpoint.py", "top"), ("stages/lower.py", "top"), ("scenarios/training.py", "top"),
-    ("scenarios/payload.py", "top"), ("scenarios/walk.py", "top"), ("benchmark/groups.py", "top"),
-    ("benchmark/run.py", "top"), ("benchmark/__main__.py", "top"),
-}  # fmt: skip
+# bottom to top; "base" is the package's plain helpers (the command-line error wrapper), which
+# import nothing of it, and "top" the commands (train, eval, scenario, benchmark, export, ...)
+LAYERS = ["base", "robot", "assets", "sim", "config", "log", "envs", "managers", "mdp", "transforms", "rl", "stages",
+          "factory", "scenarios", "deploy", "top"]  # fmt: skip
+MODULE_LAYER = {"cli": "base", "cli_args": "config", "factory": "factory", "benchmark": "top"}
+KNOWN: set[tuple[str, str]] = set()  # upward imports still to undo: none left; keep it so
 # deploy is the robot side: its controller must not need the training code (only sim2sim, its
 # in-process test bench, drives the training env too)
 DEPLOY_TRAINING_SIDE = {"deploy/sim2sim.py", "deploy/__main__.py"}
@@ -29,7 +26,14 @@ DEPLOY_TRAINING_SIDE = {"deploy/sim2sim.py", "deploy/__main__.py"}
 
 def layer_of(module: str) -> str:
     parts = module.split(".")
-    return parts[1] if len(parts) > 1 and parts[1] in LAYERS else "top"
+    if len(parts) < 2:
+        return "top"
+    return MODULE_LAYER.get(parts[1]) or (parts[1] if parts[1] in LAYERS else "top")
+
+
+def module_of(rel: str) -> str:
+    """``stages/lower.py`` -> ``locomanip.stages.lower``."""
+    return "locomanip." + rel.removesuffix(".py").removesuffix("/__init__").replace("/", ".")
 
 
 def imports(path: Path) -> set[str]:
@@ -47,7 +51,7 @@ def upward_imports() -> set[tuple[str, str]]:
     found = set()
     for f in PKG.rglob("*.py"):
         rel = f.relative_to(PKG).as_posix()
-        own = rel.split("/")[0] if "/" in rel else "top"
+        own = layer_of(module_of(rel)) if rel != "__init__.py" else "top"
         for target in imports(f):
             t = layer_of(target)
             if LAYERS.index(t) > LAYERS.index(own):
@@ -72,6 +76,8 @@ def test_the_check_sees_an_upward_import(tmp_path):
     f.write_text("def f():\n    from locomanip.stages import STAGES\n    from locomanip import eval\n")
     assert imports(f) == {"locomanip.stages", "locomanip.eval"}
     assert layer_of("locomanip.stages.lower") == "stages" and layer_of("locomanip.eval") == "top"
+    assert layer_of("locomanip.factory") == "factory" and layer_of("locomanip.benchmark.run") == "top"
+    assert module_of("stages/__init__.py") == "locomanip.stages" and layer_of(module_of("cli.py")) == "base"
 
 
 def test_the_deploy_controller_imports_without_the_training_stack():
@@ -93,3 +99,31 @@ def test_the_deploy_controller_imports_without_the_training_stack():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     assert "locomanip.deploy.controller" in out.stdout and "locomanip.stages" not in out.stdout
+
+
+def test_every_module_imports_first():
+    """Each module of the package imported first, in one fresh interpreter with every
+    ``locomanip`` module dropped before the next (third-party packages stay loaded, so this is
+    fast): a cycle that leaves a module half-initialised fails here, whichever module a user
+    happens to import first."""
+    import subprocess
+    import sys
+
+    modules = sorted(module_of(f.relative_to(PKG).as_posix()) for f in PKG.rglob("*.py")
+                     if f.name != "__main__.py" and "assets" not in f.parts)  # fmt: skip
+    code = (
+        "import importlib, sys, traceback\n"
+        f"bad = []\n"
+        f"for m in {modules!r}:\n"
+        "    for k in [k for k in sys.modules if k == 'locomanip' or k.startswith('locomanip.')]:\n"
+        "        del sys.modules[k]\n"
+        "    try:\n"
+        "        importlib.import_module(m)\n"
+        "    except Exception as exc:\n"
+        "        bad.append(f'{m}: {type(exc).__name__}: {exc}')\n"
+        "print('\\n'.join(bad) or 'ok')\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=PKG.parent)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert out.stdout.strip().splitlines()[-1] == "ok", out.stdout
+    assert len(modules) > 60  # the walk found the package

@@ -5,7 +5,7 @@ commanded straight walk and its path speed."""
 import numpy as np
 import pytest
 
-from locomanip import measures as M
+from locomanip.scenarios import measures as M
 
 
 def test_per_hand_oscillation_reports_each_hand_and_the_worst():

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from locomanip.rl import checkpoint as ckpt_io
-from locomanip.rl.trainer import train
+from locomanip.factory import train
 from tests.helpers import TIMING_KEYS, metrics_without_timing, smoke_cfg
 
 DATA = Path(__file__).resolve().parents[1] / "data"

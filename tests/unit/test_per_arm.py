@@ -2,8 +2,8 @@
 
 import torch
 
-from locomanip.config import compose, to_typed
-from locomanip.envs import make_training_env
+from locomanip.factory import compose, to_typed
+from locomanip.factory import make_training_env
 from locomanip.mdp.goals import mirror_pose
 from locomanip.mdp.math import quat_from_euler_xyz
 from locomanip.mdp.observations import encode_quat

@@ -71,7 +71,7 @@ def test_lr_decay_schedule_follows_its_formula():
 def test_decay_starting_after_the_run_equals_the_fixed_rate(tmp_path):
     """So a fixed-rate run resumed with lr_schedule=decay lr_decay_start=<its iteration> is the
     same run as a fresh one with that setting."""
-    from locomanip.rl.trainer import train
+    from locomanip.factory import train
     from tests.helpers import metrics_without_timing, smoke_cfg
 
     fixed = train(smoke_cfg(tmp_path / "f", "iterations=3", "algo.lr_schedule=fixed"))

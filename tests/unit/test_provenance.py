@@ -13,7 +13,7 @@ import shutil
 import pytest
 
 from locomanip.rl import checkpoint as ckpt_io
-from locomanip.rl.trainer import train
+from locomanip.factory import train
 from tests.helpers import smoke_cfg
 
 SHIPPED = ckpt_io.PRETRAINED_DIR

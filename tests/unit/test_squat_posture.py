@@ -127,7 +127,7 @@ def test_height_config_is_checked_and_old_checkpoints_keep_their_behaviour():
     from locomanip.mdp.commands import HeightCommand
     from locomanip.stages.lower import HeightConfig
 
-    from locomanip.config import compose, to_typed
+    from locomanip.factory import compose, to_typed
 
     with pytest.raises(ValueError, match="stage.height.rate_mps=-1.0: must be"):
         to_typed(compose(["stage=lower", "stage.height.rate_mps=-1.0"]))

@@ -8,7 +8,7 @@ import torch
 
 from locomanip.config.schema import RewardTermConfig
 from locomanip.rl import checkpoint as ckpt_io
-from locomanip.rl.trainer import train
+from locomanip.factory import train
 from tests.helpers import metrics_without_timing, smoke_cfg
 
 
@@ -38,7 +38,7 @@ def test_resume_is_exact_with_moving_commands(tmp_path, stage, extra):
     """The commands that move between draws (a goal on its way, h* under its rate limit) are
     in the checkpoint: a run resumed at 2 of 4 iterations logs what the uninterrupted one does.
     Not the smoke tier: its 4-step episodes and 0.04 s goal period would reset them first."""
-    from locomanip.config import compose, to_typed
+    from locomanip.factory import compose, to_typed
 
     def cfg(run, *more):
         c = to_typed(compose([f"stage={stage}", "logger.wandb.mode=disabled", "logger.rerun.enabled=false",
@@ -180,7 +180,7 @@ def test_max_std_caps_the_policy_std_from_the_start_and_on_a_resume(tmp_path):
 
 
 def test_max_std_must_be_positive():
-    from locomanip.config import compose, to_typed
+    from locomanip.factory import compose, to_typed
 
     with pytest.raises(ValueError, match=r"algo.max_std=0.0: must be a finite number > 0.0"):
         to_typed(compose(["stage=upper", "algo.max_std=0.0"]))
@@ -190,13 +190,14 @@ def test_init_from_adds_an_input_with_zero_weights_and_keeps_the_policy(tmp_path
     """init_from=<ckpt> (a fresh run from a policy trained without one input): the start
     actor and critic give the checkpoint's outputs whatever the new input holds, the kept
     inputs keep their normaliser statistics, and train.log names what was added."""
+    from locomanip.factory import make_training_env
     from locomanip.rl.trainer import Trainer
 
     full = smoke_cfg(tmp_path / "x").stage.policy_obs
     fewer = [k for k in full if k != "last_action"]
     src = train(smoke_cfg(tmp_path / "src", "iterations=2", f"stage.policy_obs=[{','.join(fewer)}]"))
     old = ckpt_io.load(str(src))
-    t = Trainer(smoke_cfg(tmp_path / "dst", "iterations=1", f"init_from={src}"))
+    t = Trainer(smoke_cfg(tmp_path / "dst", "iterations=1", f"init_from={src}"), make_training_env)
     assert t.ppo.policy_keys == list(full) and t.start_iteration == 0
     d = dict(zip(t.ppo.policy_keys, t.ppo.obs_dims["policy"]))
     g = torch.Generator().manual_seed(0)

@@ -11,7 +11,7 @@ from torchrl.envs.utils import check_env_specs
 from locomanip import make_env
 from locomanip.envs.g1_env import G1Env
 from locomanip.rl.models import ActorNet
-from locomanip.config import compose, to_typed
+from locomanip.factory import compose, to_typed
 from locomanip.stages import STAGES, whole_body
 from locomanip.transforms import DeltaGoal, ForceCommand, FrozenPolicyAction, observation_groups
 from locomanip.transforms.delta_goal import DELTA_DIM
@@ -177,7 +177,7 @@ def test_force_command_state_round_trips():
 
 @pytest.mark.parametrize("stage", sorted(STAGES))
 def test_every_registered_stage_passes_check_env_specs(stage):
-    from locomanip.envs import make_training_env
+    from locomanip.factory import make_training_env
 
     from tests.helpers import stage_overrides
 

@@ -7,7 +7,7 @@ import torch
 from omegaconf import OmegaConf
 
 from locomanip import make_env
-from locomanip.config import compose
+from locomanip.factory import compose
 from locomanip.config.schema import ScheduleStage, WorkspaceConfig
 from locomanip.mdp.goals import GoalSampler, GoalSamplingError, mirror_pose
 from locomanip.mdp.math import quat_error_angle
