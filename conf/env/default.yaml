@@ -1,7 +1,3 @@
+# The values are the schema's defaults (config/schema.py, EnvConfig).
 defaults:
   - /schema/env/default@_here_
-num_envs: 1024
-num_threads: 0
-decimation: 4
-action_clip: 10.0
-nan_actions: reset

@@ -2,8 +2,6 @@
 defaults:
   - /schema/stage/whole_body@_here_
 name: whole_body
-action_scale: 0.1
-episode_length_s: 20.0
 iterations: 500
 policy_obs: [joint_pos_rel, joint_vel, base_ang_vel_b, projected_gravity_b, last_action]
 critic_obs: [joint_pos_rel, joint_vel, base_ang_vel_b, projected_gravity_b, last_action]

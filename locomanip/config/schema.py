@@ -65,7 +65,7 @@ class WorkspaceConfig:
     max_elbow_angle_rad: float = num(1.5707963267948966, ge=0.0, le=3.141592653589793)  # elbow-link vs hand direction filter
     # our addition to Alg. 1: reject goals whose q* is in self-collision (MuJoCo contact check)
     collision_free: bool = True
-    max_tries: int = num(200, ge=1)
+    max_tries: int = num(200, ge=1)  # acceptance is ~17 %: 200 rounds leave a 1e-16 chance per goal
     # Alg. 1 mirrors the left arm's joints onto the right (true). Ours, false: the right arm
     # mirrors a second, independent left sample, so the two hands' goals differ (tracing a T and
     # a J at once); collision_free then checks the pair

@@ -43,19 +43,21 @@ class DeltaTargetConfig:
 
 @dataclass
 class Config(StageConfig):
-    """``stage=delta``; values in conf/stage/delta.yaml."""
+    """``stage=delta``: the defaults here; conf/stage/delta.yaml sets what differs (its inputs and
+    Table II's terms)."""
 
     name: str = "delta"
     action_scale: float = num(0.1, gt=0.0)  # Table I: a^h x 0.1 -> m / rad
     episode_length_s: float = num(20.0, gt=0.0)
     iterations: int = num(3000, ge=0)  # Table I
     upper_policy: str = "pretrained:upper"
-    lower_policy: str = "pretrained:lower"
+    lower_policy: str = "pretrained:lower"  # the shipped walking policy
     goal_period_s: float = num(5.0, gt=0.0)
     target: DeltaTargetConfig = field(default_factory=DeltaTargetConfig)
     workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
     velocity: VelocityConfig = field(default_factory=VelocityConfig)
     # the lower policy's force command, sampled as in its training but with f_max fixed
+    # the lower policy's force command as in its training, f_max fixed at 40 N
     force: ForceConfig = field(default_factory=lambda: ForceConfig(curriculum=False, f_max_init_n=40.0))
     randomization: LowerRandomizationConfig = field(default_factory=LowerRandomizationConfig)
     min_pelvis_height_m: float = num(0.4, ge=0.0)

@@ -40,7 +40,8 @@ class VelocityConfig:
 class ForceConfig:
     enabled: bool = True
     curriculum: bool = True  # False: f_max never moves (the no-curriculum ablation)
-    sampling: str = choice("paper", ("paper", "max", "uniform"))  # max: the no-sampling ablation
+    # paper: f* = 0 w.p. 0.1, U(0, f_max) w.p. 0.4, f_max w.p. 0.5; max: the no-sampling ablation
+    sampling: str = choice("paper", ("paper", "max", "uniform"))
     f_max_init_n: float = num(0.0, ge=0.0)  # <= cap_n
     step_n: float = num(2.0, ge=0.0)  # delta f
     cap_n: float = num(50.0, ge=0.0)  # f^max
@@ -111,11 +112,12 @@ class LowerRandomizationConfig(RandomizationConfig):
 
 @dataclass
 class Config(StageConfig):
-    """``stage=lower``; values in conf/stage/lower.yaml."""
+    """``stage=lower``: the defaults here; conf/stage/lower.yaml sets what differs (its inputs
+    and Table II's terms)."""
 
     name: str = "lower"
-    action_scale: float = num(0.1, gt=0.0)
-    upper_action_scale: float = num(0.5, gt=0.0)
+    action_scale: float = num(0.1, gt=0.0)  # Table I
+    upper_action_scale: float = num(0.5, gt=0.0)  # the frozen upper policy's own scale
     episode_length_s: float = num(20.0, gt=0.0)
     upper_policy: str = "pretrained:upper"
     goal_period_s: float = num(5.0, gt=0.0)  # the frozen upper policy's goals are resampled this often

@@ -28,16 +28,17 @@ from locomanip.robot import g1 as _g1
 
 @dataclass
 class Config(StageConfig):
-    """``stage=upper``; values in conf/stage/upper.yaml."""
+    """``stage=upper``: the defaults here; conf/stage/upper.yaml sets what differs (its inputs,
+    terms and schedule)."""
 
     name: str = "upper"
-    action_scale: float = num(0.5, gt=0.0)
+    action_scale: float = num(0.5, gt=0.0)  # Table I
     episode_length_s: float = num(10.0, gt=0.0)
-    goal_period_s: float = num(5.0, gt=0.0)  # a new goal every goal_period_s within an episode
+    goal_period_s: float = num(5.0, gt=0.0)  # a new goal every goal_period_s: twice per episode
     # ours ([0, 0] = the paper: each new goal is a jump): a new goal within an episode moves
     # there over U(goal_move_s) seconds (HandGoalCommand), for tracing paths (experiment=upper_precise)
     goal_move_s: list[float] = pair([0.0, 0.0], ge=0.0)
-    orientation_encoding: str = choice("rot6d", ("rot6d", "euler"))  # euler: the paper's
+    orientation_encoding: str = choice("rot6d", ("rot6d", "euler"))  # rot6d: continuous for the network; euler: the paper's
     curriculum: UpperCurriculumConfig = field(default_factory=UpperCurriculumConfig)
     workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
     randomization: RandomizationConfig = field(default_factory=RandomizationConfig)

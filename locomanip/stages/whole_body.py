@@ -14,7 +14,7 @@ from locomanip.robot import g1 as _g1
 
 @dataclass
 class Config(StageConfig):
-    """``stage=whole_body``; values in conf/stage/whole_body.yaml."""
+    """``stage=whole_body``: the defaults here; conf/stage/whole_body.yaml sets what differs."""
 
     name: str = "whole_body"
     action_scale: float = num(0.1, gt=0.0)

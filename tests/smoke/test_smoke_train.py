@@ -197,3 +197,19 @@ def test_every_stage_trains_on_the_warp_backend(tmp_path, stage):
     run = train(cfg)
     _check_run_folder(run, 3)
     assert ckpt_io.load(str(run))["config_yaml"].count("backend: warp") == 1
+
+
+def test_decay_starting_after_the_run_equals_the_fixed_rate(tmp_path):
+    """So a fixed-rate run resumed with lr_schedule=decay lr_decay_start=<its iteration> is the
+    same run as a fresh one with that setting."""
+    from locomanip.factory import train
+    from tests.helpers import metrics_without_timing, smoke_cfg
+
+    fixed = train(smoke_cfg(tmp_path / "f", "iterations=3", "algo.lr_schedule=fixed"))
+    decay = train(smoke_cfg(tmp_path / "d", "iterations=3", "algo.lr_schedule=decay", "algo.lr_decay_start=3"))
+    assert metrics_without_timing(fixed) == metrics_without_timing(decay)
+    early = train(smoke_cfg(tmp_path / "e", "iterations=3", "algo.lr_schedule=decay", "algo.lr_decay_start=1",
+                            "algo.lr_decay_iterations=1", "algo.lr_final=1e-5", "algo.entropy_final=0.0"))  # fmt: skip
+    rows = metrics_without_timing(early)
+    assert [r["learning_rate"] for r in rows] == [1e-3, 1e-3, 1e-5]  # starts at iteration 1, ends one later
+    assert [r["entropy_coef"] for r in rows] == [0.005, 0.005, 0.0]

@@ -179,9 +179,8 @@ def test_force_command_state_round_trips():
 def test_every_registered_stage_passes_check_env_specs(stage):
     from locomanip.factory import make_training_env
 
-    from tests.helpers import stage_overrides
-
-    cfg = to_typed(compose([f"stage={stage}", f"env.num_envs={N}", *stage_overrides(stage)]))
+    # the delta stage runs on the shipped pretrained:lower (no tiny lower policy to train here)
+    cfg = to_typed(compose([f"stage={stage}", f"env.num_envs={N}"]))
     env = make_training_env(cfg)
     check_env_specs(env)
     td = env.reset()

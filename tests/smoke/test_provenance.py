@@ -16,6 +16,8 @@ from locomanip.rl import checkpoint as ckpt_io
 from locomanip.factory import train
 from tests.helpers import smoke_cfg
 
+pytestmark = pytest.mark.smoke  # trains tiny policies
+
 SHIPPED = ckpt_io.PRETRAINED_DIR
 
 

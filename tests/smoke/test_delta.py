@@ -13,6 +13,8 @@ from locomanip.mdp import delta as D
 from locomanip.mdp.math import quat_from_euler_xyz, quat_to_euler_xyz, quat_to_rot6d
 from tests.helpers import stage_overrides
 
+pytestmark = pytest.mark.smoke  # trains tiny policies
+
 N = 3
 
 

@@ -13,6 +13,8 @@ import numpy as np
 import pytest
 import torch
 
+pytestmark = pytest.mark.smoke  # trains tiny policies
+
 pytest.importorskip("onnxruntime")
 
 from locomanip.deploy import Commands, Controller, RobotState

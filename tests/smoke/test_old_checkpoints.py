@@ -15,6 +15,8 @@ from locomanip.rl import checkpoint as ckpt_io
 from locomanip.factory import train
 from tests.helpers import TIMING_KEYS, metrics_without_timing, smoke_cfg
 
+pytestmark = pytest.mark.smoke  # trains tiny policies
+
 DATA = Path(__file__).resolve().parents[1] / "data"
 
 

@@ -11,6 +11,8 @@ from locomanip.rl import checkpoint as ckpt_io
 from locomanip.factory import train
 from tests.helpers import metrics_without_timing, smoke_cfg
 
+pytestmark = pytest.mark.smoke  # trains tiny policies
+
 
 def test_same_seed_same_metrics(tmp_path):
     a = train(smoke_cfg(tmp_path / "a", "iterations=3"))

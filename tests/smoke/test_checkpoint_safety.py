@@ -11,6 +11,8 @@ from locomanip.rl import checkpoint as ckpt_io
 from locomanip.factory import train
 from tests.helpers import metrics_without_timing, smoke_cfg
 
+pytestmark = pytest.mark.smoke  # trains tiny policies
+
 
 class Payload:
     """Stands for whatever a malicious pickle would run on load."""
