@@ -57,30 +57,10 @@ class _Deterministic(torch.nn.Module):
         return self.net(obs)[0]
 
 
-def _gait_period_s(saved) -> float | None:
-    """The gait clock's period: the policy's own stage's, or for the delta policy the frozen
-    lower policy's (the clock it reads is that policy's)."""
-    stage = saved.stage
-    if stage.get("name") == "delta" and stage.get("lower_policy"):
-        stage = OmegaConf.create(ckpt_io.load(ckpt_io.frozen_ref(stage, "lower_policy"))["config_yaml"]).stage
+def _gait_period_s(stage) -> float | None:
+    """The period of the gait clock a stage's policy reads, if its stage has one."""
     gait = stage.get("gait")
     return float(gait.period_s) if gait and gait.enabled else None
-
-
-def _squat_posture(stage_cfg) -> dict | None:
-    """The squat's posture prior of a height-commanded lower policy (``stage.height.posture``),
-    as a table the controller interpolates: the legs' default pose follows h*."""
-    height = stage_cfg.get("height")
-    if stage_cfg.get("name") != "lower" or not height or not height.enabled or not height.get("posture", False):
-        return None
-    from locomanip.robot.squat import LEG_JOINTS, posture_table
-
-    drops, offsets = posture_table(tuple(float(x) for x in height.get("stance_rad", (0.0, 0.0, 0.0))))
-    return {"joint_names": list(LEG_JOINTS), "nominal_m": float(height.get("nominal_m", 0.78)),
-            "rate_mps": float(height.get("rate_mps", 0.0)), "drops_m": drops.tolist(), "offsets_rad": offsets.tolist(),
-            "meaning": "offsets[joint] = interp(nominal_m - h*, drops_m, offsets_rad[:, joint]), 0 outside the"
-                       " table's low end and its last row beyond it; add them to default_joint_pos_rad for"
-                       " q_des and for joint_pos_rel of every policy (h* moved at most rate_mps in training)"}  # fmt: skip
 
 
 def _joint_range(joints: list[str]) -> list[list[float]]:
@@ -88,30 +68,6 @@ def _joint_range(joints: list[str]) -> list[list[float]]:
 
     model = build_model("floating")[0]
     return [model.jnt_range[model.joint(j).id].tolist() for j in joints]
-
-
-def command_ranges(stage_cfg) -> dict:
-    """The commands' ranges the policy was trained on, which the controller clamps a user's
-    command into (deploy/safety.py): the velocity, force and height commands of a lower
-    policy, the world-frame hand targets G^h of a delta policy."""
-    name, out = stage_cfg.get("name"), {}
-    if name == "lower":
-        vel = stage_cfg.get("velocity") or {}
-        if vel:
-            out["lin_vel_x"] = [float(x) for x in vel.lin_vel_x]
-            out["ang_vel_z"] = [float(x) for x in vel.ang_vel_z]
-        force = stage_cfg.get("force") or {}
-        if force:
-            out["force_n"] = [0.0, float(force.cap_n) if force.get("enabled", True) else 0.0]
-        out["force_sign"] = [-1.0, 1.0]
-        height = stage_cfg.get("height") or {}
-        if height and height.get("enabled"):
-            out["height_m"] = [float(x) for x in height.range_m]
-    elif name == "delta":
-        t = stage_cfg.target
-        h, a = [float(x) for x in t.height_m], [float(x) for x in t.angle_rad]
-        out["hand_target_w"] = [h, a, a]
-    return out
 
 
 def metadata(ckpt: dict) -> dict:
@@ -128,23 +84,27 @@ def metadata(ckpt: dict) -> dict:
     return {
         "stage": stage, "checkpoint": ckpt["path"], "iteration": ckpt["iteration"], "env_steps": ckpt["env_steps"],
         "joint_names": joints, "default_joint_pos_rad": g1.DEFAULT_JOINT_POS[idx].tolist(),
-        "joint_range_rad": _joint_range(joints), "command_ranges": command_ranges(saved.stage),
+        "joint_range_rad": _joint_range(joints),
         "kp": g1.KP[idx].tolist(), "kd": g1.KD[idx].tolist(), "effort_limit_nm": g1.EFFORT_LIMIT[idx].tolist(),
         "action_scale": float(saved.stage.action_scale), "action_clip": float(saved.env.action_clip),
         "observation": layout, "observation_dim": start, "action_dim": ckpt["act_dim"],
         "rate_hz": RATE_HZ, "opset": OPSET,
         "orientation_encoding": saved.stage.get("orientation_encoding"),
-        "gait_period_s": _gait_period_s(saved),
-        "squat_posture": _squat_posture(saved.stage),
-        # lower only: the low-pass the arms' action had while this policy learned (1 = none);
-        # the controller applies it to the upper policy's output
-        "upper_action_ema": float(saved.stage.get("upper_action_ema", 1.0)) if stage == "lower" else None,
+        "gait_period_s": _gait_period_s(saved.stage),
+        "squat_posture": None, "upper_action_ema": None,
         # what the force_sign input reads at f* = 0: the sign (always) or 0 (with_force)
         "force_sign_obs": (saved.stage.get("force") or {}).get("sign_obs", "always") if "force_sign" in keys else None,
-        "action_meaning": ("per hand (height m, roll rad, pitch rad) offsets of the world-frame goal, left then right;"
-                           " G^u = F(G^u_ref, action_scale * action)") if stage == "delta"
-                          else "q_des = default_joint_pos_rad + action_scale * action",
+        "action_meaning": "q_des = default_joint_pos_rad + action_scale * action",
+        # what only this stage's controller needs (its command ranges, ...): the stage's own hook
+        **_stage_metadata(stage, saved.stage),
     }  # fmt: skip
+
+
+def _stage_metadata(stage: str, stage_cfg) -> dict:
+    """A stage's own export entries: ``export_metadata(stage_cfg) -> dict`` in its module, if
+    it has one (``command_ranges``, the squat posture, the arm filter, ...)."""
+    fn = getattr(stage_module(stage), "export_metadata", None)
+    return {"command_ranges": {}} | ({} if fn is None else fn(stage_cfg))
 
 
 def export(ref: str, out: str | Path = "exported") -> tuple[Path, Path]:

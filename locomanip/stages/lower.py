@@ -391,6 +391,44 @@ def summary(r: dict) -> str:
     return "; ".join(parts) + f"  ({r['trained_env_steps']:,} env steps, f_max {r['curriculum_fmax_n']})"
 
 
+# --- export ----------------------------------------------------------------------------------
+def export_metadata(stage_cfg) -> dict:
+    """The lower policy's own entries in the export metadata (``locomanip.export``): the ranges
+    of its commands, which the controller clamps a user's command into (deploy/safety.py); the
+    squat's posture prior as a table; and the low-pass the arms' action had while it learned
+    (1 = none), which the controller applies to the upper policy's output."""
+    ranges = {}
+    vel = stage_cfg.get("velocity") or {}
+    if vel:
+        ranges["lin_vel_x"] = [float(x) for x in vel.lin_vel_x]
+        ranges["ang_vel_z"] = [float(x) for x in vel.ang_vel_z]
+    force = stage_cfg.get("force") or {}
+    if force:
+        ranges["force_n"] = [0.0, float(force.cap_n) if force.get("enabled", True) else 0.0]
+    ranges["force_sign"] = [-1.0, 1.0]
+    height = stage_cfg.get("height") or {}
+    if height and height.get("enabled"):
+        ranges["height_m"] = [float(x) for x in height.range_m]
+    return {"command_ranges": ranges, "squat_posture": _squat_posture(stage_cfg),
+            "upper_action_ema": float(stage_cfg.get("upper_action_ema", 1.0))}
+
+
+def _squat_posture(stage_cfg) -> dict | None:
+    """The squat's posture prior of a height-commanded lower policy (``stage.height.posture``),
+    as a table the controller interpolates: the legs' default pose follows h*."""
+    height = stage_cfg.get("height")
+    if not height or not height.enabled or not height.get("posture", False):
+        return None
+    from locomanip.robot.squat import LEG_JOINTS, posture_table
+
+    drops, offsets = posture_table(tuple(float(x) for x in height.get("stance_rad", (0.0, 0.0, 0.0))))
+    return {"joint_names": list(LEG_JOINTS), "nominal_m": float(height.get("nominal_m", 0.78)),
+            "rate_mps": float(height.get("rate_mps", 0.0)), "drops_m": drops.tolist(), "offsets_rad": offsets.tolist(),
+            "meaning": "offsets[joint] = interp(nominal_m - h*, drops_m, offsets_rad[:, joint]), 0 outside the"
+                       " table's low end and its last row beyond it; add them to default_joint_pos_rad for"
+                       " q_des and for joint_pos_rel of every policy (h* moved at most rate_mps in training)"}  # fmt: skip
+
+
 # the joints this stage's policy drives (the 15 waist and leg joints (the frozen upper policy drives the arms)): export and deploy read it
 ACTION_JOINTS: tuple[str, ...] = tuple(_g1.LOWER_JOINTS)
 

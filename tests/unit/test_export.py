@@ -26,3 +26,19 @@ def test_onnx_runtime_matches_torch_and_metadata_round_trips(tmp_path):
     sess = ort.InferenceSession(str(onnx_path))
     got = sess.run(["action"], {"obs": obs.numpy().astype(np.float32)})[0]
     assert np.abs(got - want).max() < 1e-5
+
+
+def test_a_stages_export_entries_come_from_its_own_hook(monkeypatch):
+    """export names no stage: a stage's command ranges and other controller entries come from
+    its module's ``export_metadata``, and a stage without one exports no command ranges."""
+    import types
+
+    from locomanip import export as export_mod
+    from locomanip.config import registry
+
+    with_hook = types.ModuleType("fake_with_hook")
+    with_hook.export_metadata = lambda stage_cfg: {"command_ranges": {"speed": [0.0, stage_cfg["top"]]}, "extra": 1}
+    monkeypatch.setitem(registry._STAGES, "fake_with_hook", with_hook)
+    monkeypatch.setitem(registry._STAGES, "fake_plain", types.ModuleType("fake_plain"))
+    assert export_mod._stage_metadata("fake_with_hook", {"top": 2.0}) == {"command_ranges": {"speed": [0.0, 2.0]}, "extra": 1}
+    assert export_mod._stage_metadata("fake_plain", {}) == {"command_ranges": {}}
