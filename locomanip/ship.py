@@ -111,6 +111,9 @@ def finish(run: str, *, resumable: bool = False) -> list[str]:
     last = folder / "checkpoints" / "last.pt"
     if not (folder / "config.yaml").is_file() or not (last.is_file() or (folder / ckpt_io.FINISHED).is_file()):
         raise SystemExit(f"finish {run!r}: not a run folder (it needs config.yaml and checkpoints/last.pt)")
+    if resumable and not last.is_file():
+        raise SystemExit(f"finish {run!r} --resumable: it has no checkpoints/last.pt to keep (already finished: "
+                         f"its {ckpt_io.FINISHED} is stripped and does not resume)")  # fmt: skip
     removed = []
     with RunFolderLock(folder):  # a training still writing here makes this fail in one line
         if (folder / "metrics.jsonl").is_file():

@@ -139,6 +139,9 @@ def test_finish_leaves_the_committed_shape_and_it_still_evaluates_and_resumes(tm
     ckpt = ckpt_io.load(str(done))
     assert ckpt["path"].endswith("policy.pt") and "optimizer" not in str(ckpt["ppo"].keys()) and "env" not in ckpt
     assert [r["iteration"] for r in read_metrics(done / "metrics.jsonl")] == [0, 1]
+    with pytest.raises(SystemExit, match="no checkpoints/last.pt to keep"):  # a stripped run cannot be made resumable
+        ship.main(["finish", str(done), "--resumable"])
+    assert (done / "policy.pt").is_file()
 
     full = train(smoke_cfg(tmp_path / "full", "iterations=3", stage="upper"))
     part = train(smoke_cfg(tmp_path / "part", "iterations=2", stage="upper"))
