@@ -28,8 +28,7 @@ import time
 
 import torch
 
-from locomanip.factory import compose, to_typed
-from locomanip.factory import make_env_from_config
+from locomanip.factory import compose, make_env_from_config, to_typed
 from locomanip.sim.mjbatch_sim import MjBatchSim
 
 ROUNDS = 5

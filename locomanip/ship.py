@@ -28,14 +28,10 @@ MANIFEST = ckpt_io.PRETRAINED_DIR / "manifest.json"
 REPO = ckpt_io.PRETRAINED_DIR.parents[1]
 
 
-def _relative(path) -> str:
-    from pathlib import Path
+def _repo_relative(path) -> str:
+    from locomanip.log.run_dir import portable
 
-    p = Path(str(path))
-    try:
-        return str(p.resolve().relative_to(REPO))
-    except ValueError:
-        return str(p)
+    return portable(str(path), REPO)
 
 
 def manifest_entry(name: str) -> dict:
@@ -50,10 +46,10 @@ def manifest_entry(name: str) -> dict:
     stage = OmegaConf.create(ckpt["config_yaml"]).stage
     frozen = {k: stage.get(k) for k in ckpt_io.FROZEN_KEYS if stage.get(k)}
     pins = dict(stage.get("frozen_sha256") or {})
-    run = _relative(ckpt.get("run_dir") or "")
+    run = _repo_relative(ckpt.get("run_dir") or "")
     file_sha = hashlib.sha256(path.read_bytes()).hexdigest()
     return {
-        "file": _relative(path), "stage": ckpt["stage"],
+        "file": _repo_relative(path), "stage": ckpt["stage"],
         "sha256": file_sha, "content_sha256": ckpt_io.policy_sha256(path),
         "source_run": run, "source_checkpoint": ckpt.get("source_checkpoint"),
         "iteration": ckpt["iteration"], "env_steps": ckpt["env_steps"],
@@ -78,7 +74,7 @@ def benchmark_rows(file_sha256: str) -> dict | None:
         return None
     result = json.loads(BENCHMARK.read_text())
     rows = sorted(name for name, r in result["measures"].items() if r.get("sha256") == file_sha256)
-    return {"file": _relative(BENCHMARK), "tier": result["tier"], "seeds": result["seeds"], "rows": rows}
+    return {"file": _repo_relative(BENCHMARK), "tier": result["tier"], "seeds": result["seeds"], "rows": rows}
 
 
 def write_manifest() -> dict:
@@ -110,7 +106,8 @@ def finish(run: str, *, resumable: bool = False) -> list[str]:
     folder = Path(run)
     last = folder / "checkpoints" / "last.pt"
     if not (folder / "config.yaml").is_file() or not (last.is_file() or (folder / ckpt_io.FINISHED).is_file()):
-        raise SystemExit(f"finish {run!r}: not a run folder (it needs config.yaml and checkpoints/last.pt)")
+        raise SystemExit(f"finish {run!r}: not a run folder (it needs config.yaml and checkpoints/last.pt, "
+                         f"or {ckpt_io.FINISHED} once finished)")  # fmt: skip
     if resumable and not last.is_file():
         raise SystemExit(f"finish {run!r} --resumable: it has no checkpoints/last.pt to keep (already finished: "
                          f"its {ckpt_io.FINISHED} is stripped and does not resume)")  # fmt: skip

@@ -14,8 +14,8 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
 from locomanip.config import CONF_DIR
-from locomanip.factory import ensure_registered, to_typed
-from locomanip.factory import train
+from locomanip.factory import ensure_registered, to_typed, train
+from locomanip.log.run_dir import checkpoint_run_folder
 
 ensure_registered()  # @hydra.main composes from the ConfigStore
 
@@ -29,10 +29,8 @@ def _run_dir_for(resume, run_dir, default: str) -> str:
     else gets Hydra's new one (so Hydra writes no stray folder of its own)."""
     if _unset(resume):
         return default if _unset(run_dir) else str(run_dir)
-    p = Path(str(resume))
-    if p.is_file():  # runs/<stage>/<run>/checkpoints/last.pt
-        return str(p.resolve().parent.parent)
-    return str(p)
+    p = Path(str(resume))  # a folder, or runs/<stage>/<run>/checkpoints/last.pt
+    return str(checkpoint_run_folder(p.resolve()) if p.is_file() else p)
 
 
 MAX_NAME_CHARS = 80  # of the override part of a run folder's name (filesystems allow 255)

@@ -20,8 +20,8 @@ import sys
 import numpy as np
 import torch
 
-from locomanip.scenarios import measures
 from locomanip.scenarios import base as S
+from locomanip.scenarios import measures
 from locomanip.scenarios.training import commanded_episode
 
 V_X_MPS, DURATION_S = 0.7, 20.0

@@ -303,11 +303,10 @@ def run_training_side(lower_ckpt: str, upper_ref: str, scenario: str, duration_s
     """The same commands in the training env (5 ms x 4, torch policies, no randomisation)."""
     import torch
 
-    from locomanip.factory import compose, to_typed
-    from locomanip.factory import make_training_env
-    from locomanip.rl.checkpoint import config_from_checkpoint
+    from locomanip.factory import compose, make_training_env, to_typed
     from locomanip.mdp.math import quat_rotate_inv
     from locomanip.rl import checkpoint as ckpt_io
+    from locomanip.rl.checkpoint import config_from_checkpoint
     from locomanip.rl.policy import load_actor
     from locomanip.transforms import POLICY_OBS_KEY
 

@@ -115,12 +115,13 @@ class RunFolderLock:
             self._fd = None
 
 
-def portable(path: str | Path) -> str:
-    """``path`` relative to the working directory when it lies inside it (how a committed run
-    names itself and its parent, so the record stays true in any clone), else absolute."""
+def portable(path: str | Path, base: str | Path | None = None) -> str:
+    """``path`` relative to ``base`` (default: the working directory) when it lies inside it
+    (how a committed run names itself and its parent, and the manifest its files, so the record
+    stays true in any clone), else absolute."""
     p = Path(path).resolve()
     try:
-        return str(p.relative_to(Path.cwd().resolve()))
+        return str(p.relative_to(Path(base or Path.cwd()).resolve()))
     except ValueError:
         return str(p)
 

@@ -318,8 +318,6 @@ def export_metadata(stage_cfg) -> dict:
     """The delta policy's own entries in the export metadata (``locomanip.export``): the range
     of its world-frame hand targets G^h (the controller clamps a user's into it), what its
     action means, and the gait clock it reads, which is its frozen lower policy's."""
-    from omegaconf import OmegaConf
-
     from locomanip.rl import checkpoint as ckpt_io
 
     t = stage_cfg.target
@@ -328,13 +326,15 @@ def export_metadata(stage_cfg) -> dict:
            "action_meaning": "per hand (height m, roll rad, pitch rad) offsets of the world-frame goal, left then right;"
                              " G^u = F(G^u_ref, action_scale * action)"}  # fmt: skip
     if stage_cfg.get("lower_policy"):
-        lower = OmegaConf.create(ckpt_io.load(ckpt_io.frozen_ref(stage_cfg, "lower_policy"))["config_yaml"]).stage
+        lower = _trained_stage(ckpt_io.frozen_ref(stage_cfg, "lower_policy"), "lower_policy")
         gait = lower.get("gait")
         out["gait_period_s"] = float(gait.period_s) if gait and gait.enabled else None
     return out
 
 
-# the joints this stage's policy drives (none: its action is a^h (metres and radians once scaled); these are the 29 it observes): export and deploy read it
+# the joints this stage's policy drives: none, its action is a^h (metres and radians once
+# scaled); these are the 29 it observes. export writes them into the metadata (joint_names),
+# which the controller reads
 ACTION_JOINTS: tuple[str, ...] = tuple(_g1.JOINT_NAMES)
 
 register("delta", sys.modules[__name__])

@@ -429,7 +429,8 @@ def _squat_posture(stage_cfg) -> dict | None:
                        " q_des and for joint_pos_rel of every policy (h* moved at most rate_mps in training)"}  # fmt: skip
 
 
-# the joints this stage's policy drives (the 15 waist and leg joints (the frozen upper policy drives the arms)): export and deploy read it
+# the joints this stage's policy drives: the 15 waist and leg joints (the frozen upper policy
+# drives the arms). export writes them into the metadata (joint_names), which the controller reads
 ACTION_JOINTS: tuple[str, ...] = tuple(_g1.LOWER_JOINTS)
 
 register("lower", sys.modules[__name__])

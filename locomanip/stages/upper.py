@@ -256,7 +256,8 @@ def summary(r: dict) -> str:
     )
 
 
-# the joints this stage's policy drives (the 14 arm joints): export and deploy read it
+# the joints this stage's policy drives: the 14 arm joints. export writes them into the
+# metadata (joint_names), which the controller reads
 ACTION_JOINTS: tuple[str, ...] = tuple(_g1.UPPER_JOINTS)
 
 register("upper", sys.modules[__name__])

@@ -41,7 +41,8 @@ def build(cfg: Config):
     )  # fmt: skip
 
 
-# the joints this stage's policy drives (all 29): export and deploy read it
+# the joints this stage's policy drives: all 29. export writes them into the metadata
+# (joint_names), which the controller reads
 ACTION_JOINTS: tuple[str, ...] = tuple(_g1.JOINT_NAMES)
 
 register("whole_body", sys.modules[__name__])

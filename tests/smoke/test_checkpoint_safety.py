@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import torch
 
-from locomanip.rl import checkpoint as ckpt_io
 from locomanip.factory import train
+from locomanip.rl import checkpoint as ckpt_io
 from tests.helpers import metrics_without_timing, smoke_cfg
 
 pytestmark = pytest.mark.smoke  # trains tiny policies

@@ -152,8 +152,7 @@ def test_target_sampling_ranges_and_resume_state(delta_env):
 def test_delta_setup_reads_each_frozen_checkpoint_once(monkeypatch):
     """Building the delta env needs each frozen policy's config and weights several times;
     each file is read once (a 2 s torch.load each before)."""
-    from locomanip.factory import compose, to_typed
-    from locomanip.factory import make_training_env
+    from locomanip.factory import compose, make_training_env, to_typed
     from locomanip.rl import checkpoint as ckpt_io
     from locomanip.stages import delta as delta_stage
     from tests.helpers import smoke_lower_policy
@@ -172,8 +171,7 @@ def test_frozen_arms_are_filtered_as_in_the_frozen_lower_policys_training(tmp_pa
     """A lower policy trained with stage.upper_action_ema=0.5 gets the same arm filter under the
     delta stage: the applied arm action is 0.5 * the upper policy's output + 0.5 * the last
     one (0 after a reset). The paper's lower (no filter) gets the raw output."""
-    from locomanip.factory import make_training_env
-    from locomanip.factory import train
+    from locomanip.factory import make_training_env, train
     from tests.helpers import smoke_cfg
 
     lower = train(smoke_cfg(tmp_path, "stage.upper_action_ema=0.5", stage="lower"))
@@ -202,8 +200,7 @@ def test_force_sign_input_reads_as_the_frozen_lower_policy_was_trained(tmp_path)
     """A lower policy trained with stage.force.sign_obs=with_force reads s = 0 at f* = 0; the
     delta stage used its own default (always: s = +1) and so fed the shipped lower policy an
     input it walks off with. The delta env's force command now takes the lower policy's."""
-    from locomanip.factory import make_training_env
-    from locomanip.factory import train
+    from locomanip.factory import make_training_env, train
     from locomanip.transforms import ForceCommand
     from tests.helpers import smoke_cfg
 

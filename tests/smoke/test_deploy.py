@@ -88,8 +88,7 @@ def test_golden_trace_observations_and_actions_match_training(which, request):
     sign input zeroed while f* = 0 (``exported_sign``): the user still sets the sign, the
     builder reads the rule from the metadata. And with the squat's posture prior
     (``exported_squat``): the default pose of joint_pos_rel and of the PD targets follows h*."""
-    from locomanip.factory import compose, to_typed
-    from locomanip.factory import make_training_env
+    from locomanip.factory import compose, make_training_env, to_typed
     from locomanip.rl.policy import load_actor
     from locomanip.stages.lower import UPPER_KEYS
 
@@ -235,8 +234,7 @@ def test_delta_chain_golden_trace_matches_training(which, request):
     F, the heading -> torso conversion and both frozen policies) equal the actions the env
     applied in the same state. ``exported_delta_fb``: also the gait clock and the hand-height
     errors, which the builder makes from the torso pose and the palms' torso-frame positions."""
-    from locomanip.factory import compose, to_typed
-    from locomanip.factory import make_training_env
+    from locomanip.factory import compose, make_training_env, to_typed
     from locomanip.mdp.math import yaw_of
     from locomanip.rl.policy import load_actor
 
@@ -340,8 +338,7 @@ def test_sim2sim_rejects_unknown_scenarios():
 
 def test_gait_phase_observation_matches_training(tmp_path):
     """With the gait clock on, the controller's clock gives the training env's gait phase."""
-    from locomanip.factory import make_training_env
-    from locomanip.factory import train
+    from locomanip.factory import make_training_env, train
 
     obs = ["joint_pos_rel", "joint_vel", "base_ang_vel_b", "projected_gravity_b", "last_action",
            "velocity_command", "force_command", "force_sign", "gait_phase"]

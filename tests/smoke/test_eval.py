@@ -6,8 +6,8 @@ import torch
 
 from locomanip import eval as eval_mod
 from locomanip import factory
-from locomanip.rl import checkpoint as ckpt_io
 from locomanip.factory import train
+from locomanip.rl import checkpoint as ckpt_io
 from locomanip.ship import strip
 from locomanip.stages import upper as upper_stage
 from tests.helpers import smoke_cfg

@@ -4,11 +4,9 @@ the ablations as configs and as smoke trainings."""
 import pytest
 import torch
 
-from locomanip.factory import compose, to_typed
-from locomanip.factory import make_training_env
+from locomanip.factory import compose, make_training_env, to_typed, train
 from locomanip.rl.policy import load_actor
 from locomanip.rl.ppo import group_keys
-from locomanip.factory import train
 from tests.helpers import metrics_without_timing, smoke_cfg
 
 pytestmark = pytest.mark.smoke

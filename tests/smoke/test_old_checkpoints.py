@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from locomanip.rl import checkpoint as ckpt_io
 from locomanip.factory import train
+from locomanip.rl import checkpoint as ckpt_io
 from tests.helpers import TIMING_KEYS, metrics_without_timing, smoke_cfg
 
 pytestmark = pytest.mark.smoke  # trains tiny policies

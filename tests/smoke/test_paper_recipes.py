@@ -3,8 +3,7 @@ each compose and train (smoke size), and hold none of the options docs/deviation
 
 import pytest
 
-from locomanip.factory import compose, to_typed
-from locomanip.factory import train
+from locomanip.factory import compose, to_typed, train
 
 pytestmark = pytest.mark.smoke
 

@@ -12,8 +12,8 @@ import shutil
 
 import pytest
 
-from locomanip.rl import checkpoint as ckpt_io
 from locomanip.factory import train
+from locomanip.rl import checkpoint as ckpt_io
 from tests.helpers import smoke_cfg
 
 pytestmark = pytest.mark.smoke  # trains tiny policies

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from locomanip import scenario
+from locomanip.factory import train
 from locomanip.scenarios import cart as cart_sc
 from locomanip.scenarios import letters as letters_sc
 from locomanip.scenarios import squat as squat_sc
 from locomanip.scenarios.training import DeltaEpisode
-from locomanip.factory import train
 from tests.helpers import smoke_cfg, smoke_lower_policy
 
 pytestmark = pytest.mark.smoke

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
+from locomanip.factory import train
 from locomanip.log.metrics import read_metrics
 from locomanip.rl import checkpoint as ckpt_io
-from locomanip.factory import train
 from locomanip.stages import STAGES
 from tests.helpers import smoke_cfg
 

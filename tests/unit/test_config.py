@@ -1,8 +1,8 @@
 import pytest
 
 from locomanip import make_env
-from locomanip.factory import compose, to_typed
 from locomanip.config.schema import Config
+from locomanip.factory import compose, to_typed
 from locomanip.stages.whole_body import WholeBodyStageConfig
 
 

@@ -15,9 +15,9 @@ from pathlib import Path
 
 import pytest
 
-from locomanip.factory import compose, to_typed
 from locomanip.config.domain import domain_of
 from locomanip.config.schema import Config, check_config
+from locomanip.factory import compose, to_typed
 from locomanip.stages import STAGES, stage_module
 
 REPO = Path(__file__).resolve().parents[2]

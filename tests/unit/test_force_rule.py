@@ -116,8 +116,8 @@ def test_reaction_is_opposite_the_exerted_force_along_the_heading():
 def _lower_force_env(seed=0, n=8, sign_obs="always"):
     from torchrl.envs import TransformedEnv
 
-    from locomanip.factory import compose, to_typed
     from locomanip.envs.g1_env import G1Env
+    from locomanip.factory import compose, to_typed
     from locomanip.managers import CommandManager
     from locomanip.mdp.commands import VelocityCommand
     from locomanip.mdp.force import LowerForceRule

@@ -57,9 +57,9 @@ def test_env_tensors_live_on_the_gpu():
 @pytest.mark.parametrize("stage", ["upper", "lower"])
 def test_smoke_training_on_cuda_and_the_checkpoint_loads_on_cpu(tmp_path, stage):
     pytest.importorskip("mujoco_warp")
+    from locomanip.factory import train
     from locomanip.rl import checkpoint as ckpt_io
     from locomanip.rl.policy import load_actor
-    from locomanip.factory import train
     from tests.helpers import smoke_cfg
 
     cfg = smoke_cfg(tmp_path, "env.backend=warp", "device=cuda", stage=stage)

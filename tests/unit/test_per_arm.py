@@ -2,8 +2,7 @@
 
 import torch
 
-from locomanip.factory import compose, to_typed
-from locomanip.factory import make_training_env
+from locomanip.factory import compose, make_training_env, to_typed
 from locomanip.mdp.goals import mirror_pose
 from locomanip.mdp.math import quat_from_euler_xyz
 from locomanip.mdp.observations import encode_quat

@@ -124,10 +124,9 @@ def test_with_the_posture_zero_actions_squat_and_without_it_they_stand():
 
 
 def test_height_config_is_checked_and_old_checkpoints_keep_their_behaviour():
+    from locomanip.factory import compose, to_typed
     from locomanip.mdp.commands import HeightCommand
     from locomanip.stages.lower import HeightConfig
-
-    from locomanip.factory import compose, to_typed
 
     with pytest.raises(ValueError, match="stage.height.rate_mps=-1.0: must be"):
         to_typed(compose(["stage=lower", "stage.height.rate_mps=-1.0"]))

@@ -10,8 +10,8 @@ from torchrl.envs.utils import check_env_specs
 
 from locomanip import make_env
 from locomanip.envs.g1_env import G1Env
-from locomanip.rl.models import ActorNet
 from locomanip.factory import compose, to_typed
+from locomanip.rl.models import ActorNet
 from locomanip.stages import STAGES, whole_body
 from locomanip.transforms import DeltaGoal, ForceCommand, FrozenPolicyAction, observation_groups
 from locomanip.transforms.delta_goal import DELTA_DIM

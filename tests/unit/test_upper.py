@@ -7,14 +7,14 @@ import torch
 from omegaconf import OmegaConf
 
 from locomanip import make_env
-from locomanip.factory import compose
 from locomanip.config.schema import ScheduleStage, WorkspaceConfig
+from locomanip.factory import compose
 from locomanip.mdp.goals import GoalSampler, GoalSamplingError, mirror_pose
 from locomanip.mdp.math import quat_error_angle
+from locomanip.mdp.rewards import hand_position_exp, heuristic_joint, heuristic_pose
 from locomanip.mdp.schedule import PlateauSchedule
 from locomanip.robot import g1
 from locomanip.robot.model import build_model
-from locomanip.mdp.rewards import hand_position_exp, heuristic_joint, heuristic_pose
 
 
 @pytest.fixture(scope="module")

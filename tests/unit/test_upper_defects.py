@@ -75,8 +75,7 @@ def test_normaliser_does_not_blow_up_inputs_constant_at_reset():
 
 
 def test_first_rollout_of_the_upper_stage_is_not_clipped():
-    from locomanip.factory import compose, to_typed
-    from locomanip.factory import make_training_env
+    from locomanip.factory import compose, make_training_env, to_typed
     from locomanip.rl.ppo import PPO
 
     cfg = to_typed(compose(["stage=upper", "env.num_envs=64", "algo.steps_per_env=8"]))
@@ -115,8 +114,7 @@ def test_std_floor_keeps_an_input_that_starts_moving_late_off_the_clip():
 
 
 def test_lower_stage_floors_the_force_input_of_both_networks_only():
-    from locomanip.factory import compose, to_typed
-    from locomanip.factory import make_training_env
+    from locomanip.factory import compose, make_training_env, to_typed
     from locomanip.rl.ppo import PPO
 
     cfg = to_typed(compose(["stage=lower", "env.num_envs=4"]))

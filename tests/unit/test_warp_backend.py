@@ -152,8 +152,7 @@ def test_every_field_the_envs_read_survives_a_partial_forward(stage, monkeypatch
     """A partial reset runs mujoco-warp's forward on every world and restores the fields in
     ``_DERIVED`` for the others. A term reading a derived field not in that list would see,
     on this backend only, values of the other envs' next state: fail here instead."""
-    from locomanip.factory import compose, to_typed
-    from locomanip.factory import make_training_env
+    from locomanip.factory import compose, make_training_env, to_typed
     from locomanip.sim import warp_sim
 
     read = set()
