@@ -123,11 +123,12 @@ def _hydra_value(v) -> str:
     return str(v)
 
 
-def train(cfg: Config):
-    """Train ``cfg`` (a typed ``Config`` with ``run_dir`` set) on this layer's env factory."""
+def train(cfg: Config, dist=None):
+    """Train ``cfg`` (a typed ``Config`` with ``run_dir`` set) on this layer's env factory;
+    ``dist``: this process's rank under torchrun (``rl.distributed.init``), None for one."""
     from locomanip.rl.trainer import train as _train
 
-    return _train(cfg, make_training_env)
+    return _train(cfg, make_training_env, dist)
 
 
 __all__ = ["compose", "ensure_registered", "make_env", "make_env_from_config", "make_training_env", "to_typed", "train"]

@@ -1,4 +1,5 @@
-"""Train a stage: ``python -m locomanip.train stage=upper ablation=poor_sigma seed=1``.
+"""Train a stage: ``python -m locomanip.train stage=upper ablation=poor_sigma seed=1``; on N
+processes, one learner: ``torchrun --nproc_per_node=N -m locomanip.train ...`` (docs/sweeps.md).
 
 A thin Hydra wrapper around ``locomanip.rl.trainer.train``; every run writes into its own
 folder under ``runs/<stage>/`` and the last printed line is ``run dir: <path>``.
@@ -6,7 +7,12 @@ folder under ``runs/<stage>/`` and the last printed line is ``run dir: <path>``.
 
 from __future__ import annotations
 
+import atexit
 import hashlib
+import os
+import shutil
+import tempfile
+from contextlib import nullcontext
 from pathlib import Path
 
 import hydra
@@ -26,11 +32,28 @@ def _unset(v) -> bool:
 
 def _run_dir_for(resume, run_dir, default: str) -> str:
     """A resumed run continues in its own folder, ``run_dir=`` is used as given, anything
-    else gets Hydra's new one (so Hydra writes no stray folder of its own)."""
+    else gets Hydra's new one (so Hydra writes no stray folder of its own). Under torchrun,
+    ranks other than 0 give Hydra a temporary folder: rank 0 names the run's."""
+    if _rank() > 0:
+        return _rank_scratch()
     if _unset(resume):
         return default if _unset(run_dir) else str(run_dir)
     p = Path(str(resume))  # a folder, or runs/<stage>/<run>/checkpoints/last.pt
     return str(checkpoint_run_folder(p.resolve()) if p.is_file() else p)
+
+
+def _rank() -> int:
+    return int(os.environ.get("RANK", "0")) if int(os.environ.get("WORLD_SIZE", "1")) > 1 else 0
+
+
+_scratch: list[str] = []
+
+
+def _rank_scratch() -> str:
+    if not _scratch:
+        _scratch.append(tempfile.mkdtemp(prefix=f"locomanip-rank{_rank()}-"))
+        atexit.register(shutil.rmtree, _scratch[0], True)
+    return _scratch[0]
 
 
 MAX_NAME_CHARS = 80  # of the override part of a run folder's name (filesystems allow 255)
@@ -57,16 +80,22 @@ def main(cfg: DictConfig) -> None:
 
     def job() -> None:
         from locomanip.log.run_dir import RunFolderLock, claim_run_dir
+        from locomanip.rl import distributed
 
-        typed = to_typed(cfg)
-        if typed.run_dir is None:
-            # Hydra's folder for a fresh run (or a multirun job): claimed, or the next free
-            # name if another training took it in the same second; resume= and run_dir= are
-            # the user's folders, used as given
-            out = HydraConfig.get().runtime.output_dir
-            typed.run_dir = str(out if typed.resume else claim_run_dir(out))
-        with RunFolderLock(typed.run_dir):
-            train(typed)
+        typed = to_typed(cfg)  # bad input fails here, on every rank, before any group forms
+        dist = distributed.init(typed.dist.backend, typed.dist.timeout_s, typed.device)
+        try:
+            if typed.run_dir is None and dist.is_main:
+                # Hydra's folder for a fresh run (or a multirun job): claimed, or the next free
+                # name if another training took it in the same second; resume= and run_dir= are
+                # the user's folders, used as given
+                out = HydraConfig.get().runtime.output_dir
+                typed.run_dir = str(out if typed.resume else claim_run_dir(out))
+            typed.run_dir = dist.broadcast_object(typed.run_dir)  # one run folder for all ranks
+            with RunFolderLock(typed.run_dir) if dist.is_main else nullcontext():
+                train(typed, dist)
+        finally:
+            dist.close()
 
     # errors inside the job are reported here too: Hydra would print its own banner first
     run_cli(job, "locomanip.train")

@@ -4,7 +4,8 @@
 #   2. runs the `gpu` tests (warp on CUDA against mjbatch; env and trainer on device=cuda),
 #   3. runs `locomanip.bench env.backend=warp device=cuda` at 1024, 4096, 8192 envs against
 #      raw mujoco-warp stepping, and `locomanip.bench_train` at 4096 envs for upper and lower,
-#   4. trains stage=upper and stage=lower at 4096 envs for a few iterations on the GPU,
+#   4. trains stage=upper and stage=lower at 4096 envs for a few iterations on the GPU, and the
+#      upper stage once more under torchrun (the NCCL path of data-parallel training),
 #   5. times mjlab's G1 velocity env on the same GPU and env count, where mjlab is installed,
 # and writes every number into $OUT/gpu_check.json (each step's own JSON/log beside it).
 #
@@ -75,6 +76,13 @@ for s in upper lower; do
   cp "$OUT/train_$s/metrics.jsonl" "$OUT/train_${s}_metrics.jsonl" 2>/dev/null
 done
 
+# 4b. the same upper training under torchrun on one GPU: the NCCL path (torchrun forms a process
+# group even for one rank, so the collectives of data-parallel training run on the device)
+step train_torchrun 150 $PY -m torch.distributed.run --standalone --nproc_per_node=1 -m locomanip.train stage=upper \
+  env.backend=warp device=$DEVICE env.num_envs=$NUM_ENVS iterations=$ITERS run_dir="$OUT/train_torchrun" \
+  logger.rerun.enabled=false
+cp "$OUT/train_torchrun/metrics.jsonl" "$OUT/train_torchrun_metrics.jsonl" 2>/dev/null
+
 # 5. the mjlab anchor, only where it is installed beside us
 if $PY -c "import mjlab" 2>/dev/null; then
   step mjlab_anchor 120 $PY scripts/mjlab_anchor.py $NUM_ENVS "$OUT/mjlab_anchor.json"
@@ -93,7 +101,7 @@ for f in sorted(out.glob("*.json")):
             res[f.stem] = json.loads(f.read_text())
         except Exception as e:  # noqa: BLE001
             res[f.stem] = f"unreadable: {e}"
-for s in ("upper", "lower"):
+for s in ("upper", "lower", "torchrun"):
     m = out / f"train_{s}_metrics.jsonl"
     if m.exists():
         rows = [json.loads(l) for l in m.read_text().splitlines() if l.strip()]

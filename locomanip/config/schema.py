@@ -44,6 +44,17 @@ class EnvConfig:
 
 
 @dataclass
+class DistConfig:
+    """Data-parallel training over ranks, read only under ``torchrun`` (docs/sweeps.md)."""
+
+    # auto: gloo on CPU, NCCL on CUDA
+    backend: str = choice("auto", ("auto", "gloo", "nccl"))
+    # a collective that waits longer ends the job on every rank with a DistributedError
+    # (a dead or stalled rank); long enough for rank 0's checkpoint writes and Rerun traces
+    timeout_s: float = num(300.0, gt=0.0)
+
+
+@dataclass
 class ScheduleStage:
     """One stage of the upper-body heuristic-reward schedule (Table IV)."""
 
@@ -270,6 +281,7 @@ class Config:
     env: EnvConfig = field(default_factory=EnvConfig)
     algo: PPOConfig = field(default_factory=PPOConfig)
     logger: LoggerConfig = field(default_factory=LoggerConfig)
+    dist: DistConfig = field(default_factory=DistConfig)
     ablation: str = "none"
     seed: int = num(0, ge=0)
     iterations: int | None = num(None, ge=0)  # None: the stage's own number

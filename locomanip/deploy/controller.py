@@ -137,7 +137,7 @@ class Controller:
         self.command_ranges: dict = {}
         for p in loaded:
             self.command_ranges.update(p.meta.get("command_ranges") or {})
-        self._needs_hands = any(e["key"] in ("hand_pose_torso", "delta_height_error") for p in loaded for e in p.layout)
+        self._needs_hands = any(e["key"] in obs_builder.READS_HANDS for p in loaded for e in p.layout)
         self.reset()
 
     def reset(self) -> None:

@@ -9,6 +9,9 @@ own joint order (``joint_names``).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
+
 import numpy as np
 
 
@@ -45,6 +48,82 @@ def encode(quat: np.ndarray, encoding: str | None) -> np.ndarray:
     return (euler_xyz(quat) if encoding == "euler" else rot6d(quat)).reshape(-1)
 
 
+@dataclass
+class Inputs:
+    """What one observation entry may read on a tick (``build``'s arguments, with the policy's
+    joint positions and velocities already picked out)."""
+
+    policy: object  # an OnnxPolicy
+    state: object  # a RobotState
+    cmd: object  # Commands
+    q: np.ndarray  # [n] the policy's joints' positions, rad
+    dq: np.ndarray  # [n] rad/s
+    last_action: np.ndarray
+    time_s: float
+    delta_last_action: np.ndarray | None
+    pose_offset: np.ndarray | None
+
+    @property
+    def encoding(self) -> str | None:
+        return self.policy.meta.get("orientation_encoding")
+
+
+def _joint_pos_rel(x: Inputs):
+    p = x.policy
+    return x.q - p.default if x.pose_offset is None else x.q - p.default - x.pose_offset
+
+
+def _force_sign(x: Inputs):
+    zero = x.policy.meta.get("force_sign_obs") == "with_force" and x.cmd.force_n <= 0
+    return [0.0 if zero else x.cmd.force_sign]
+
+
+def _gait_phase(x: Inputs):
+    phi = np.float32((x.time_s / x.policy.meta["gait_period_s"]) % 1.0)
+    return [np.sin(np.float32(2 * np.pi) * phi), np.cos(np.float32(2 * np.pi) * phi)]
+
+
+def _hand_goal_torso(x: Inputs):
+    return np.concatenate([np.asarray(x.cmd.hand_goal_pos_torso, np.float32).reshape(-1),
+                           encode(x.cmd.hand_goal_quat_torso, x.encoding)])  # fmt: skip
+
+
+def _delta_height_error(x: Inputs):
+    """d*_z - d_z per hand: the torso pose applied to the FK hand position."""
+    p_t = np.asarray(x.state.hand_pos_torso, np.float32).reshape(2, 3)
+    z_w = np.asarray(x.state.torso_pos_w, np.float32)[2] + (p_t @ quat_to_matrix(x.state.torso_quat_w).T)[:, 2]
+    return np.asarray(x.cmd.hand_target_w, np.float32).reshape(2, 3)[:, 0] - z_w
+
+
+def _hand_pose_torso(x: Inputs):
+    return np.concatenate([np.asarray(x.state.hand_pos_torso, np.float32).reshape(-1),
+                           encode(x.state.hand_quat_torso, x.encoding)])  # fmt: skip
+
+
+# every observation key an exported policy's layout may name -> how the robot side computes it;
+# a policy of any stage is served by name, so a new stage that reads these keys needs no edit
+# here, and a new key is one entry (tests/unit/test_export.py checks every training key has one)
+OBSERVATIONS: dict[str, Callable[[Inputs], object]] = {
+    "joint_pos_rel": _joint_pos_rel,
+    "joint_vel": lambda x: x.dq,
+    "last_action": lambda x: x.last_action,
+    "base_ang_vel_b": lambda x: x.state.imu_gyro,
+    "projected_gravity_b": lambda x: projected_gravity(x.state.imu_quat_wxyz),
+    "velocity_command": lambda x: [x.cmd.lin_vel_x, x.cmd.ang_vel_z],
+    "force_command": lambda x: [x.cmd.force_n],
+    "force_sign": _force_sign,
+    "height_command": lambda x: [x.cmd.height_m],
+    "gait_phase": _gait_phase,
+    "hand_goal_torso": _hand_goal_torso,
+    "delta_last_action": lambda x: x.delta_last_action,
+    "delta_target": lambda x: np.asarray(x.cmd.hand_target_w, np.float32).reshape(-1),
+    "delta_height_error": _delta_height_error,
+    "hand_pose_torso": _hand_pose_torso,
+}
+# the keys that read the robot's hand poses from its state (RobotState.hand_pos_torso / quat)
+READS_HANDS = ("hand_pose_torso", "delta_height_error")
+
+
 def build(policy, state, cmd, last_action: np.ndarray, joint_index: np.ndarray, time_s: float = 0.0,
           delta_last_action: np.ndarray | None = None, pose_offset: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
     """The input vector of ``policy`` (an ``OnnxPolicy``): ``state`` a ``RobotState``, ``cmd``
@@ -54,51 +133,15 @@ def build(policy, state, cmd, last_action: np.ndarray, joint_index: np.ndarray, 
     policy ``last_action`` is every joint's previous action (the frozen policies' outputs) and
     ``delta_last_action`` its own previous a^h. ``pose_offset``: the squat posture's offsets of
     the policy's joints [rad] (``Controller.pose_offset``), which joint_pos_rel is measured from."""
-    q = np.asarray(state.joint_pos, dtype=np.float32)[joint_index]
-    dq = np.asarray(state.joint_vel, dtype=np.float32)[joint_index]
-    enc = policy.meta.get("orientation_encoding")
+    x = Inputs(policy, state, cmd, np.asarray(state.joint_pos, dtype=np.float32)[joint_index],
+               np.asarray(state.joint_vel, dtype=np.float32)[joint_index], last_action, time_s,
+               delta_last_action, pose_offset)  # fmt: skip
     parts = []
     for entry in policy.layout:
         k = entry["key"]
-        if k == "joint_pos_rel":
-            v = q - policy.default if pose_offset is None else q - policy.default - pose_offset
-        elif k == "joint_vel":
-            v = dq
-        elif k == "last_action":
-            v = last_action
-        elif k == "base_ang_vel_b":
-            v = state.imu_gyro
-        elif k == "projected_gravity_b":
-            v = projected_gravity(state.imu_quat_wxyz)
-        elif k == "velocity_command":
-            v = [cmd.lin_vel_x, cmd.ang_vel_z]
-        elif k == "force_command":
-            v = [cmd.force_n]
-        elif k == "force_sign":
-            zero = policy.meta.get("force_sign_obs") == "with_force" and cmd.force_n <= 0
-            v = [0.0 if zero else cmd.force_sign]
-        elif k == "height_command":
-            v = [cmd.height_m]
-        elif k == "gait_phase":
-            phi = np.float32((time_s / policy.meta["gait_period_s"]) % 1.0)
-            v = [np.sin(np.float32(2 * np.pi) * phi), np.cos(np.float32(2 * np.pi) * phi)]
-        elif k == "hand_goal_torso":
-            v = np.concatenate([np.asarray(cmd.hand_goal_pos_torso, np.float32).reshape(-1),
-                                encode(cmd.hand_goal_quat_torso, enc)])  # fmt: skip
-        elif k == "delta_last_action":
-            v = delta_last_action
-        elif k == "delta_target":
-            v = np.asarray(cmd.hand_target_w, np.float32).reshape(-1)
-        elif k == "delta_height_error":  # d*_z - d_z per hand: torso pose applied to the FK hand position
-            p_t = np.asarray(state.hand_pos_torso, np.float32).reshape(2, 3)
-            z_w = np.asarray(state.torso_pos_w, np.float32)[2] + (p_t @ quat_to_matrix(state.torso_quat_w).T)[:, 2]
-            v = np.asarray(cmd.hand_target_w, np.float32).reshape(2, 3)[:, 0] - z_w
-        elif k == "hand_pose_torso":
-            v = np.concatenate([np.asarray(state.hand_pos_torso, np.float32).reshape(-1),
-                                encode(state.hand_quat_torso, enc)])  # fmt: skip
-        else:
+        if k not in OBSERVATIONS:
             raise KeyError(f"{policy.stage} policy reads {k!r}, which the deploy builder does not provide")
-        v = np.asarray(v, dtype=np.float32).reshape(-1)
+        v = np.asarray(OBSERVATIONS[k](x), dtype=np.float32).reshape(-1)
         if v.size != entry["stop"] - entry["start"]:
             raise ValueError(f"{policy.stage}: {k} has {v.size} values, the layout says {entry['stop'] - entry['start']}")
         parts.append(v)

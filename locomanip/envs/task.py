@@ -66,6 +66,10 @@ class Task:
     def on_episodes_end(self, env_ids: torch.Tensor, episode_reward: torch.Tensor) -> None:
         """Called with the undiscounted returns of episodes that just ended (schedules)."""
 
+    def sync(self, dist) -> None:
+        """Data-parallel training: make state that decides for all envs equal across ranks
+        (called before the first rollout and after every update; ``TermBase.sync``)."""
+
     def trace(self, env_id: int) -> tuple[dict[str, float], dict]:
         """Named scalars (and 3D points) of one env for the Rerun trace of an eval rollout."""
         env = self.env

@@ -1,7 +1,8 @@
 """The six term managers. Class terms (events, commands, curricula) share one small
 protocol: ``bind(env)``, ``reset(env_ids)``, ``pre_physics()``, ``post_physics()``,
-``on_iteration(it)``, ``on_episodes_end(env_ids, returns)``, ``metrics()``, ``trace(env_id)``,
-``state_dict()`` / ``load_state_dict()``; each implements what it needs (``TermBase``)."""
+``on_iteration(it)``, ``on_episodes_end(env_ids, returns)``, ``sync(dist)``, ``metrics()``,
+``trace(env_id)``, ``state_dict()`` / ``load_state_dict()``; each implements what it needs
+(``TermBase``)."""
 
 from __future__ import annotations
 
@@ -26,6 +27,11 @@ class TermBase:
     def on_iteration(self, iteration: int) -> None: ...
 
     def on_episodes_end(self, env_ids: torch.Tensor, returns: torch.Tensor) -> None: ...
+
+    def sync(self, dist) -> None:
+        """Data-parallel training only: once before the first rollout and after every update,
+        make what a decision reads the same on every rank (``rl/distributed.py``'s ``dist``).
+        Per-env state stays with its rank; a term that decides for all envs reduces here."""
 
     def metrics(self) -> dict:
         return {}
@@ -79,6 +85,10 @@ class _ClassTermManager:
     def on_episodes_end(self, env_ids, returns):
         for t in self.terms.values():
             t.on_episodes_end(env_ids, returns)
+
+    def sync(self, dist):
+        for t in self.terms.values():
+            t.sync(dist)
 
     def metrics(self) -> dict:
         out: dict = {}

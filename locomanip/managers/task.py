@@ -85,6 +85,10 @@ class ManagerTask(Task):
     def on_episodes_end(self, env_ids, episode_reward) -> None:
         self.curriculum_manager.on_episodes_end(env_ids, episode_reward)
 
+    def sync(self, dist) -> None:
+        for m in (self.event_manager, self.command_manager, self.curriculum_manager):
+            m.sync(dist)
+
     def metrics(self) -> dict:
         return {**self.curriculum_manager.metrics(), **self.command_manager.metrics(),
                 **self.termination_manager.metrics()}  # fmt: skip

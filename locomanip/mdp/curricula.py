@@ -20,6 +20,9 @@ class PhaseCurriculum(TermBase):
                  pose_term: str = "heuristic_pose") -> None:  # fmt: skip
         self.schedule = PlateauSchedule(cfg.schedule, cfg.window, cfg.threshold)
         self.joint_term, self.pose_term = joint_term, pose_term
+        # data-parallel: this rank's ended episodes since the last sync (None: one process,
+        # where each episode counts the moment it ends)
+        self._pending: list | None = None
 
     def bind(self, env) -> None:
         super().bind(env)
@@ -40,8 +43,26 @@ class PhaseCurriculum(TermBase):
         self.episode_phase[env_ids] = self.schedule.index
 
     def on_episodes_end(self, env_ids, returns):
-        if self.schedule.add(returns.tolist(), self.episode_phase[env_ids].tolist()):
+        if self._pending is not None:
+            self._pending.append((returns.tolist(), self.episode_phase[env_ids].tolist()))
+        elif self.schedule.add(returns.tolist(), self.episode_phase[env_ids].tolist()):
             self.apply()
+
+    def sync(self, dist):
+        """Over ranks, the plateau is decided on rank 0 from every rank's episodes (added in
+        rank order once per iteration) and its schedule broadcast, so all ranks are in one
+        phase. A phase then changes at an iteration's end, not mid-rollout."""
+        if not dist.active:
+            return
+        mine, self._pending = self._pending or [], []
+        gathered = dist.all_gather_objects(mine)
+        if dist.is_main:
+            for items in gathered:
+                for returns, phases in items:
+                    self.schedule.add(returns, phases)
+        state = dist.broadcast_object(self.schedule.state_dict() if dist.is_main else None)
+        self.schedule.load_state_dict(state)
+        self.apply()
 
     def metrics(self) -> dict:
         s = self.schedule

@@ -45,12 +45,15 @@ class RunningNorm(nn.Module):
         super()._load_from_state_dict(state_dict, prefix, *args, **kwargs)
 
     @torch.no_grad()
-    def update(self, x: torch.Tensor) -> None:  # x [B, dim]
-        n = float(x.shape[0])
+    def update(self, x: torch.Tensor, moments=None) -> None:  # x [B, dim]
+        """Absorb the rows of ``x``; ``moments(x) -> (count, mean, var)`` replaces this
+        process's own (data-parallel training passes the moments over every rank's rows)."""
+        n, batch_mean, batch_var = (float(x.shape[0]), None, None) if moments is None else moments(x)
         if n == 0:
             return
-        batch_mean = x.mean(0)
-        batch_var = x.var(0, unbiased=False)
+        if moments is None:
+            batch_mean = x.mean(0)
+            batch_var = x.var(0, unbiased=False)
         total = self.count + n
         delta = batch_mean - self.mean
         self.mean += delta * (n / total)

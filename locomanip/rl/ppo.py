@@ -16,6 +16,7 @@ from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value.functional import generalized_advantage_estimate
 
 from locomanip.config.schema import PPOConfig
+from locomanip.rl.distributed import Single
 from locomanip.rl.models import (
     ActorNet,
     CriticNet,
@@ -73,10 +74,13 @@ class PPO:
     """PPO on a TransformedEnv whose transforms provide ``policy_obs`` and ``critic_obs``;
     the networks are sized from the env's specs."""
 
-    def __init__(self, env, cfg: PPOConfig, seed: int, obs_std_floor: dict[str, float] | None = None):
+    def __init__(self, env, cfg: PPOConfig, seed: int, obs_std_floor: dict[str, float] | None = None,
+                 dist: Single | None = None):  # fmt: skip
         """``obs_std_floor``: observation key -> the least std its normaliser divides by, in
-        the key's units (``stage.obs_std_floor``; see ``RunningNorm``)."""
+        the key's units (``stage.obs_std_floor``; see ``RunningNorm``). ``dist``: the ranks
+        of a data-parallel run (``rl/distributed.py``); None for one process."""
         self.env, self.cfg = env, cfg
+        self.dist = dist if dist is not None else Single()
         self.obs_std_floor = dict(obs_std_floor or {})
         spec = env.base_env.observation_spec
         self.policy_keys, self.critic_keys = group_keys(env)
@@ -101,7 +105,9 @@ class PPO:
         self.loss = ClipPPOLoss(
             self.actor, self.critic, clip_epsilon=cfg.clip_eps, entropy_bonus=cfg.entropy_coef > 0,
             entropy_coeff=cfg.entropy_coef, critic_coeff=cfg.value_coef, loss_critic_type="l2",
-            normalize_advantage=True,
+            # over ranks, the mini-batch's advantages are standardised in update() with the
+            # statistics of every rank's mini-batch; the loss's own would use this rank's only
+            normalize_advantage=not self.dist.active,
         )  # fmt: skip
         self.loss.set_keys(sample_log_prob="action_log_prob", value="state_value")
         self.params = list(self.actor_net.parameters()) + list(self.critic_net.parameters())
@@ -111,6 +117,13 @@ class PPO:
         self.td: TensorDict | None = None  # the env's current step output
         self._cap_std()
         self._set_std_floor()
+        if self.dist.active:  # each rank drew its own init from its seed; rank 0's wins
+            for net in (self.actor_net, self.critic_net):
+                for t in net.state_dict().values():
+                    self.dist.broadcast_(t)
+
+    def _moments(self):
+        return self.dist.moments if self.dist.active else None
 
     @torch.no_grad()
     def _set_std_floor(self) -> None:
@@ -151,14 +164,14 @@ class PPO:
         ``none``: unit statistics until the first update absorbs the first rollout."""
         if not self.cfg.normalize_obs or self.cfg.obs_norm_warm_start == "none":
             return
-        self.actor_net.norm.update(td[POLICY_OBS_KEY])
-        self.critic_net.norm.update(td[CRITIC_OBS_KEY])
+        self.actor_net.norm.update(td[POLICY_OBS_KEY], self._moments())
+        self.critic_net.norm.update(td[CRITIC_OBS_KEY], self._moments())
         if self.cfg.obs_norm_warm_start == "rollout":
             self.td = td
             rollout, _ = self.collect()
             flat = rollout.reshape(-1)
-            self.actor_net.norm.update(flat[POLICY_OBS_KEY])
-            self.critic_net.norm.update(flat[CRITIC_OBS_KEY])
+            self.actor_net.norm.update(flat[POLICY_OBS_KEY], self._moments())
+            self.critic_net.norm.update(flat[CRITIC_OBS_KEY], self._moments())
 
     # --- rollout ------------------------------------------------------------------------
     @torch.no_grad()
@@ -237,17 +250,20 @@ class PPO:
             perm = torch.randperm(n, generator=self.gen)
             for i in range(cfg.minibatches):
                 mb = flat[perm[i * mb_size : (i + 1) * mb_size]]
+                if self.dist.active:
+                    mb["advantage"] = self.dist.standardize(mb["advantage"], torch.finfo(torch.float).resolution)
                 out = self.loss(mb)
                 loss = out["loss_objective"] + out["loss_critic"]
                 if "loss_entropy" in out.keys():
                     loss = loss + out["loss_entropy"]
                 self.optimizer.zero_grad(set_to_none=True)
                 loss.backward()
+                self.dist.average_gradients(self.params)  # before the clip: one norm for all ranks
                 torch.nn.utils.clip_grad_norm_(self.params, cfg.max_grad_norm)
                 if cfg.lr_schedule == "adaptive":
                     with torch.no_grad():
                         loc, scale = self.actor_net(mb[POLICY_OBS_KEY])
-                        kl = gaussian_kl(mb["loc"], mb["scale"], loc, scale).item()
+                        kl = self.dist.mean_float(gaussian_kl(mb["loc"], mb["scale"], loc, scale).item())
                     self.learning_rate = adaptive_kl_lr(
                         self.learning_rate, kl, cfg.desired_kl, cfg.lr_min, cfg.lr_max
                     )
@@ -267,8 +283,8 @@ class PPO:
         # the observation statistics stayed fixed while training on the rollout that used
         # them (so old and new log-probs compare like with like); now they absorb it
         if cfg.normalize_obs:
-            self.actor_net.norm.update(flat[POLICY_OBS_KEY])
-            self.critic_net.norm.update(flat[CRITIC_OBS_KEY])
+            self.actor_net.norm.update(flat[POLICY_OBS_KEY], self._moments())
+            self.critic_net.norm.update(flat[CRITIC_OBS_KEY], self._moments())
         metrics = {k: v / count for k, v in sums.items()}
         ret, val = flat["value_target"].flatten(), flat["state_value"].flatten()
         var = ret.var()

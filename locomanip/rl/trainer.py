@@ -21,6 +21,7 @@ from locomanip.log.metrics import MetricsFile
 from locomanip.log.progress import Progress
 from locomanip.log.run_dir import checkpoint_run_folder, portable
 from locomanip.rl import checkpoint as ckpt_io
+from locomanip.rl import distributed as ddp
 from locomanip.rl.ppo import PPO
 from locomanip.sim.device import check_device
 
@@ -92,20 +93,60 @@ def _parent_of(cfg: Config, resume: dict) -> str | None:
     return OmegaConf.create(resume["config_yaml"]).get("parent")
 
 
+class _Quiet:
+    """What a rank other than 0 has instead of the metrics file, wandb, the progress bar and
+    train.log: rank 0 alone writes."""
+
+    id = None
+
+    def __getattr__(self, name):
+        return lambda *args, **kwargs: None
+
+
+# metrics that count over all envs (summed over ranks); the others are rates and means
+# (averaged over ranks), and rank 0's own timings stand for the iteration's wall
+SUMMED_METRICS = ("sim_unstable", "nan_action", "force/cycles_done")
+RANK0_METRICS = ("collect_s", "update_s", "comm_s", "sync_s")
+
+
+def reduce_rows(rows: list[dict]) -> dict:
+    """One metrics row from every rank's (rank order)."""
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    out = {}
+    for k in keys:
+        vals = [r[k] for r in rows if k in r]
+        if k in RANK0_METRICS or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
+            out[k] = rows[0].get(k, vals[0])
+        elif k in SUMMED_METRICS:
+            out[k] = sum(vals)
+        elif all(isinstance(v, int) for v in vals) and len(set(vals)) == 1:
+            out[k] = vals[0]  # a phase index or a count that every rank shares stays an int
+        else:
+            out[k] = float(np.mean(vals))
+    return out
+
+
 class Trainer:
-    def __init__(self, cfg: Config, make_env) -> None:
+    def __init__(self, cfg: Config, make_env, dist: ddp.Single | None = None) -> None:
         """``make_env(cfg, seed=None)``: the stage's training env (``locomanip.factory``'s
-        ``make_training_env``); handed in, so the trainer needs no stage of its own."""
+        ``make_training_env``); handed in, so the trainer needs no stage of its own.
+        ``dist``: this process's rank in a data-parallel run (``rl/distributed.py``'s
+        ``init``); None (one process) runs exactly the single-process loop."""
         if cfg.smoke:
             cfg = apply_smoke(cfg)
+        self.dist = dist = dist if dist is not None else ddp.Single()
         self.cfg = cfg
         if cfg.run_dir is None:
             raise ValueError("cfg.run_dir is not set; train() needs a run folder")
         self.run_dir = Path(cfg.run_dir)  # as given: what the command prints and returns
         cfg.run_dir = portable(cfg.run_dir)  # as recorded: config.yaml and checkpoints hold it
         self.total = cfg.iterations if cfg.iterations is not None else cfg.stage.iterations
+        # what this rank builds: its share of the envs, its seed stream, its threads
+        self.rank_cfg = self._rank_config(cfg)
         if cfg.algo.torch_threads > 0:
             torch.set_num_threads(cfg.algo.torch_threads)
+        elif dist.active:  # torch would start one thread per CPU in every rank
+            torch.set_num_threads(max(1, self.rank_cfg.env.num_threads))
         resume = ckpt_io.load(cfg.resume) if cfg.resume else None  # fail before building
         if cfg.resume and cfg.init_from:
             raise ValueError(f"resume={cfg.resume!r} and init_from={cfg.init_from!r}: a resumed run keeps its own "
@@ -122,8 +163,12 @@ class Trainer:
             torch.set_default_device(device)
 
         self.make_env = make_env
-        self.env = make_env(cfg)
-        self.ppo = PPO(self.env, cfg.algo, cfg.seed, cfg.stage.obs_std_floor)
+        self.env = make_env(self.rank_cfg)
+        self.ppo = PPO(self.env, cfg.algo, self.rank_cfg.seed, cfg.stage.obs_std_floor, dist)
+        self._per_env: set | None = None  # leaf paths of the per-env state (rl/distributed.py)
+        self._sync_state()  # over ranks, shared decisions are taken together from the first step on
+        if resume is not None and (dist.active or resume.get("world_size", 1) > 1):
+            resume = self._local_share(resume)
         self.window: dict[str, deque] = {}
         self.env_steps = 0
         self.start_iteration = 0
@@ -141,15 +186,99 @@ class Trainer:
 
                 self.init_lines = [f"{line} from {init['path']}" for line in load_expanded(self.ppo, init)]
             if cfg.algo.normalize_obs and cfg.algo.obs_norm_warm_start == "rollout":
-                self.env_steps += self.env.num_envs * cfg.algo.steps_per_env  # simulated, not trained on
+                # simulated, not trained on
+                self.env_steps += self.env.num_envs * dist.world_size * cfg.algo.steps_per_env
             self.env.stagger_episodes()
+        self._sync_state()  # and a restored or warm-started state starts equal on every rank
+
+    # --- ranks --------------------------------------------------------------------------
+    def _rank_config(self, cfg: Config) -> Config:
+        dist = self.dist
+        if not dist.active:
+            return cfg
+        if cfg.env.num_envs % dist.world_size:
+            raise ValueError(f"env.num_envs={cfg.env.num_envs}: must be a multiple of the {dist.world_size} ranks "
+                             "(each simulates env.num_envs / ranks)")  # fmt: skip
+        out = copy.deepcopy(cfg)
+        out.env = dataclasses.replace(
+            cfg.env, num_envs=cfg.env.num_envs // dist.world_size,
+            num_threads=ddp.threads_per_rank(cfg.env.num_threads, dist.local_world_size),
+        )  # fmt: skip
+        out.seed = dist.seed(cfg.seed)
+        return out
+
+    def _sync_state(self) -> None:
+        """Over ranks: the task's and the transforms' shared decisions made equal."""
+        if self.dist.active:
+            self.env.task.sync(self.dist)
+            for t in self._stateful_transforms():
+                if hasattr(t, "sync"):
+                    t.sync(self.dist)
+
+    def _per_env_paths(self) -> set:
+        """Which leaves of a rank's state are per env: two tiny envs of the same config (1 and
+        2 envs) stepped once, their states compared (``ddp.per_env_paths``)."""
+        if self._per_env is None:
+            rng = _rng_state()
+            states = []
+            for n in (1, 2):
+                c = copy.deepcopy(self.rank_cfg)
+                c.env = dataclasses.replace(c.env, num_envs=n, num_threads=1, nan_actions="reset")
+                env = self.make_env(c)
+                td = env.reset()
+                td["action"] = torch.zeros(n, self.ppo.num_actions)
+                _, td = env.step_and_maybe_reset(td)
+                states.append(self._rank_part({"env": {**env.get_env_state(), "transforms": env.transform.state_dict()},
+                                               "rng": None, "ppo": {"gen": None, "td": td}}))  # fmt: skip
+                env.close()
+            _set_rng_state(rng)
+            self._per_env = ddp.per_env_paths(states[0], states[1], 1, 2)
+        return self._per_env
+
+    @staticmethod
+    def _rank_part(state: dict) -> dict:
+        """The part of a checkpoint that differs between ranks: the envs' state, the rollout's
+        current step and the random streams (networks and optimiser are the same on all)."""
+        return {"env": state["env"], "rng": state["rng"],
+                "ppo": {"gen": state["ppo"]["gen"], "td": state["ppo"]["td"]}}  # fmt: skip
+
+    def _local_share(self, ckpt: dict) -> dict:
+        """This rank's share of a checkpoint written by any number of ranks (one included)."""
+        total = ckpt["env"]["sim_state"].shape[0]
+        if total != self.cfg.env.num_envs:
+            raise ckpt_io.CheckpointError(
+                f"checkpoint {ckpt['path']!r} has {total} envs, this run env.num_envs={self.cfg.env.num_envs}: "
+                f"a resume keeps the total env count, over any number of ranks"
+            )
+        fresh = ddp.fresh_stream_for(self.cfg.seed, self.dist.rank, ckpt["iteration"])
+        share = ddp.split_state(self._rank_part(ckpt), self._per_env_paths(), self.dist.rank, self.dist.world_size,
+                                ckpt.get("rank_streams"), fresh)  # fmt: skip
+        out = dict(ckpt)
+        out["env"], out["rng"] = share["env"], share["rng"]
+        out["ppo"] = {**ckpt["ppo"], "gen": share["ppo"]["gen"], "td": share["ppo"]["td"]}
+        return out
 
     # --- checkpoints --------------------------------------------------------------------
     def obs_dims(self) -> dict:
         return {"policy": self.ppo.obs_dims["policy"], "critic": self.ppo.obs_dims["critic"],
                 "policy_keys": self.ppo.policy_keys, "critic_keys": self.ppo.critic_keys}  # fmt: skip
 
-    def checkpoint(self, iteration: int) -> dict:
+    def checkpoint(self, iteration: int) -> dict | None:
+        """The run's state over all ranks (on rank 0; None on the others, after they sent
+        their part)."""
+        state = self._local_checkpoint(iteration)
+        if not self.dist.active:
+            return state
+        parts = self.dist.gather_objects(self._rank_part(state))
+        if parts is None:
+            return None
+        merged, streams = ddp.merge_states(parts, self._per_env_paths())
+        state["env"], state["rng"] = merged["env"], merged["rng"]
+        state["ppo"] = {**state["ppo"], "gen": merged["ppo"]["gen"], "td": merged["ppo"]["td"]}
+        state["world_size"], state["rank_streams"] = self.dist.world_size, streams
+        return state
+
+    def _local_checkpoint(self, iteration: int) -> dict:
         return {
             "format": CHECKPOINT_FORMAT,
             "stage": self.cfg.stage.name,
@@ -181,11 +310,13 @@ class Trainer:
 
     def _curriculum_fmax(self) -> float | None:
         """What the stateful transforms put into a checkpoint's header (the force curriculum's
-        ``curriculum_fmax_n``); the trainer reads it through the generic ``checkpoint_info``."""
+        ``curriculum_fmax_n``, a mean over all envs); the trainer reads it through the generic
+        ``checkpoint_info``."""
         info: dict = {}
         for t in self._stateful_transforms():
             info.update(t.checkpoint_info() if hasattr(t, "checkpoint_info") else {})
-        return info.get("curriculum_fmax_n")
+        value = info.get("curriculum_fmax_n")
+        return value if value is None else self.dist.mean_float(value)
 
     def _schedule_phase(self) -> int | None:
         curricula = getattr(self.env.task, "curriculum_manager", None)
@@ -195,7 +326,7 @@ class Trainer:
         ckpt_io.check_compatible(
             ckpt, stage=self.cfg.stage.name, obs_dims=self.ppo.obs_dims, act_dim=self.ppo.num_actions
         )
-        if ckpt["env"]["sim_state"].shape[0] != self.env.num_envs:
+        if ckpt["env"]["sim_state"].shape[0] != self.env.num_envs:  # (a share, over ranks)
             raise ckpt_io.CheckpointError(
                 f"checkpoint {ckpt['path']!r} has {ckpt['env']['sim_state'].shape[0]} envs, "
                 f"this run env.num_envs={self.env.num_envs}"
@@ -244,16 +375,19 @@ class Trainer:
 
     def save(self, iteration: int) -> None:
         state = self.checkpoint(iteration)
+        if state is None:  # another rank's part, sent to rank 0
+            return
         ckpt_dir = self.run_dir / "checkpoints"
         ckpt_io.save_atomic(state, ckpt_dir / "last.pt")
         if self.cfg.milestone_every > 0 and (iteration + 1) % self.cfg.milestone_every == 0:
             ckpt_io.save_atomic(state, ckpt_dir / f"iter_{iteration + 1:06d}.pt")
 
     # --- metrics ------------------------------------------------------------------------
-    def _episode_metrics(self) -> dict:
-        finished = self.env.pop_finished_episodes()
-        if finished is not None:
-            for k, v in finished.items():
+    def _episode_metrics(self, finished: list | None = None) -> dict:
+        """Means over the last EPISODE_WINDOW ended episodes; ``finished``: every rank's ended
+        episodes (rank order), where this process is one of several."""
+        for part in [self.env.pop_finished_episodes()] if finished is None else finished:
+            for k, v in (part or {}).items():
                 self.window.setdefault(k, deque(maxlen=EPISODE_WINDOW)).extend(v.tolist())
         out = {}
         if self.window.get("return"):
@@ -268,7 +402,9 @@ class Trainer:
     def run(self) -> Path:
         from locomanip.log.wandb_log import WandbLogger
 
-        cfg = self.cfg
+        cfg, dist = self.cfg, self.dist
+        if not dist.is_main:
+            return self._run_loop(_Quiet(), _Quiet(), _Quiet(), _Quiet())
         self.run_dir.mkdir(parents=True, exist_ok=True)
         (self.run_dir / "config.yaml").write_text(_config_yaml(cfg))
         # a fresh run starts the file empty; a resumed one keeps the rows up to its checkpoint
@@ -280,10 +416,12 @@ class Trainer:
         )  # fmt: skip
         self.wandb_id = wb.id
         log_file = open(self.run_dir / "train.log", "a")
+        ranks = (f" over {dist.world_size} ranks ({self.env.num_envs} envs and env.num_threads="
+                 f"{self.rank_cfg.env.num_threads} each, backend {dist.backend})") if dist.active else ""  # fmt: skip
         log_file.write(
             f"{'resumed at' if cfg.resume else 'started'} iteration {self.start_iteration} of "
             f"{self.total}: stage={cfg.stage.name} ablation={cfg.ablation} seed={cfg.seed} "
-            f"num_envs={self.env.num_envs}\n"
+            f"num_envs={self.env.num_envs * dist.world_size}{ranks}\n"
         )
         for line in self.frozen_lines:
             log_file.write(f"{line}\n")
@@ -296,22 +434,62 @@ class Trainer:
         progress = Progress(
             self.total, self.start_iteration, cfg.logger.progress, cfg.logger.print_every, log_file
         )
-        steps_per_iter = self.env.num_envs * cfg.algo.steps_per_env
+        return self._run_loop(metrics, wb, log_file, progress)
+
+    def _iteration_row(self, it: int, steps_per_iter: int) -> dict:
+        """Collect, update and the metrics row of iteration ``it`` (reduced over ranks)."""
+        dist = self.dist
+        self.env.task.on_iteration(it)
+        rollout, col = self.ppo.collect()
+        upd = self.ppo.update(rollout, it)
+        self.env_steps += steps_per_iter
+        if not dist.active:
+            wall = col["collect_s"] + upd["update_s"]
+            return {
+                "iteration": it,
+                "env_steps": self.env_steps,
+                "env_steps_per_s": steps_per_iter / wall,
+                "collect_env_steps_per_s": steps_per_iter / col["collect_s"],
+                **col, **upd, **self._episode_metrics(), **self.env.task.metrics(),
+                **self._transform_metrics(),
+            }  # fmt: skip
+        t0 = time.perf_counter()
+        self._sync_state()
+        local = {**col, **upd, **self.env.task.metrics(), **self._transform_metrics()}
+        gathered = dist.all_gather_objects((local, self.env.pop_finished_episodes()))
+        episodes = self._episode_metrics([f for _, f in gathered])
+        reduced = reduce_rows([r for r, _ in gathered])
+        reduced["sync_s"] = time.perf_counter() - t0
+        reduced["comm_s"] = dist.take_comm_s()
+        wall = reduced["collect_s"] + reduced["update_s"] + reduced["sync_s"]
+        row = {"iteration": it, "env_steps": self.env_steps, "env_steps_per_s": steps_per_iter / wall,
+               "collect_env_steps_per_s": steps_per_iter / reduced["collect_s"]}  # fmt: skip
+        for k, v in reduced.items():
+            row[k] = v
+            if k == "update_s":
+                row.update(episodes)  # where the single-process row has them
+        return row
+
+    def _check_replicas(self, log_file) -> None:
+        """Over ranks: the networks and normalisers must be bit-identical on every rank; their
+        digests go to train.log, and a mismatch stops the run."""
+        if not self.dist.active:
+            return
+        nets = (self.ppo.actor_net, self.ppo.critic_net)
+        params = b"".join(p.detach().cpu().numpy().tobytes() for n in nets for p in n.parameters())
+        norms = b"".join(b.detach().cpu().numpy().tobytes() for n in nets for name, b in n.named_buffers()
+                         if name.startswith("norm."))  # fmt: skip
+        p_digests, n_digests = self.dist.same_on_all_ranks(params), self.dist.same_on_all_ranks(norms)
+        log_file.write(f"ranks: parameters {' '.join(p_digests)}; normalisers {' '.join(n_digests)}\n")
+        if len(set(p_digests)) > 1 or len(set(n_digests)) > 1:
+            raise ddp.DistributedError(f"the ranks' networks differ (parameters {p_digests}, normalisers {n_digests})")
+
+    def _run_loop(self, metrics, wb, log_file, progress) -> Path:
+        cfg, dist = self.cfg, self.dist
+        steps_per_iter = self.env.num_envs * dist.world_size * cfg.algo.steps_per_env
         try:
             for it in range(self.start_iteration, self.total):
-                self.env.task.on_iteration(it)
-                rollout, col = self.ppo.collect()
-                upd = self.ppo.update(rollout, it)
-                self.env_steps += steps_per_iter
-                wall = col["collect_s"] + upd["update_s"]
-                row = {
-                    "iteration": it,
-                    "env_steps": self.env_steps,
-                    "env_steps_per_s": steps_per_iter / wall,
-                    "collect_env_steps_per_s": steps_per_iter / col["collect_s"],
-                    **col, **upd, **self._episode_metrics(), **self.env.task.metrics(),
-                    **self._transform_metrics(),
-                }  # fmt: skip
+                row = self._iteration_row(it, steps_per_iter)
                 bad = [k for k, v in row.items() if isinstance(v, float) and not math.isfinite(v)]
                 if bad:
                     raise FloatingPointError(f"iteration {it}: non-finite metrics {bad}; run stopped")
@@ -321,14 +499,18 @@ class Trainer:
                 last = it == self.total - 1
                 if (it + 1) % cfg.save_every == 0 or last:
                     self.save(it)
-                if cfg.logger.rerun.enabled and cfg.logger.rerun.eval_every > 0 and not last and (
+                if dist.is_main and cfg.logger.rerun.enabled and cfg.logger.rerun.eval_every > 0 and not last and (
                     (it + 1) % cfg.logger.rerun.eval_every == 0
                 ):
                     self.eval_trace(self.run_dir / "rerun" / f"eval_iter_{it + 1:06d}.rrd")
             if self.start_iteration >= self.total:
                 self.save(self.total - 1)
-            if cfg.logger.rerun.enabled:
+            self._check_replicas(log_file)
+            if dist.is_main and cfg.logger.rerun.enabled:
                 self.eval_trace(self.run_dir / "rerun" / "eval_final.rrd")
+        except ddp.DistributedError as exc:
+            log_file.write(f"stopped: {exc}; the last checkpoint written stays as it was\n")
+            raise
         finally:
             progress.close()
             log_file.close()
@@ -358,12 +540,14 @@ class Trainer:
         env.close()
 
 
-def train(cfg: Config, make_env) -> Path:
+def train(cfg: Config, make_env, dist: ddp.Single | None = None) -> Path:
     """Train ``cfg.stage`` on the envs ``make_env`` builds; returns the run folder (also printed
-    as the last line). ``locomanip.factory.train(cfg)`` hands in the stage's training env."""
-    trainer = Trainer(cfg, make_env)
+    as the last line). ``locomanip.factory.train(cfg)`` hands in the stage's training env;
+    ``dist``: this process's rank under torchrun (None: one process)."""
+    trainer = Trainer(cfg, make_env, dist)
     t0 = time.perf_counter()
     run_dir = trainer.run()
-    print(f"trained {trainer.total - trainer.start_iteration} iterations in {time.perf_counter() - t0:.1f} s")
-    print(f"run dir: {run_dir}")
+    if trainer.dist.is_main:
+        print(f"trained {trainer.total - trainer.start_iteration} iterations in {time.perf_counter() - t0:.1f} s")
+        print(f"run dir: {run_dir}")
     return run_dir

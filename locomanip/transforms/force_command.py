@@ -160,6 +160,12 @@ class ForceCommand(Transform):
         tensordict.set("wrench", w if self.apply_wrench else torch.zeros_like(w))
         return tensordict
 
+    def sync(self, dist) -> None:
+        """Data-parallel training: the global scope's one f_max is the largest over ranks (a
+        raise on any rank raises it everywhere, as any env's passing cycle does on one)."""
+        if dist.active and self.scope == "global":
+            self.f_max.copy_(dist.all_reduce_max_(self.f_max.clone()))
+
     def checkpoint_info(self) -> dict[str, float]:
         """The header a checkpoint carries for this transform (its mean f_max)."""
         return {"curriculum_fmax_n": float(self.f_max.mean())}

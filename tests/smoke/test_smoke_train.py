@@ -66,7 +66,7 @@ def test_cli_run_resume_and_multirun(tmp_path):
         _check_run_folder(r, 1)
 
 
-@pytest.mark.parametrize("launcher", ["local_parallel", "slurm"])
+@pytest.mark.parametrize("launcher", ["local_parallel", "slurm", "slurm_ddp"])
 def test_sweep_launcher_configs_compose(tmp_path, launcher):
     lines = _cli(f"hydra/launcher={launcher}", "stage=whole_body", "--cfg", "hydra", cwd=tmp_path)
     text = "\n".join(lines)

@@ -42,3 +42,26 @@ def test_a_stages_export_entries_come_from_its_own_hook(monkeypatch):
     monkeypatch.setitem(registry._STAGES, "fake_plain", types.ModuleType("fake_plain"))
     assert export_mod._stage_metadata("fake_with_hook", {"top": 2.0}) == {"command_ranges": {"speed": [0.0, 2.0]}, "extra": 1}
     assert export_mod._stage_metadata("fake_plain", {}) == {"command_ranges": {}}
+
+
+def test_every_policy_observation_a_stage_or_experiment_can_name_has_a_deploy_reader():
+    """The robot side serves observations by key (deploy/observations.py's OBSERVATIONS): a key a
+    policy is trained on but the robot side cannot compute would fail only on the robot."""
+    from pathlib import Path
+
+    from locomanip.config import CONF_DIR
+    from locomanip.deploy.observations import OBSERVATIONS
+    from locomanip.factory import compose, to_typed
+
+    keys = {}
+    for stage in ("upper", "lower", "delta"):
+        for exp in [None] + sorted(p.stem for p in (Path(CONF_DIR) / "experiment").glob("*.yaml")):
+            try:
+                cfg = to_typed(compose([f"stage={stage}"] + ([f"experiment={exp}"] if exp else [])))
+            except Exception:  # noqa: BLE001  (an experiment of another stage)
+                continue
+            if cfg.stage.name == stage:
+                keys.update({k: f"stage={stage} experiment={exp}" for k in cfg.stage.policy_obs})
+    missing = {k: where for k, where in keys.items() if k not in OBSERVATIONS}
+    assert not missing, missing
+    assert {"joint_pos_rel", "hand_goal_torso", "velocity_command", "delta_target"} <= set(keys)
