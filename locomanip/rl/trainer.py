@@ -480,9 +480,14 @@ class Trainer:
         norms = b"".join(b.detach().cpu().numpy().tobytes() for n in nets for name, b in n.named_buffers()
                          if name.startswith("norm."))  # fmt: skip
         p_digests, n_digests = self.dist.same_on_all_ranks(params), self.dist.same_on_all_ranks(norms)
-        log_file.write(f"ranks: parameters {' '.join(p_digests)}; normalisers {' '.join(n_digests)}\n")
-        if len(set(p_digests)) > 1 or len(set(n_digests)) > 1:
-            raise ddp.DistributedError(f"the ranks' networks differ (parameters {p_digests}, normalisers {n_digests})")
+        curricula = getattr(self.env.task, "curriculum_manager", None)
+        schedule = curricula["phase"].schedule.state_dict() if curricula is not None and "phase" in curricula else None
+        s_digests = self.dist.same_on_all_ranks(repr(schedule).encode())
+        log_file.write(f"ranks: parameters {' '.join(p_digests)}; normalisers {' '.join(n_digests)}; "
+                       f"plateau schedule {' '.join(s_digests)}\n")  # fmt: skip
+        if any(len(set(d)) > 1 for d in (p_digests, n_digests, s_digests)):
+            raise ddp.DistributedError(f"the ranks differ (parameters {p_digests}, normalisers {n_digests}, "
+                                       f"plateau schedule {s_digests})")  # fmt: skip
 
     def _run_loop(self, metrics, wb, log_file, progress) -> Path:
         cfg, dist = self.cfg, self.dist

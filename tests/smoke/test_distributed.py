@@ -50,8 +50,9 @@ def single(cwd: Path, *overrides: str) -> str:
 
 def _replica_digests(run: Path) -> tuple[list[str], list[str]]:
     line = [x for x in (run / "train.log").read_text().splitlines() if x.startswith("ranks: ")][-1]
-    params, norms = line[len("ranks: parameters "):].split("; normalisers ")
-    return params.split(), norms.split()
+    params, rest = line[len("ranks: parameters "):].split("; normalisers ")
+    norms, schedule = rest.split("; plateau schedule ")
+    return params.split(), norms.split(), schedule.split()
 
 
 def _rows(run: Path) -> list[dict]:
@@ -60,7 +61,9 @@ def _rows(run: Path) -> list[dict]:
 
 @pytest.mark.parametrize("stage", ["upper", "lower"])
 def test_two_ranks_leave_one_run_folder_and_identical_networks(tmp_path, stage):
-    out = torchrun(tmp_path, 2, f"stage={stage}")  # Hydra picks the folder, as for a user
+    # upper: a plateau window of 3 episodes, so the phase schedule advances within the run
+    phase = ["stage.curriculum.phase.window=3", "stage.curriculum.phase.threshold=1000"] if stage == "upper" else []
+    out = torchrun(tmp_path, 2, f"stage={stage}", *phase)  # Hydra picks the folder, as for a user
     runs = [p for p in (tmp_path / "runs" / stage).iterdir()]
     assert len(runs) == 1 and out.count("run dir: ") == 1, (runs, out)  # rank 0 alone prints and writes
     run = runs[0]
@@ -69,10 +72,11 @@ def test_two_ranks_leave_one_run_folder_and_identical_networks(tmp_path, stage):
     # 16 envs over 2 ranks, 8 steps each per iteration, after the warm-start rollout
     assert [r["env_steps"] for r in rows] == [16 * 8 * k for k in (2, 3, 4)]
     assert "num_envs=16 over 2 ranks (8 envs" in (run / "train.log").read_text()
-    params, norms = _replica_digests(run)
-    assert len(params) == 2 and len(set(params)) == 1, params
-    assert len(norms) == 2 and len(set(norms)) == 1, norms
+    for digests in _replica_digests(run):  # parameters, normalisers, the plateau schedule
+        assert len(digests) == 2 and len(set(digests)) == 1, digests
     assert ckpt_io.load(str(run))["world_size"] == 2
+    if stage == "upper":  # one phase on both ranks: a per-rank phase would average to a fraction
+        assert all(isinstance(r["schedule_phase"], int) for r in rows) and rows[-1]["schedule_phase"] >= 1
 
 
 def test_resume_two_plus_two_iterations_equals_four_on_two_ranks(tmp_path):
