@@ -12,7 +12,7 @@ REPO = Path(__file__).resolve().parents[2]
 
 # side branches still tracked; they leave in a later change (a change may delete only so much)
 LEAVING = {f"runs/lower/{n}" for n in (
-    "gait_smooth_arms", "jointref_w5", "jointref_w5_phase5", "squat_ft_wide", "squat_knee", "squat_knee6",
+    "jointref_w5_phase5", "squat_ft_wide", "squat_knee6",
     "step_ref1", "walk_ema03_fp0", "walk_fine_ang2", "walk_fp0_std02", "walk_global", "walk_mix20",
     "walk_mix20_lin025", "walk_nocurr", "walk_s0m20_lin2", "walk_s0m20_lin2_zero30", "walk_s0m20_lin3",
     "walk_sign0", "walk_sign0_mix20", "walk_zero30_fine")}  # fmt: skip
