@@ -22,6 +22,7 @@ from omegaconf import DictConfig, OmegaConf
 from locomanip.config import CONF_DIR
 from locomanip.factory import ensure_registered, to_typed, train
 from locomanip.log.run_dir import checkpoint_run_folder
+from locomanip.rl.distributed import launched_by_torchrun
 
 ensure_registered()  # @hydra.main composes from the ConfigStore
 
@@ -43,7 +44,7 @@ def _run_dir_for(resume, run_dir, default: str) -> str:
 
 
 def _rank() -> int:
-    return int(os.environ.get("RANK", "0")) if int(os.environ.get("WORLD_SIZE", "1")) > 1 else 0
+    return int(os.environ["RANK"]) if launched_by_torchrun() else 0
 
 
 _scratch: list[str] = []

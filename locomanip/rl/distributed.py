@@ -15,11 +15,12 @@ from __future__ import annotations
 import datetime
 import math
 import os
-import pickle
 import time
 
 import numpy as np
 import torch
+
+from locomanip.rl.models import batch_moments, combine_moments
 
 # rank r simulates with seed + r * RANK_SEED_STRIDE (rank 0 with the run's own seed, so a
 # 1-rank torchrun run is the plain run); a prime far above any seed list a sweep uses
@@ -112,8 +113,7 @@ class Single:
     def moments(self, x: torch.Tensor) -> tuple[float, torch.Tensor, torch.Tensor]:
         """(count, mean, population variance) per feature of the rows of every rank's ``x``,
         combined pairwise in rank order (Chan et al.), so every rank gets the same numbers."""
-        n = float(x.shape[0])
-        mean, var = x.mean(0), x.var(0, unbiased=False)
+        n, mean, var = batch_moments(x)
         if not self.active:
             return n, mean, var
         local = torch.cat([torch.tensor([n], dtype=x.dtype, device=x.device), mean, var])
@@ -121,14 +121,8 @@ class Single:
         d = mean.numel()
         n_all, mean_all, var_all = 0.0, torch.zeros_like(mean), torch.zeros_like(var)
         for p in parts:
-            nb, mb, vb = float(p[0]), p[1:1 + d], p[1 + d:]
-            if nb == 0:
-                continue
-            total = n_all + nb
-            delta = mb - mean_all
-            m2 = var_all * n_all + vb * nb + delta.square() * n_all * nb / total
-            mean_all = mean_all + delta * (nb / total)
-            var_all, n_all = m2 / total, total
+            if float(p[0]) > 0:
+                n_all, mean_all, var_all = combine_moments(n_all, mean_all, var_all, float(p[0]), p[1:1 + d], p[1 + d:])
         return n_all, mean_all, var_all
 
     def same_on_all_ranks(self, blob: bytes) -> list[str]:
@@ -202,17 +196,10 @@ class ProcessGroup(Single):
         return out
 
     def gather_objects(self, obj):
-        """Every rank's ``obj`` on rank 0 (rank order); None on the others."""
-        # gather_object pickles through the backend's device; the bytes go as a tensor here so
-        # gloo and NCCL take the same path
-        blob = torch.frombuffer(bytearray(pickle.dumps(obj)), dtype=torch.uint8).to(self.device)
-        sizes = [int(s) for s in self.all_gather(torch.tensor([blob.numel()], device=self.device))]
-        padded = torch.zeros(max(sizes), dtype=torch.uint8, device=self.device)
-        padded[: blob.numel()] = blob
-        parts = self.all_gather(padded)  # every rank receives; simple, and states are small
-        if not self.is_main:
-            return None
-        return [pickle.loads(p[:s].cpu().numpy().tobytes()) for p, s in zip(parts, sizes, strict=True)]
+        """Every rank's ``obj`` on rank 0 (rank order); None on the others (every rank receives
+        them: simple, and a rank's checkpoint part is a few MB)."""
+        out = self.all_gather_objects(obj)
+        return out if self.is_main else None
 
     def broadcast_object(self, obj):
         box = [obj]

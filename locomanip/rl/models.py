@@ -47,23 +47,37 @@ class RunningNorm(nn.Module):
     @torch.no_grad()
     def update(self, x: torch.Tensor, moments=None) -> None:  # x [B, dim]
         """Absorb the rows of ``x``; ``moments(x) -> (count, mean, var)`` replaces this
-        process's own (data-parallel training passes the moments over every rank's rows)."""
-        n, batch_mean, batch_var = (float(x.shape[0]), None, None) if moments is None else moments(x)
+        process's own ``batch_moments`` (data-parallel training passes the moments over every
+        rank's rows)."""
+        n, batch_mean, batch_var = (moments or batch_moments)(x)
         if n == 0:
             return
-        if moments is None:
-            batch_mean = x.mean(0)
-            batch_var = x.var(0, unbiased=False)
-        total = self.count + n
-        delta = batch_mean - self.mean
-        self.mean += delta * (n / total)
-        m2 = self.var * self.count + batch_var * n + delta.square() * self.count * n / total
-        self.var.copy_(m2 / total)
+        total, mean, var = combine_moments(self.count, self.mean, self.var, n, batch_mean, batch_var)
+        self.mean.copy_(mean)
+        self.var.copy_(var)
         self.count.copy_(total)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         std = torch.maximum(torch.sqrt(self.var), self.std_floor)
         return ((x - self.mean) / (std + self.eps)).clamp(-self.clip, self.clip)
+
+
+def batch_moments(x: torch.Tensor) -> tuple[float, torch.Tensor, torch.Tensor]:
+    """(count, mean, population variance) per feature of the rows of ``x`` [B, dim] (zeros
+    for no rows)."""
+    if x.shape[0] == 0:
+        return 0.0, x.new_zeros(x.shape[-1]), x.new_zeros(x.shape[-1])
+    return float(x.shape[0]), x.mean(0), x.var(0, unbiased=False)
+
+
+def combine_moments(n_a, mean_a, var_a, n_b, mean_b, var_b):
+    """The (count, mean, population variance) of two sets of rows from each one's (Chan et
+    al.'s parallel update): the normaliser absorbing a batch, and the ranks' batches joined."""
+    total = n_a + n_b
+    delta = mean_b - mean_a
+    mean = mean_a + delta * (n_b / total)
+    m2 = var_a * n_a + var_b * n_b + delta.square() * n_a * n_b / total
+    return total, mean, m2 / total
 
 
 def mlp(in_dim: int, hidden: list[int], out_dim: int, activation: str) -> nn.Sequential:

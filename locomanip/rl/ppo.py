@@ -122,9 +122,6 @@ class PPO:
                 for t in net.state_dict().values():
                     self.dist.broadcast_(t)
 
-    def _moments(self):
-        return self.dist.moments if self.dist.active else None
-
     @torch.no_grad()
     def _set_std_floor(self) -> None:
         """The config's floors into both normalisers, at the key's slice of each group (also
@@ -164,14 +161,14 @@ class PPO:
         ``none``: unit statistics until the first update absorbs the first rollout."""
         if not self.cfg.normalize_obs or self.cfg.obs_norm_warm_start == "none":
             return
-        self.actor_net.norm.update(td[POLICY_OBS_KEY], self._moments())
-        self.critic_net.norm.update(td[CRITIC_OBS_KEY], self._moments())
+        self.actor_net.norm.update(td[POLICY_OBS_KEY], self.dist.moments)
+        self.critic_net.norm.update(td[CRITIC_OBS_KEY], self.dist.moments)
         if self.cfg.obs_norm_warm_start == "rollout":
             self.td = td
             rollout, _ = self.collect()
             flat = rollout.reshape(-1)
-            self.actor_net.norm.update(flat[POLICY_OBS_KEY], self._moments())
-            self.critic_net.norm.update(flat[CRITIC_OBS_KEY], self._moments())
+            self.actor_net.norm.update(flat[POLICY_OBS_KEY], self.dist.moments)
+            self.critic_net.norm.update(flat[CRITIC_OBS_KEY], self.dist.moments)
 
     # --- rollout ------------------------------------------------------------------------
     @torch.no_grad()
@@ -283,8 +280,8 @@ class PPO:
         # the observation statistics stayed fixed while training on the rollout that used
         # them (so old and new log-probs compare like with like); now they absorb it
         if cfg.normalize_obs:
-            self.actor_net.norm.update(flat[POLICY_OBS_KEY], self._moments())
-            self.critic_net.norm.update(flat[CRITIC_OBS_KEY], self._moments())
+            self.actor_net.norm.update(flat[POLICY_OBS_KEY], self.dist.moments)
+            self.critic_net.norm.update(flat[CRITIC_OBS_KEY], self.dist.moments)
         metrics = {k: v / count for k, v in sums.items()}
         ret, val = flat["value_target"].flatten(), flat["state_value"].flatten()
         var = ret.var()

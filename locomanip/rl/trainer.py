@@ -318,9 +318,14 @@ class Trainer:
         value = info.get("curriculum_fmax_n")
         return value if value is None else self.dist.mean_float(value)
 
-    def _schedule_phase(self) -> int | None:
+    def _phase_curriculum(self):
+        """The stage's plateau schedule term (None where the stage has none)."""
         curricula = getattr(self.env.task, "curriculum_manager", None)
-        return curricula["phase"].index if curricula is not None and "phase" in curricula else None
+        return curricula["phase"] if curricula is not None and "phase" in curricula else None
+
+    def _schedule_phase(self) -> int | None:
+        phase = self._phase_curriculum()
+        return phase.index if phase is not None else None
 
     def _restore(self, ckpt: dict) -> None:
         ckpt_io.check_compatible(
@@ -480,8 +485,8 @@ class Trainer:
         norms = b"".join(b.detach().cpu().numpy().tobytes() for n in nets for name, b in n.named_buffers()
                          if name.startswith("norm."))  # fmt: skip
         p_digests, n_digests = self.dist.same_on_all_ranks(params), self.dist.same_on_all_ranks(norms)
-        curricula = getattr(self.env.task, "curriculum_manager", None)
-        schedule = curricula["phase"].schedule.state_dict() if curricula is not None and "phase" in curricula else None
+        phase = self._phase_curriculum()
+        schedule = phase.schedule.state_dict() if phase is not None else None
         s_digests = self.dist.same_on_all_ranks(repr(schedule).encode())
         log_file.write(f"ranks: parameters {' '.join(p_digests)}; normalisers {' '.join(n_digests)}; "
                        f"plateau schedule {' '.join(s_digests)}\n")  # fmt: skip
