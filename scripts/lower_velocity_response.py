@@ -3,7 +3,7 @@ linear error is a bias rather than the gait's sway. 20 s on the nominal model, 8
 command v*_x in {-0.6, 0, 0.5, 1.0} m/s at w*_z = 0, deterministic policy, arms moving fully;
 prints one markdown row per command:
 
-    python scripts/lower_velocity_response.py runs/lower/walk_global [f=20]
+    python scripts/lower_velocity_response.py runs/lower/walk_fine6019_ang2 [f=20]
 
 Columns: v*_x | mean v_x (base frame, whole episode) | the eval's lin error (mean of the
 instantaneous ||(v*_x, 0) - v_xy||) | the same error of the velocity averaged over 1 s windows

@@ -59,7 +59,7 @@ class ForceConfig:
     zero_prob: float = num(0.0, ge=0.0, le=1.0)
     # ours: what the push/pull sign input reads. always: s, also when f* = 0 (the runs so far).
     # with_force: s where f* > 0, 0 where f* = 0 (nothing to lean against). Measured at 3959 of
-    # runs/lower/walk_global: at f* = 0 the input alone moved the standing robot at +0.19 m/s
+    # runs/lower/walk_global (commit 77cb5f7): at f* = 0 the input alone moved the standing robot at +0.19 m/s
     # (s = +1) or -0.19 m/s (s = -1), and at s = 0 it drifted 0.02 (docs/results.md)
     sign_obs: str = choice("always", ("always", "with_force"))
     # ours (0 / (1, 1) = the paper's constant reaction): a cart-like load while f* > 0. The
