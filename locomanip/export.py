@@ -95,9 +95,21 @@ def metadata(ckpt: dict) -> dict:
         # what the force_sign input reads at f* = 0: the sign (always) or 0 (with_force)
         "force_sign_obs": (saved.stage.get("force") or {}).get("sign_obs", "always") if "force_sign" in keys else None,
         "action_meaning": "q_des = default_joint_pos_rad + action_scale * action",
+        # where the policy sits in the deployed chain (role, order, the stages it needs beside it)
+        "chain": chain_entry(stage),
         # what only this stage's controller needs (its command ranges, ...): the stage's own hook
         **_stage_metadata(stage, saved.stage),
     }  # fmt: skip
+
+
+# a stage that declares no CHAIN: a joint policy that runs alone or beside others
+DEFAULT_CHAIN = {"role": "joint_targets", "order": 1, "requires": []}
+
+
+def chain_entry(stage: str) -> dict:
+    """The stage's ``CHAIN`` declaration (role ``joint_targets`` or ``hand_goals``, ``order``
+    ascending within a tick, ``requires``: stages that must be loaded beside it)."""
+    return dict(getattr(stage_module(stage), "CHAIN", DEFAULT_CHAIN))
 
 
 def _stage_metadata(stage: str, stage_cfg) -> dict:

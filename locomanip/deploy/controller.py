@@ -1,5 +1,9 @@
 """The 50 Hz chain of the paper's deployment (Sec. IV-C): delta -> upper -> lower.
 
+The chain is read from each policy's export metadata (``chain``: its role, its order in the
+tick, the stages it needs beside it), which each stage declares (``CHAIN`` in its module), so a
+new stage needs no edit here.
+
 Each tick reads a ``RobotState`` and the user's ``Commands`` and returns a ``JointCommand``
 (targets and gains for every joint; the robot's joint PD law tau = Kp (q_des - q) - Kd dq).
 
@@ -84,44 +88,106 @@ class JointCommand:
     status: Status = field(default_factory=Status)
 
 
+# the chain entry of files exported before ``chain`` was written: what their stage was then
+_CHAIN_BEFORE_METADATA = {"delta": {"role": "hand_goals", "order": 0, "requires": ["upper", "lower"]},
+                          "upper": {"role": "joint_targets", "order": 1, "requires": []},
+                          "lower": {"role": "joint_targets", "order": 2, "requires": []}}  # fmt: skip
+ROLES = ("joint_targets", "hand_goals")
+
+
+def chain_entry(p: OnnxPolicy) -> dict:
+    """A policy's place in the chain, from its export metadata (``chain``: role, order, requires)."""
+    entry = p.meta.get("chain") or _CHAIN_BEFORE_METADATA.get(p.stage)
+    if entry is None:
+        raise ValueError(f"Controller: {p.path} ({p.stage!r}) has no 'chain' entry in its metadata; re-export it")
+    if entry.get("role") not in ROLES:
+        raise ValueError(f"Controller: {p.path}: chain role {entry.get('role')!r}, expected one of {ROLES}")
+    return entry
+
+
 class Controller:
     """``Controller(lower="exported/lower.onnx", upper="exported/upper.onnx")``; ``step``
     once per 20 ms tick. ``lower=None``: the upper policy alone (the arms, on a fixed torso).
-    ``joint_names``: the robot's joint order (default: the lower policy's joints then the
-    upper policy's, the G1's own order). ``limits``: what ``step`` accepts (deploy/safety.py)."""
+    ``policies``: more exported policies of any stage (``Controller(policies=[...])`` alone
+    works too); each file's ``chain`` metadata says what it does in the tick (joint targets,
+    or offsets of the hand goals), in which order, and what it needs beside it.
+    ``joint_names``: the robot's joint order (default: the joint policies' joints in the G1's
+    motor order). ``limits``: what ``step`` accepts (deploy/safety.py)."""
 
-    def __init__(self, lower: str | OnnxPolicy | None, upper: str | OnnxPolicy, delta: str | OnnxPolicy | None = None,
-                 joint_names: list[str] | None = None, limits: SafetyLimits | None = None) -> None:  # fmt: skip
+    def __init__(self, lower: str | OnnxPolicy | None = None, upper: str | OnnxPolicy | None = None,
+                 delta: str | OnnxPolicy | None = None, *, policies=(), joint_names: list[str] | None = None,
+                 limits: SafetyLimits | None = None) -> None:  # fmt: skip
         def load(p):
             return p if isinstance(p, OnnxPolicy) or p is None else OnnxPolicy(p)
 
-        self.lower, self.upper, self.delta = load(lower), load(upper), load(delta)
-        for p, want in ((self.lower, "lower"), (self.upper, "upper"), (self.delta, "delta")):
+        named = {"lower": load(lower), "upper": load(upper), "delta": load(delta)}
+        for want, p in named.items():
             if p is not None and p.stage != want:
                 raise ValueError(f"Controller: {p.path} is a {p.stage!r} policy, expected {want!r}")
-        if self.delta is not None and self.lower is None:
-            raise ValueError("Controller: a delta policy needs the lower policy (delta -> upper -> lower)")
+        loaded = [p for p in named.values() if p is not None] + [load(p) for p in policies]
+        if not loaded:
+            raise ValueError("Controller: no policy given")
+        stages = [p.stage for p in loaded]
+        if len(set(stages)) != len(stages):
+            raise ValueError(f"Controller: one policy per stage, got {stages}")
+        entries = {p.stage: chain_entry(p) for p in loaded}
+        self.chain = sorted(loaded, key=lambda p: (entries[p.stage]["order"], p.stage))
+        self.roles = {p.stage: entries[p.stage]["role"] for p in loaded}
+        self.by_stage = {p.stage: p for p in self.chain}
+        for p in self.chain:
+            need = [s for s in entries[p.stage].get("requires", []) if s not in self.by_stage]
+            if need:
+                order = " -> ".join(q.stage for q in self.chain)
+                raise ValueError(f"Controller: the {p.stage} policy needs the {', '.join(need)} "
+                                 f"{'policy' if len(need) == 1 else 'policies'} beside it (loaded: {order})")  # fmt: skip
+        self.policies = tuple(p for p in self.chain if self.roles[p.stage] == "joint_targets")
+        goal_policies = [p for p in self.chain if self.roles[p.stage] == "hand_goals"]
+        if len(goal_policies) > 1:
+            raise ValueError(f"Controller: one hand-goal policy at most, got {[p.stage for p in goal_policies]}")
+        self.goal_policy = goal_policies[0] if goal_policies else None
+        if not self.policies:
+            raise ValueError(f"Controller: no policy drives joints among {stages}")
+        if self.goal_policy is not None and not any(
+                e["key"] == "hand_goal_torso" for p in self.policies for e in p.layout):  # fmt: skip
+            raise ValueError(f"Controller: the {self.goal_policy.stage} policy offsets hand goals, "
+                             "but no loaded joint policy reads them (hand_goal_torso)")  # fmt: skip
+        rates = {float(p.meta["rate_hz"]) for p in self.chain}
+        if len(rates) != 1:
+            raise ValueError(f"Controller: the policies run at different rates {sorted(rates)} Hz")
+        self.rate_hz = rates.pop()
         self.limits = limits or SafetyLimits()
-        self.policies = tuple(p for p in (self.upper, self.lower) if p is not None)
-        self.joint_names = list(joint_names or [j for p in (self.lower, self.upper) if p is not None for j in p.joint_names])
-        loaded = self._loaded().values()
-        missing = sorted({j for p in loaded for j in p.joint_names if j not in self.joint_names})
+        if joint_names is None:  # the robot's motor order (the vendored model's), then any others
+            from locomanip.deploy.policy import model_joint_names
+
+            driven = {j for p in self.policies for j in p.joint_names}
+            robot = model_joint_names()
+            joint_names = [j for j in robot if j in driven] + sorted(driven - set(robot))
+        self.joint_names = list(joint_names)
+        missing = sorted({j for p in self.chain for j in p.joint_names if j not in self.joint_names})
         if missing:
             raise ValueError(f"Controller: joints {missing} are not in joint_names")
-        # the delta policy's "last_action" is the frozen policies' previous outputs, in its joint order
-        self.index = {p.stage: np.array([self.joint_names.index(j) for j in p.joint_names]) for p in loaded}
-        self._posture = self.lower.posture if self.lower is not None else None
-        if self._posture is not None:  # the squat posture's joints, in the robot's order
-            self._posture_index = np.array([self.joint_names.index(j) for j in self._posture["joint_names"]])
-        first = self.lower or self.upper
-        self.rate_hz = float(first.meta["rate_hz"])
-        # the arms move as they did in the lower policy's training: a = ema * a_upper + (1 - ema) * a_prev
-        self.upper_action_ema = float((self.lower.meta.get("upper_action_ema") if self.lower else None) or 1.0)
+        # the hand-goal policy's "last_action" is the joint policies' previous outputs, in its joint order
+        self.index = {p.stage: np.array([self.joint_names.index(j) for j in p.joint_names]) for p in self.chain}
+        postures = [p for p in self.chain if p.posture is not None]
+        if len(postures) > 1:
+            raise ValueError(f"Controller: two squat postures ({[p.stage for p in postures]})")
+        self._posture_policy = postures[0] if postures else None
+        if self._posture_policy is not None:  # the squat posture's joints, in the robot's order
+            names = self._posture_policy.posture["joint_names"]
+            self._posture_index = np.array([self.joint_names.index(j) for j in names])
+        # a policy may ask for another's action to be low-passed as it was in its training
+        # (the lower policy learned beside arms filtered with a = ema a_upper + (1 - ema) a_prev)
+        self.action_ema: dict[str, float] = {}
+        for p in self.chain:
+            ema_of = p.meta.get("action_ema_of")
+            if ema_of is None and p.meta.get("upper_action_ema") is not None:  # exported before action_ema_of
+                ema_of = {"upper": p.meta["upper_action_ema"]}
+            self.action_ema.update({k: float(v) for k, v in (ema_of or {}).items()})
         n = len(self.joint_names)
         self.kp, self.kd, self.effort_limit = np.zeros(n), np.zeros(n), np.zeros(n)
         self.default = np.zeros(n)
         self.joint_range = np.tile([-np.inf, np.inf], (n, 1))
-        for p in loaded:
+        for p in self.chain:
             i = self.index[p.stage]
             if p in self.policies:
                 self.kp[i], self.kd[i], self.effort_limit[i], self.default[i] = p.kp, p.kd, p.effort_limit, p.default64
@@ -135,10 +201,37 @@ class Controller:
         self.damping_kd = self.kd.copy() if self.limits.damping_kd is None else np.full(n, self.limits.damping_kd)
         # the commands' trained ranges, from every policy that reads them
         self.command_ranges: dict = {}
-        for p in loaded:
+        for p in self.chain:
             self.command_ranges.update(p.meta.get("command_ranges") or {})
-        self._needs_hands = any(e["key"] in obs_builder.READS_HANDS for p in loaded for e in p.layout)
+        self._needs_hands = any(e["key"] in obs_builder.READS_HANDS for p in self.chain for e in p.layout)
         self.reset()
+
+    def swap(self, stage: str, policy) -> None:
+        """Run ``policy`` in ``stage``'s place (same interface: a wrapper that injects a fault,
+        a recorder); the chain, roles and joints stay those of the policy it replaces."""
+        old = self.by_stage[stage]
+
+        def same(p):
+            return policy if p is old else p
+
+        self.chain = [same(p) for p in self.chain]
+        self.policies = tuple(same(p) for p in self.policies)
+        self.goal_policy = same(self.goal_policy)
+        self._posture_policy = same(self._posture_policy)
+        self.by_stage = {p.stage: p for p in self.chain}
+
+    # the named policies, for callers that ask for one (None where it is not loaded)
+    @property
+    def lower(self) -> OnnxPolicy | None:
+        return self.by_stage.get("lower")
+
+    @property
+    def upper(self) -> OnnxPolicy | None:
+        return self.by_stage.get("upper")
+
+    @property
+    def delta(self) -> OnnxPolicy | None:
+        return self.by_stage.get("delta")
 
     def reset(self) -> None:
         self.last_action = {stage: np.zeros(p.act_dim, dtype=np.float32) for stage, p in self._loaded().items()}
@@ -147,7 +240,7 @@ class Controller:
         self.last_status = Status()
 
     def _loaded(self) -> dict:
-        return {p.stage: p for p in (self.upper, self.lower, self.delta) if p is not None}
+        return self.by_stage
 
     def observation(self, stage: str, state: RobotState, cmd: Commands, pose_offset: np.ndarray | None = None,
                     last_action: dict | None = None) -> np.ndarray:  # fmt: skip
@@ -160,22 +253,22 @@ class Controller:
         t = self.ticks / self.rate_hz
         offset = self.pose_offset(cmd) if pose_offset is None else pose_offset
         own = None if offset is None else offset[self.index[stage]].astype(np.float32)
-        if stage != "delta":
+        if p is not self.goal_policy:
             return obs_builder.build(p, state, cmd, last[stage], self.index[stage], t, pose_offset=own)
         joints = np.zeros(len(self.joint_names), dtype=np.float32)  # every joint's previous action
         for q in self.policies:
             joints[self.index[q.stage]] = last[q.stage]
-        return obs_builder.build(p, state, cmd, joints[self.index["delta"]], self.index["delta"], t,
-                                 delta_last_action=last["delta"], pose_offset=own)  # fmt: skip
+        return obs_builder.build(p, state, cmd, joints[self.index[stage]], self.index[stage], t,
+                                 delta_last_action=last[stage], pose_offset=own)  # fmt: skip
 
     def pose_offset(self, cmd: Commands) -> np.ndarray | None:
         """Per robot joint [rad]: the lower policy's squat posture at ``cmd.height_m`` (None
         without one). Training moves the default pose of every policy's joints by it, so the
         observations and the PD targets here do too; h* should move no faster than the
         posture's ``rate_mps`` did in training."""
-        if self._posture is None:
+        if self._posture_policy is None:
             return None
-        posture = self.lower.pose_offset(cmd.height_m)
+        posture = self._posture_policy.pose_offset(cmd.height_m)
         out = np.zeros(len(self.joint_names))
         out[self._posture_index] = posture
         return out
@@ -187,10 +280,10 @@ class Controller:
         from locomanip.deploy import goals
 
         if state.torso_pos_w is None or state.torso_quat_w is None:
-            raise ValueError("Controller: with a delta policy, RobotState.torso_pos_w and torso_quat_w are required")
+            raise ValueError("Controller: with a hand-goal policy, RobotState.torso_pos_w and torso_quat_w are required")
         ref_xy_yaw, target = np.asarray(cmd.hand_ref_heading, np.float32), np.asarray(cmd.hand_target_w, np.float32)
         ref = np.concatenate([ref_xy_yaw[:, :2], target, ref_xy_yaw[:, 2:]], -1)  # [2, (x, y, z, roll, pitch, yaw)]
-        goal = goals.compose(ref, np.float32(self.delta.action_scale) * delta_action)
+        goal = goals.compose(ref, np.float32(self.goal_policy.action_scale) * delta_action)
         pos, quat = goals.heading_to_torso(goal, state.torso_pos_w, state.torso_quat_w)
         return replace(cmd, hand_goal_pos_torso=pos, hand_goal_quat_torso=quat)
 
@@ -214,7 +307,7 @@ class Controller:
         """One tick. A bad input or output (deploy/safety.py) returns ``damping`` with the
         reasons and changes nothing the controller keeps, so the next good tick is clean."""
         problems = check_state(state, joint_range=self.joint_range, limits=self.limits,
-                               needs_torso=self.delta is not None, needs_hands=self._needs_hands)  # fmt: skip
+                               needs_torso=self.goal_policy is not None, needs_hands=self._needs_hands)  # fmt: skip
         cmd, cmd_problems, clamped = check_commands(cmd, self.command_ranges, self.limits)
         problems += cmd_problems
         if problems:
@@ -246,19 +339,20 @@ class Controller:
         q_des = self.default.copy()
         last = dict(self.last_action)
         obs: dict[str, np.ndarray] = {}
-        offset = self.pose_offset(cmd)  # h* is the user's command, before the delta composes the goal
-        if self.delta is not None:
-            o = obs["delta"] = self.observation("delta", state, cmd, offset, last)
-            a = np.clip(self.delta(o), -self.delta.action_clip, self.delta.action_clip).astype(np.float32)
-            if not np.isfinite(a).all():
-                return q_des, {**last, "delta": a}, obs
-            last["delta"] = a
-            cmd = self.compose_goal(state, cmd, a)
-        for p in self.policies:
+        offset = self.pose_offset(cmd)  # h* is the user's command, before the goals are composed
+        for p in self.chain:
             o = obs[p.stage] = self.observation(p.stage, state, cmd, offset, last)
+            if p is self.goal_policy:
+                a = np.clip(p(o), -p.action_clip, p.action_clip).astype(np.float32)
+                last[p.stage] = a
+                if not np.isfinite(a).all():
+                    return q_des, last, obs
+                cmd = self.compose_goal(state, cmd, a)
+                continue
             a = p(o)
-            if p is self.upper and self.upper_action_ema < 1.0:
-                a = self.upper_action_ema * a + (1.0 - self.upper_action_ema) * last["upper"]
+            ema = self.action_ema.get(p.stage, 1.0)
+            if ema < 1.0:
+                a = ema * a + (1.0 - ema) * last[p.stage]
             a = np.clip(a, -p.action_clip, p.action_clip).astype(np.float32)
             last[p.stage] = a
             i = self.index[p.stage]

@@ -23,6 +23,13 @@ def model_joint_range(joint_names: list[str]) -> np.ndarray:
     return np.array([[float(x) for x in ranges[j].split()] for j in joint_names])
 
 
+def model_joint_names() -> list[str]:
+    """The vendored G1 model's actuated joints, in the robot's motor order."""
+    import xml.etree.ElementTree as ET
+
+    return [j.get("name") for j in ET.parse(G1_XML).iter("joint") if j.get("range")]
+
+
 class OnnxPolicy:
     """``OnnxPolicy("exported/lower.onnx")``: metadata from the file's ``metadata_props``
     (the JSON beside it has the same). ``__call__(obs [d] or [B, d]) -> action``."""

@@ -336,5 +336,8 @@ def export_metadata(stage_cfg) -> dict:
 # scaled); these are the 29 it observes. export writes them into the metadata (joint_names),
 # which the controller reads
 ACTION_JOINTS: tuple[str, ...] = tuple(_g1.JOINT_NAMES)
+# its place in the deployed chain: first; its action offsets the hand goals of the policies that
+# read them, and it was trained over both frozen policies, so it runs only with them
+CHAIN = {"role": "hand_goals", "order": 0, "requires": ["upper", "lower"]}
 
 register("delta", sys.modules[__name__])

@@ -410,7 +410,9 @@ def export_metadata(stage_cfg) -> dict:
     if height and height.get("enabled"):
         ranges["height_m"] = [float(x) for x in height.range_m]
     return {"command_ranges": ranges, "squat_posture": _squat_posture(stage_cfg),
-            "upper_action_ema": float(stage_cfg.get("upper_action_ema", 1.0))}
+            "upper_action_ema": float(stage_cfg.get("upper_action_ema", 1.0)),
+            # the same, in the controller's generic form: a low-pass on another stage's action
+            "action_ema_of": {"upper": float(stage_cfg.get("upper_action_ema", 1.0))}}
 
 
 def _squat_posture(stage_cfg) -> dict | None:
@@ -432,5 +434,7 @@ def _squat_posture(stage_cfg) -> dict | None:
 # the joints this stage's policy drives: the 15 waist and leg joints (the frozen upper policy
 # drives the arms). export writes them into the metadata (joint_names), which the controller reads
 ACTION_JOINTS: tuple[str, ...] = tuple(_g1.LOWER_JOINTS)
+# its place in the deployed chain: joint targets, last (the legs answer the arms' motion)
+CHAIN = {"role": "joint_targets", "order": 2, "requires": []}
 
 register("lower", sys.modules[__name__])

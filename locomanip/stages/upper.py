@@ -259,5 +259,8 @@ def summary(r: dict) -> str:
 # the joints this stage's policy drives: the 14 arm joints. export writes them into the
 # metadata (joint_names), which the controller reads
 ACTION_JOINTS: tuple[str, ...] = tuple(_g1.UPPER_JOINTS)
+# its place in the deployed chain (export writes it; deploy/controller.py reads only that):
+# joint targets, after the goal policies and before the legs
+CHAIN = {"role": "joint_targets", "order": 1, "requires": []}
 
 register("upper", sys.modules[__name__])

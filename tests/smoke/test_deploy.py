@@ -95,7 +95,7 @@ def test_golden_trace_observations_and_actions_match_training(which, request):
     run, exp = request.getfixturevalue(which)
     ema = 0.5 if which == "exported_ema" else 1.0
     ctrl = Controller(lower=exp / "lower.onnx", upper=exp / "upper.onnx")
-    assert ctrl.upper_action_ema == ema
+    assert ctrl.action_ema == {"upper": ema}
     sign_obs = "with_force" if which == "exported_sign" else "always"
     cfg = to_typed(compose(["stage=lower", "env.num_envs=4", f"stage.upper_action_ema={ema}",
                             f"stage.force.sign_obs={sign_obs}", *(SQUAT if which == "exported_squat" else ())]))  # fmt: skip
@@ -241,7 +241,7 @@ def test_delta_chain_golden_trace_matches_training(which, request):
     run, lower, exp = request.getfixturevalue(which)
     fb = which == "exported_delta_fb"
     ctrl = Controller(lower=exp / "lower.onnx", upper=exp / "upper.onnx", delta=exp / "delta.onnx")
-    ctrl.delta = _Amplified(ctrl.delta, 3.0)  # as the env's actions below: large offsets, so F matters
+    ctrl.swap("delta", _Amplified(ctrl.delta, 3.0))  # as the env's actions below: large offsets, so F matters
     cfg = to_typed(compose(["stage=delta", "env.num_envs=4", f"stage.lower_policy={lower}",
                             *(["experiment=delta"] if fb else [])]))  # fmt: skip
     if fb:

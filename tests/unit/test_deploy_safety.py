@@ -175,8 +175,7 @@ def test_a_nan_policy_output_never_leaves_the_controller(exported, chain):
 
         def bad(ctrl, stage=stage):
             wrapped = NaNOnce(getattr(ctrl, stage))
-            setattr(ctrl, stage, wrapped)
-            ctrl.policies = tuple(wrapped if p is wrapped.policy else p for p in ctrl.policies)
+            ctrl.swap(stage, wrapped)
             out = ctrl.step(_state(ctrl, 7), _cmd(7))
             _assert_safe_damp(ctrl, out, _state(ctrl, 7))
             assert f"{stage} policy output is not finite" in out.status.reasons
