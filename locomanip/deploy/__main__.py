@@ -1,4 +1,7 @@
-"""``python -m locomanip.deploy sim2sim scenario=walk ...`` (see ``sim2sim.py``) and
+"""``python -m locomanip.deploy sim2sim scenario=walk ...`` (see ``sim2sim.py``; ``transport=dds``
+runs it over DDS), ``python -m locomanip.deploy robot ...`` (the controller on the G1's DDS
+interface, ``robot/run.py``), ``python -m locomanip.deploy bridge ...`` (MuJoCo on the same
+topics, ``robot/bridge.py``) and
 ``python -m locomanip.deploy bench [lower=<ref>] [upper=<ref>] [delta=<ref>] [ticks=2000]``: the
 per-tick latency of the controller chain (observation building, the ONNX policies, with
 ``delta`` the goal composition F and the heading -> torso conversion, the targets), as p50 /
@@ -38,6 +41,11 @@ class Sim2simArgs:
     train_side: bool = True
     grip: str = choice("slide", ("slide", "weld"))  # the cart scenarios (robot/cart.py)
     seed: int = num(0, ge=0)  # > 0: the start and the pushes drawn from it (sim2sim.StartAndPushes)
+    transport: str = choice("local", ("local", "dds"))  # dds: also over DDS, bridge + robot controller (run_dds)
+    latency_ms: float | None = None  # transport=dds: the bridge delays every command this long
+    drop: float | None = None  # transport=dds: the bridge loses this share of messages
+    noise: bool | None = None  # transport=dds: encoder and IMU noise on the bridge
+    torso: str = choice("estimate", ("estimate", "sim"))  # transport=dds: the torso pose the controller reads
 
 
 def bench(args: dict) -> dict:
@@ -85,8 +93,16 @@ def main(argv: list[str] | None = None):
     from locomanip import cli_args
 
     argv = sys.argv[1:] if argv is None else argv
-    if not argv or argv[0] not in ("sim2sim", "bench"):
-        raise ValueError("deploy: usage: python -m locomanip.deploy sim2sim|bench [key=value ...]")
+    if not argv or argv[0] not in ("sim2sim", "bench", "bridge", "robot"):
+        raise ValueError("deploy: usage: python -m locomanip.deploy sim2sim|bench|bridge|robot [key=value ...]")
+    if argv[0] == "bridge":  # MuJoCo on the G1's DDS topics (deploy/robot/bridge.py)
+        from locomanip.deploy.robot import bridge
+
+        return bridge.run(cli_args.parse("deploy bridge", bridge.BridgeArgs, argv[1:]))
+    if argv[0] == "robot":  # the controller on the G1's DDS interface (deploy/robot/run.py)
+        from locomanip.deploy.robot import run as robot
+
+        return robot.run(cli_args.parse("deploy robot", robot.RobotArgs, argv[1:]))
     schema = BenchArgs if argv[0] == "bench" else Sim2simArgs
     args = cli_args.given(cli_args.parse(f"deploy {argv[0]}", schema, argv[1:]))
     _check_stages(args)

@@ -25,6 +25,12 @@ hand-height error, falls), with that scenario's delta run as the training side.
 h* lowers by 10 cm as in ``python -m locomanip.scenario squat``, with its ``torso_drop_m`` and
 ``hand_height_error_m``; the controller moves the default pose by the lower policy's posture.
 
+``transport=dds`` (walk, stand, squat) runs the same scenario a second time over DDS: the MuJoCo
+bridge and the robot controller as two processes on an isolated loopback domain
+(``run_dds``, ``deploy/robot``), with ``latency_ms``, ``drop`` and ``noise`` for the bridge and
+``torso`` (estimate | sim) for the controller; its measures go under ``dds`` in the JSON,
+beside the in-process ones.
+
 Writes ``sim2sim.json`` (``duration_s``, ``fell``, ``lin_vel_error_mps`` and, for ``walk``,
 ``hand_height_oscillation_m``; ``training_side`` the same from the training env), a Rerun trace
 and a PNG of torso and hand heights; the last line is ``run dir: <path>``.
@@ -365,6 +371,74 @@ def run_training_side_delta(delta_ref: str, scenario: str, duration_s: float, lo
     return {**out, **squat_numbers(tr["t"], tr["torso_z"], tr["hand_z"])} if scenario == "squat" else out
 
 
+DDS_RAMP_S, DDS_HOLD_S = 1.0, 1.0  # the robot controller's ramp and hold before it runs
+
+
+def run_dds(paths: dict, scenario: str, duration_s: float, out: Path, bridge_opts: dict | None = None,
+            torso: str = "estimate") -> dict:  # fmt: skip
+    """The same scenario over DDS: the MuJoCo bridge and the robot controller as two processes
+    on an isolated loopback domain (``deploy/robot``), the controller's state machine going
+    wait -> ramp -> hold -> run. The measures are those of ``run_deploy``, taken on the bridge's
+    log from the moment the controller began to run. ``paths``: the ONNX files (lower, upper,
+    delta); ``bridge_opts``: latency_ms, drop, noise, ...; ``torso``: what the controller reads
+    as the torso's pose (``estimate``: the encoders' kinematics; ``sim``: the simulator's)."""
+    import os
+    import subprocess
+    import sys
+
+    if scenario not in SCENARIOS:
+        raise ValueError(f"sim2sim transport=dds: scenario={scenario!r}; allowed: {list(SCENARIOS)}")
+    domain = 100 + os.getpid() % 100  # one domain per run: two runs at once do not hear each other
+    lead = DDS_RAMP_S + DDS_HOLD_S + 1.0
+    py = [sys.executable, "-m", "locomanip.deploy"]
+    bridge = [*py, "bridge", f"domain={domain}", "interface=lo", f"duration_s={duration_s + lead + 1.0}",
+              f"out={out / 'bridge'}", *(f"{k}={v}" for k, v in (bridge_opts or {}).items())]  # fmt: skip
+    robot = [*py, "robot", f"domain={domain}", "interface=lo", f"commands={scenario}", "auto_start=true",
+             f"ramp_s={DDS_RAMP_S}", f"hold_s={DDS_HOLD_S}", f"duration_s={duration_s + lead}", f"torso={torso}",
+             f"out={out / 'robot'}", *(f"{k}={v}" for k, v in paths.items() if v is not None)]  # fmt: skip
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    with open(out / "bridge.log", "w") as blog, open(out / "robot.log", "w") as rlog:
+        b = subprocess.Popen(bridge, stdout=blog, stderr=subprocess.STDOUT, env=env)
+        r = subprocess.Popen(robot, stdout=rlog, stderr=subprocess.STDOUT, env=env)
+        try:
+            r.wait(timeout=duration_s + lead + 120)
+            b.wait(timeout=60)
+        finally:
+            for p in (r, b):
+                if p.poll() is None:
+                    p.kill()
+    for name, p in (("robot", r), ("bridge", b)):
+        if p.returncode != 0:
+            tail = (out / f"{name}.log").read_text().strip().splitlines()[-3:]
+            raise RuntimeError(f"sim2sim transport=dds: the {name} process failed ({p.returncode}): {' | '.join(tail)}")
+    rob = json.loads((out / "robot" / "robot.json").read_text())
+    br = json.loads((out / "bridge" / "bridge.json").read_text())
+    log = np.load(out / "bridge" / "bridge.npz")
+    if rob["run_started_wall_s"] is None:
+        raise RuntimeError(f"sim2sim transport=dds: the controller never ran ({rob['mode']}: {rob['reasons']})")
+    t = log["wall_s"] - rob["run_started_wall_s"]
+    keep = (t >= 0) & (t <= duration_s)
+    t, v_b, hand_z, fell_log = t[keep], log["v_b"][keep], log["hand_z"][keep], log["fell"][keep]
+    vx, _ = commanded_velocity(scenario)
+    v_err = np.hypot(vx - v_b[:, 0], v_b[:, 1])
+    fell = bool(fell_log.any())
+    summary = _summary(t, v_err, hand_z, fell, float(t[np.argmax(fell_log)]) if fell else duration_s, scenario)
+    if scenario == "walk" and len(t):
+        from locomanip.scenarios import measures
+
+        summary.update(measures.per_hand_oscillation(t, hand_z, TRANSIENT_S))
+    if scenario == "squat":
+        from locomanip.scenarios.squat import squat_numbers
+
+        summary.update(squat_numbers(t, log["torso_z"][keep], hand_z))
+    summary["controller"] = {k: rob[k] for k in ("mode", "reasons", "transitions", "ticks", "states", "sent",
+                                                  "sent_crc_ok", "state_crc_failures", "chain")}  # fmt: skip
+    summary["bridge"] = {k: br[k] for k in ("steps", "late_steps", "commands", "applied", "crc_failures",
+                                             "commands_dropped", "states_dropped", "latency_ms", "drop", "noise")}  # fmt: skip
+    summary["domain"], summary["torso"] = domain, torso
+    return summary
+
+
 def _plot(arr: dict, path: Path, scenario: str) -> None:
     import matplotlib
 
@@ -395,7 +469,8 @@ def main(args: dict) -> Path:
     from locomanip.deploy.controller import Controller
     from locomanip.log.rerun_log import RerunTrace
 
-    allowed = {"scenario", "lower", "upper", "delta", "duration_s", "out", "train_side", "grip", "seed"}
+    allowed = {"scenario", "lower", "upper", "delta", "duration_s", "out", "train_side", "grip", "seed", "transport",
+               "latency_ms", "drop", "noise", "torso"}  # fmt: skip
     unknown = set(args) - allowed  # python -m locomanip.deploy parses them; a caller in Python may not
     if unknown:
         raise ValueError(f"sim2sim: unknown keys {sorted(unknown)}; allowed: {sorted(allowed)}")
@@ -427,6 +502,8 @@ def main(args: dict) -> Path:
     controller = Controller(lower=as_onnx(lower, out / "exported"), upper=as_onnx(upper, out / "exported"),
                             delta=as_onnx(delta, out / "exported"))  # fmt: skip
     cart = scenario in CART_SCENARIOS
+    if args.get("transport", "local") == "dds" and cart:
+        raise ValueError(f"sim2sim transport=dds: scenario={scenario} is not wired over DDS yet; allowed: {list(SCENARIOS)}")
     if cart:
         summary, arr = run_deploy_cart(controller, scenario, duration_s, grip=str(args.get("grip", "slide")))
     else:
@@ -447,6 +524,11 @@ def main(args: dict) -> Path:
                                                               lower=args["lower"] if scenario == "squat" else None)  # fmt: skip
         elif delta is None and not str(lower).endswith(".onnx"):
             result["training_side"] = run_training_side(lower, upper, scenario, duration_s)
+    if args.get("transport", "local") == "dds":
+        paths = {"lower": controller.lower.path if controller.lower else None, "upper": controller.upper.path,
+                 "delta": controller.delta.path if controller.delta else None}  # fmt: skip
+        opts = {k: args[k] for k in ("latency_ms", "drop", "noise") if k in args}
+        result["dds"] = run_dds(paths, scenario, duration_s, out, opts, torso=str(args.get("torso", "estimate")))
     (out / "sim2sim.json").write_text(json.dumps(result, indent=2))
     trace = RerunTrace(out / "sim2sim.rrd", recording=f"sim2sim-{scenario}")
     v_cmd = None if cart else commanded_velocity(scenario)[0]
@@ -464,6 +546,8 @@ def main(args: dict) -> Path:
             "cart_displacement_m",
             "cart_displacement_10s_m", "hand_force_n", "tick_ms_p50", "tick_ms_p99", "damped_ticks")
     print("sim2sim " + scenario + ": " + ", ".join(f"{k}={result[k]}" for k in keys if k in result))
+    if "dds" in result:
+        print("over DDS: " + ", ".join(f"{k}={result['dds'][k]}" for k in keys if k in result["dds"]))
     if "training_side" in result:
         print("training side: " + ", ".join(f"{k}={v}" for k, v in result["training_side"].items()))
     print(f"run dir: {out}")

@@ -1,0 +1,78 @@
+"""What the policies read beyond the G1's LowState, estimated from it: forward kinematics of
+the encoders on the vendored model.
+
+* the palms' pose in the torso frame (policies that observe their hands): exact kinematics;
+* the torso's orientation in the world: the pelvis IMU's quaternion carried through the waist;
+* the torso's height above the floor (the delta chain): leg odometry on a flat floor, i.e.
+  the pelvis is as high above the lower ankle as it is when the robot stands at the default
+  pose. It is off by the stance foot's tilt and by any floor that is not flat; on uneven
+  ground, replace it with a real state estimator.
+
+The world x, y of the torso are never needed: the delta chain works in the heading frame.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from locomanip.deploy.controller import RobotState
+from locomanip.robot import g1
+
+
+def _quat_conj(q):
+    return np.array([q[0], -q[1], -q[2], -q[3]])
+
+
+def _quat_mul(a, b):
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])  # fmt: skip
+
+
+class KinematicEstimator:
+    """``KinematicEstimator(joint_names)(sample) -> RobotState`` (joints in ``joint_names``
+    order, as the controller reads them)."""
+
+    def __init__(self, joint_names: list[str]) -> None:
+        from locomanip.robot.model import build_model
+
+        self.model = model = build_model("floating")[0]
+        self.data = data = mujoco.MjData(model)
+        self.qadr = np.array([model.jnt_qposadr[model.joint(j).id] for j in joint_names])
+        self.torso = model.body(g1.TORSO_BODY).id
+        self.feet = [model.body(b).id for b in g1.FOOT_BODIES]
+        self.hands = [model.site(s).id for s in g1.HAND_SITES]
+        imu = model.site(g1.IMU_SITE)
+        # the IMU site's orientation in the pelvis (identity in the vendored model)
+        self.imu_in_pelvis = np.asarray(imu.quat, dtype=np.float64) if hasattr(imu, "quat") else np.array([1.0, 0, 0, 0])
+        mujoco.mj_resetDataKeyframe(model, data, 0)
+        mujoco.mj_kinematics(model, data)
+        # standing flat at the default pose: the ankle frames' height above the floor
+        self.ankle_height_m = float(min(data.xpos[f][2] for f in self.feet))
+
+    def __call__(self, sample) -> RobotState:
+        m, d = self.model, self.data
+        pelvis_quat = _quat_mul(np.asarray(sample.imu_quat_wxyz, np.float64), _quat_conj(self.imu_in_pelvis))
+        d.qpos[:3] = 0.0
+        d.qpos[3:7] = pelvis_quat / np.linalg.norm(pelvis_quat)
+        d.qpos[self.qadr] = sample.q
+        mujoco.mj_kinematics(m, d)
+        ankle_z = min(d.xpos[f][2] for f in self.feet)  # below the pelvis origin (< 0)
+        pelvis_z = self.ankle_height_m - ankle_z  # the pelvis above the floor
+        torso_p = d.xpos[self.torso].copy()
+        torso_q = d.xquat[self.torso].copy()
+        r_t = d.xmat[self.torso].reshape(3, 3)
+        hand_pos = np.stack([r_t.T @ (d.site_xpos[s] - torso_p) for s in self.hands])
+        hand_quat = []
+        for s in self.hands:
+            q = np.zeros(4)
+            mujoco.mju_mat2Quat(q, d.site_xmat[s])
+            hand_quat.append(_quat_mul(_quat_conj(torso_q), q))
+        f32 = np.float32
+        torso_pos_w = torso_p + np.array([0.0, 0.0, pelvis_z])
+        return RobotState(joint_pos=np.asarray(sample.q, f32), joint_vel=np.asarray(sample.dq, f32),
+                          imu_quat_wxyz=np.asarray(sample.imu_quat_wxyz, f32), imu_gyro=np.asarray(sample.imu_gyro, f32),
+                          hand_pos_torso=hand_pos.astype(f32), hand_quat_torso=np.stack(hand_quat).astype(f32),
+                          torso_pos_w=torso_pos_w.astype(f32), torso_quat_w=torso_q.astype(f32))  # fmt: skip
