@@ -1,0 +1,131 @@
+"""The robot controller's state machine on the shipped policies, tick by tick, without a
+transport: wait -> ramp -> hold -> run, and damp on stop, e-stop, a stale state, a NaN, a joint
+past its limit; in damp the stiffness is zero, the targets finite, and it stays there."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("onnxruntime")
+
+from locomanip.deploy import Commands, Controller
+from locomanip.deploy.robot.estimator import KinematicEstimator
+from locomanip.deploy.robot.fsm import FsmConfig, Mode, Sample, StateMachine
+
+DT = 0.02
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    from locomanip.export import export
+
+    out = tmp_path_factory.mktemp("fsm_exp")
+    for ref in ("pretrained:upper", "pretrained:lower"):
+        export(ref, out)
+    return out
+
+
+def _machine(exported, **cfg):
+    ctrl = Controller(lower=exported / "lower.onnx", upper=exported / "upper.onnx")
+    return StateMachine(ctrl, FsmConfig(ramp_s=0.2, **cfg)), KinematicEstimator(ctrl.joint_names)
+
+
+def _sample(fsm, t, q=None):
+    c = fsm.controller
+    q = c.default + 0.05 if q is None else q
+    return Sample(t, np.array(q, float), np.zeros(len(q)), np.array([1.0, 0, 0, 0]), np.zeros(3))  # a copy
+
+
+def _to_run(fsm, est):
+    """start -> ramp (0.2 s) -> hold -> run; returns the time of the next tick."""
+    t = 0.0
+    assert fsm.tick(t, None, ()) is None and fsm.mode == Mode.WAIT  # nothing read: nothing sent
+    assert fsm.tick(t, _sample(fsm, t), ()) is None and fsm.mode == Mode.WAIT  # not started
+    t += DT
+    first = fsm.tick(t, _sample(fsm, t), {"start"})
+    assert fsm.mode == Mode.RAMP and np.allclose(first.q, fsm.controller.default + 0.05)  # from the measured pose
+    while fsm.mode == Mode.RAMP:
+        t += DT
+        out = fsm.tick(t, _sample(fsm, t), ())
+    np.testing.assert_allclose(out.q, fsm.controller.default)
+    assert fsm.mode == Mode.HOLD and np.array_equal(out.kp, fsm.controller.kp)
+    t += DT
+    fsm.tick(t, _sample(fsm, t, fsm.controller.default), {"run"}, est, Commands(lin_vel_x=0.3))
+    assert fsm.mode == Mode.RUN
+    return t + DT
+
+
+def _assert_damp(out, fsm, reason):
+    assert fsm.mode == Mode.DAMP and out.mode == Mode.DAMP
+    assert np.all(out.kp == 0) and np.all(out.kd == fsm.cfg.damping_kd)
+    assert all(np.isfinite(a).all() for a in (out.q, out.dq, out.tau, out.kp, out.kd))
+    assert any(reason in r for r in fsm.reasons), fsm.reasons
+
+
+def test_wait_ramp_hold_run_in_order(exported):
+    fsm, est = _machine(exported)
+    t = _to_run(fsm, est)
+    out = fsm.tick(t, _sample(fsm, t, fsm.controller.default), (), est, Commands(lin_vel_x=0.3))
+    assert out.mode == Mode.RUN and np.isfinite(out.q).all()
+    assert [(f, to) for _, f, to, _ in fsm.transitions] == [("wait", "ramp"), ("ramp", "hold"), ("hold", "run")]
+
+
+@pytest.mark.parametrize("fault", ["stop", "estop", "stale", "nan_state", "nan_action", "limit"])
+def test_each_fault_damps_and_damp_is_latched(exported, fault):
+    fsm, est = _machine(exported)
+    t = _to_run(fsm, est)
+    cmd = Commands(lin_vel_x=0.3)
+    s = _sample(fsm, t, fsm.controller.default)
+    events = ()
+    reason = {"stop": "stop", "estop": "e-stop", "stale": "stale LowState", "nan_state": "q is not finite",
+              "nan_action": "policy:", "limit": "beyond their limits"}[fault]  # fmt: skip
+    if fault in ("stop", "estop"):
+        events = {fault}
+    elif fault == "stale":
+        t += 2.5 * DT  # the last state is now older than 2 periods
+        s = None
+    elif fault == "nan_state":
+        s.q[4] = np.nan
+    elif fault == "limit":
+        s.q[0] = fsm.controller.joint_range[0, 1] + 0.2
+    elif fault == "nan_action":
+        policy = fsm.controller.policies[0]
+
+        class NaN:
+            def __getattr__(self, name):
+                return getattr(policy, name)
+
+            def __call__(self, obs):
+                return np.full(policy.act_dim, np.nan, np.float32)
+
+        fsm.controller.swap(policy.stage, NaN())
+    out = fsm.tick(t, s, events, est, cmd)
+    _assert_damp(out, fsm, reason)
+    if s is not None and np.isfinite(s.q).all():  # the target is the measured pose, inside the range
+        np.testing.assert_allclose(out.q, np.clip(s.q, fsm.lo, fsm.hi))
+    for k in range(3):  # a clean state and every event after: still damp
+        t += DT
+        out = fsm.tick(t, _sample(fsm, t, fsm.controller.default), {"start", "run"}, est, cmd)
+        _assert_damp(out, fsm, reason)
+
+
+def test_targets_move_no_faster_than_the_slew_limit_and_stay_in_range(exported):
+    fsm, est = _machine(exported, max_target_step_rad=0.01)
+    c = fsm.controller
+    far = c.joint_range[:, 0] + 0.02  # near the lower ends: the ramp to the default pose is long
+    t = DT
+    prev = fsm.tick(t, _sample(fsm, t, far), {"start"})
+    for _ in range(10):
+        t += DT
+        out = fsm.tick(t, _sample(fsm, t, far), ())
+        assert np.abs(out.q - prev.q).max() <= 0.01 + 1e-12
+        assert np.all(out.q >= c.joint_range[:, 0]) and np.all(out.q <= c.joint_range[:, 1])
+        prev = out
+
+
+def test_bad_settings_are_refused_before_any_tick():
+    with pytest.raises(ValueError, match=r"robot.ramp_s=0.0: must be a finite number > 0"):
+        FsmConfig(ramp_s=0.0)
+    with pytest.raises(ValueError, match=r"robot.joint_margin_rad=-1: must be a finite number >= 0"):
+        FsmConfig(joint_margin_rad=-1)
