@@ -55,6 +55,7 @@ class ScenarioArgs:
     # rolling resistance from this seed (docs/benchmark.md)
     seed: int | None = num(None, ge=0)
     out: str | None = None
+    rerun3d: bool | None = None  # false: scalar traces only in scenario.rrd (default: the robot in 3D too)
 
 
 POLICY_KEYS = {"delta": "delta", "lower": "lower", "upper": "upper"}  # key -> the stage its checkpoint must be
@@ -73,9 +74,9 @@ def parse_args(argv: list[str]) -> tuple[str, dict]:
     parsed = cli_args.given(cli_args.parse("scenario", ScenarioArgs, argv, positional="name"))
     name = parsed.pop("name", "walk")
     keys = REGISTRY[name].keys
-    extra = sorted(set(parsed) - set(keys) - {"out", "seed"})
+    extra = sorted(set(parsed) - set(keys) - {"out", "seed", "rerun3d"})
     if extra:
-        raise ValueError(f"scenario {name}: does not take {extra}; it takes {list(keys) + ['seed', 'out']}")
+        raise ValueError(f"scenario {name}: does not take {extra}; it takes {list(keys) + ['seed', 'out', 'rerun3d']}")
     for key, stage in POLICY_KEYS.items():
         if key in parsed and not str(parsed[key]).endswith(".onnx"):
             ckpt_io.require_stage(parsed[key], stage, key)
@@ -96,7 +97,8 @@ def _flat_arrays(tree: dict, prefix: str = "") -> dict:
     return out
 
 
-def _rerun(name: str, traces: dict, path: Path) -> None:
+def _rerun(name: str, traces: dict, path: Path, variant: str = "floating", robot3d: bool = True) -> None:
+    """Scalar traces of every arm; with ``robot3d`` the first arm's robot in 3D (log/robot3d.py)."""
     from locomanip.log.rerun_log import RerunTrace
 
     rr = RerunTrace(path, recording=f"scenario-{name}")
@@ -114,6 +116,10 @@ def _rerun(name: str, traces: dict, path: Path) -> None:
                     scalars.update({f"{mode}/pelvis_height_m": float(tr["pelvis_z"][i]),
                                     f"{mode}/command/pelvis_height_m": float(tr["pelvis_cmd_z"][i])})  # fmt: skip
                 rr.log(i, float(tr["t"][i]), scalars, {})
+        if robot3d and traces:
+            from locomanip.log.robot3d import log_run
+
+            log_run(rr, variant, next(iter(traces.values())))
     rr.close()
 
 
@@ -122,6 +128,7 @@ def main(argv: list[str] | None = None) -> dict:
 
     name, args = parse_args(sys.argv[1:] if argv is None else argv)
     out_dir = output_dir(args.pop("out", None), "runs/scenario", name + "_{stamp}")
+    args_3d = args.pop("rerun3d", True)
     if name == "squat" and "lower" not in args:
         from locomanip.scenarios.squat import default_squat_lower
 
@@ -130,7 +137,8 @@ def main(argv: list[str] | None = None) -> dict:
     result, traces = training.run(sc)
     (out_dir / "scenario.json").write_text(json.dumps(result, indent=2))
     np.savez_compressed(out_dir / "trace.npz", **_flat_arrays(traces))  # anyone can recompute a number
-    _rerun(name, traces, out_dir / "scenario.rrd")
+    _rerun(name, traces, out_dir / "scenario.rrd", getattr(sc, "variant", None) or "floating",
+           str(args_3d).lower() == "true")  # fmt: skip
     sc.plot(result, traces, out_dir / "scenario.png")
     print(json.dumps(result, default=str))
     print(f"run dir: {out_dir}")

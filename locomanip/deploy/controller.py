@@ -238,6 +238,7 @@ class Controller:
         self.last_obs: dict[str, np.ndarray] = {}
         self.ticks = 0  # the controller's clock (a gait phase), as training's from a reset
         self.last_status = Status()
+        self.last_hand_goal_torso: tuple[np.ndarray, np.ndarray] | None = None
 
     def _loaded(self) -> dict:
         return self.by_stage
@@ -313,7 +314,7 @@ class Controller:
         if problems:
             return self.damping(state, problems, clamped)
         try:
-            q_des, last_action, last_obs = self._targets(state, cmd)
+            q_des, last_action, last_obs, goal_cmd = self._targets(state, cmd)
         except (ValueError, KeyError, FloatingPointError) as exc:
             return self.damping(state, [f"{type(exc).__name__}: {exc}"], clamped)
         bad = [f"{stage} policy output is not finite" for stage, a in last_action.items() if not np.isfinite(a).all()]
@@ -330,12 +331,15 @@ class Controller:
                 clamped.append(f"targets of joints {out.tolist()[:8]} to the range +- {margin} rad")
         # a clean tick: only now does the controller's own state move
         self.last_action, self.last_obs = last_action, last_obs
+        # the hand goals the joint policies read this tick (torso frame; composed by a hand-goal policy)
+        self.last_hand_goal_torso = (np.asarray(goal_cmd.hand_goal_pos_torso), np.asarray(goal_cmd.hand_goal_quat_torso))
         self.ticks += 1
         self.last_status = Status(RUN, (), tuple(clamped))
         return JointCommand(q_des, self.kp.copy(), self.kd.copy(), self.effort_limit.copy(), self.last_status)
 
-    def _targets(self, state: RobotState, cmd: Commands) -> tuple[np.ndarray, dict, dict]:
-        """(q_des, the new last actions, the observations) of a tick, without changing ``self``."""
+    def _targets(self, state: RobotState, cmd: Commands) -> tuple[np.ndarray, dict, dict, Commands]:
+        """(q_des, the new last actions, the observations, the commands with the composed hand
+        goals) of a tick, without changing ``self``."""
         q_des = self.default.copy()
         last = dict(self.last_action)
         obs: dict[str, np.ndarray] = {}
@@ -346,7 +350,7 @@ class Controller:
                 a = np.clip(p(o), -p.action_clip, p.action_clip).astype(np.float32)
                 last[p.stage] = a
                 if not np.isfinite(a).all():
-                    return q_des, last, obs
+                    return q_des, last, obs, cmd
                 cmd = self.compose_goal(state, cmd, a)
                 continue
             a = p(o)
@@ -359,4 +363,4 @@ class Controller:
             q_des[i] = p.default64 + p.action_scale * a.astype(np.float64)
             if offset is not None:
                 q_des[i] += offset[i]
-        return q_des, last, obs
+        return q_des, last, obs, cmd

@@ -167,7 +167,31 @@ class _Robot:
         tr["torso_z"].append(float(self.sensor("torso_pos_w")[2]))
         tr["hand_z"].append([float(self.sensor("left_hand_pos_w")[2]), float(self.sensor("right_hand_pos_w")[2])])
         tr["v_x"].append(float(v_b[0]))
+        self.record_3d(controller, cmd, tr)
         return v_b, fell
+
+    def record_3d(self, controller, cmd, tr: dict) -> None:
+        """What the Rerun scene shows of a tick: every body's pose, the hands' goals in the world
+        (the torso's pose applied to the torso-frame goals the joint policies read) and f*."""
+        from locomanip.deploy.observations import quat_to_matrix
+
+        d = self.data
+        tr.setdefault("xpos", []).append(d.xpos.astype(np.float32).copy())
+        tr.setdefault("xquat", []).append(d.xquat.astype(np.float32).copy())
+        p_t, q_t = self.sensor("torso_pos_w"), self.sensor("torso_quat_w")
+        r_t = quat_to_matrix(q_t).astype(np.float64)
+        goal = controller.last_hand_goal_torso
+        if goal is None:
+            goal = (np.asarray(cmd.hand_goal_pos_torso), np.asarray(cmd.hand_goal_quat_torso))
+        pos_w = p_t + np.asarray(goal[0], np.float64) @ r_t.T
+        quat_w = np.stack([_quat_mul(q_t, q) for q in np.asarray(goal[1], np.float64)])
+        tr.setdefault("goal_pos_w", []).append(pos_w)
+        tr.setdefault("goal_quat_w", []).append(quat_w)
+        hands = np.stack([self.sensor(f"{h}_hand_pos_w") for h in ("left", "right")]).mean(0)
+        heading = r_t[:, 0] * np.array([1.0, 1.0, 0.0])
+        heading /= max(np.linalg.norm(heading), 1e-9)
+        tr.setdefault("hands_w", []).append(hands)
+        tr.setdefault("force_cmd_w", []).append(float(cmd.force_n) * float(cmd.force_sign) * heading)
 
     def base(self):
         """(base-frame linear velocity [3], whether the fall rule holds)."""
@@ -197,6 +221,13 @@ class _Robot:
             h = HAND_HEIGHT_M if hand_height_m is None else hand_height_m
             cmd.hand_target_w = np.array([(h, 0.0, 0.0)] * 2, dtype=np.float32)
         return cmd
+
+
+def _quat_mul(a, b):
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])  # fmt: skip
 
 
 def _tick_stats(summary: dict, arr: dict) -> dict:
@@ -435,6 +466,7 @@ def run_dds(paths: dict, scenario: str, duration_s: float, out: Path, bridge_opt
                                                   "sent_crc_ok", "state_crc_failures", "chain")}  # fmt: skip
     summary["bridge"] = {k: br[k] for k in ("steps", "late_steps", "commands", "applied", "crc_failures",
                                              "commands_dropped", "states_dropped", "latency_ms", "drop", "noise")}  # fmt: skip
+    summary["bridge"].update({k: br[k] for k in ("loop_latency_ms_p50", "loop_latency_ms_p99") if k in br})
     summary["domain"], summary["torso"] = domain, torso
     return summary
 
@@ -465,12 +497,21 @@ def _plot(arr: dict, path: Path, scenario: str) -> None:
     plt.close(fig)
 
 
+def sc_variant(scenario: str, args: dict) -> str:
+    """The model variant a sim2sim scenario runs on."""
+    if scenario in CART_SCENARIOS:
+        from locomanip.robot import cart
+
+        return cart.GRIPS[str(args.get("grip", "slide"))]
+    return "floating"
+
+
 def main(args: dict) -> Path:
     from locomanip.deploy.controller import Controller
     from locomanip.log.rerun_log import RerunTrace
 
     allowed = {"scenario", "lower", "upper", "delta", "duration_s", "out", "train_side", "grip", "seed", "transport",
-               "latency_ms", "drop", "noise", "torso"}  # fmt: skip
+               "latency_ms", "drop", "noise", "torso", "rerun3d"}  # fmt: skip
     unknown = set(args) - allowed  # python -m locomanip.deploy parses them; a caller in Python may not
     if unknown:
         raise ValueError(f"sim2sim: unknown keys {sorted(unknown)}; allowed: {sorted(allowed)}")
@@ -540,6 +581,10 @@ def main(args: dict) -> Path:
         else:
             scalars["command/v_x_mps"] = v_cmd
         trace.log(i, float(arr["t"][i]), scalars, {})
+    if str(args.get("rerun3d", "true")).lower() == "true":
+        from locomanip.log.robot3d import log_run
+
+        log_run(trace, sc_variant(scenario, args), arr)
     trace.close()
     _plot(arr, out / "sim2sim.png", scenario)
     keys = ("duration_s", "fell", "lin_vel_error_mps", "hand_height_oscillation_m", "torso_drop_m", "hand_height_error_m",

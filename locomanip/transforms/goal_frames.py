@@ -28,6 +28,7 @@ class HeadingGoalToTorso(Transform):
         super().__init__(in_keys=[], out_keys=[], in_keys_inv=[goal_key], out_keys_inv=[out_key])
         self.base_env, self.goal_key, self.out_key, self.encoding = base_env, goal_key, out_key, encoding
         self.torso_frame_height_m: float | None = None
+        self.last_goal_torso: tuple[torch.Tensor, torch.Tensor] | None = None  # what the upper policy was last given
 
     def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase:
         s = self.base_env.state
@@ -38,5 +39,6 @@ class HeadingGoalToTorso(Transform):
             torso_quat = quat_from_euler_xyz(torch.zeros_like(torso_pos[:, 0]), torch.zeros_like(torso_pos[:, 0]),
                                              yaw_of(torso_quat))  # fmt: skip
         pos, quat = goal_heading_to_torso(tensordict.get(self.goal_key), torso_pos, torso_quat)
+        self.last_goal_torso = (pos, quat)
         tensordict.set(self.out_key, torch.cat((pos.flatten(1), encode_quat(quat, self.encoding)), -1))
         return tensordict

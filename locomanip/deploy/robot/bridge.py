@@ -166,6 +166,7 @@ def run(a: BridgeArgs) -> dict:
     log: dict[str, list] = {k: [] for k in ("wall_s", "t_s", "torso_z", "hand_z", "v_b", "kp_mean", "fell")}
     started_at = None  # the first command's arrival: the robot leaves its gantry
     fell = grasped = False
+    loop_ms: list[float] = []
     t_wall0 = time.time()
     t0 = time.perf_counter()
     next_t = t0
@@ -193,6 +194,8 @@ def run(a: BridgeArgs) -> dict:
             arr = pending.popleft()[1]
             robot.set_motors(arr["q"][:n], arr["dq"][:n], arr["tau"][:n], arr["kp"][:n], arr["kd"][:n], arr["mode"][:n] == 1)
             counts["applied"] += 1
+            if arr["state_tick"]:  # the loop: from the state it read to the command acting
+                loop_ms.append((now - t0) * 1e3 - arr["state_tick"])
         if a.grasp is not None and started_at is not None and not grasped and t_s >= a.grasp:
             from locomanip.robot import cart
 
@@ -244,6 +247,9 @@ def run(a: BridgeArgs) -> dict:
     np.savez_compressed(out / "bridge.npz", **{k: np.asarray(v) for k, v in log.items()}, wall0=t_wall0)
     summary = {"scene": a.scene, "duration_s": a.duration_s, "latency_ms": a.latency_ms, "drop": a.drop,
                "noise": a.noise, "fell": bool(fell), "sim_time_s": counts["steps"] * SIM_DT_S, **counts}  # fmt: skip
+    if loop_ms:  # state published -> command applied, added latency included (simulation only)
+        summary["loop_latency_ms_p50"] = float(np.percentile(loop_ms, 50))
+        summary["loop_latency_ms_p99"] = float(np.percentile(loop_ms, 99))
     (out / "bridge.json").write_text(json.dumps(summary, indent=2))
     print("bridge: " + ", ".join(f"{k}={v}" for k, v in summary.items()))
     print(f"run dir: {out}")

@@ -27,13 +27,17 @@ def motor_slots(joint_names: list[str]) -> np.ndarray:
     return np.array([robot.index(j) for j in joint_names])
 
 
-def lowcmd(cmd: Command, slots: np.ndarray, mode_machine: int) -> msgs.LowCmd_:
+def lowcmd(cmd: Command, slots: np.ndarray, mode_machine: int, state_tick: int | None = None) -> msgs.LowCmd_:
     """The LowCmd of a tick, its CRC set. Every value is checked finite first: a non-finite
-    one raises (the state machine never produces one; this is the last line)."""
+    one raises (the state machine never produces one; this is the last line). ``state_tick``
+    (simulation only): the tick of the LowState it was computed from, in ``reserve[0]``, so the
+    bridge can measure the loop's latency; on the robot the reserve stays 0."""
     arrays = (cmd.q, cmd.dq, cmd.tau, cmd.kp, cmd.kd)
     if not all(np.isfinite(a).all() for a in arrays):
         raise ValueError("robot: refusing to send a non-finite motor command")
     m = msgs.LowCmd_(mode_pr=MODE_PR_PITCH_ROLL, mode_machine=int(mode_machine))
+    if state_tick is not None:
+        m.reserve = [int(state_tick) & 0xFFFFFFFF, 0, 0, 0]
     for k, i in enumerate(slots):
         c = m.motor_cmd[int(i)]
         c.mode = 1
@@ -47,6 +51,7 @@ def lowcmd_arrays(m: msgs.LowCmd_) -> dict[str, np.ndarray]:
     """Per motor slot [35]: mode, q, dq, tau, kp, kd (the bridge's view of a command)."""
     out = {k: np.array([getattr(c, k) for c in m.motor_cmd], dtype=np.float64) for k in ("q", "dq", "tau", "kp", "kd")}
     out["mode"] = np.array([c.mode for c in m.motor_cmd], dtype=np.int64)
+    out["state_tick"] = int(m.reserve[0])
     return out
 
 
@@ -77,7 +82,7 @@ def sample(s: msgs.LowState_, slots: np.ndarray, t_s: float) -> Sample:
                   dq=np.array([motors[int(i)].dq for i in slots], dtype=np.float64),
                   imu_quat_wxyz=np.asarray(s.imu_state.quaternion, dtype=np.float64),
                   imu_gyro=np.asarray(s.imu_state.gyroscope, dtype=np.float64),
-                  remote=bytes(bytearray(int(b) & 0xFF for b in s.wireless_remote)))  # fmt: skip
+                  remote=bytes(bytearray(int(b) & 0xFF for b in s.wireless_remote)), tick_ms=int(s.tick))  # fmt: skip
 
 
 assert NUM_MOTORS == 35

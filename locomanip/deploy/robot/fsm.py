@@ -66,6 +66,7 @@ class Sample:
     imu_quat_wxyz: np.ndarray
     imu_gyro: np.ndarray
     remote: bytes = b""
+    tick_ms: int = 0  # the LowState's own tick
 
 
 @dataclass

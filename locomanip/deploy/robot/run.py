@@ -221,7 +221,8 @@ def run(a: RobotArgs) -> dict:
             counts["ticks"] += 1
             sent = command is not None
             if sent:
-                m = codec.lowcmd(command, slots, mode_machine)  # raises on a non-finite value: never sent
+                echo = last_sample.tick_ms if (a.interface == dds.LOOPBACK and last_sample is not None) else None
+                m = codec.lowcmd(command, slots, mode_machine, echo)  # raises on a non-finite value: never sent
                 cmd_w.write(m)
                 counts["sent"] += 1
                 counts["sent_crc_ok"] += codec.crc_ok(m)
