@@ -23,7 +23,7 @@ import time
 from pathlib import Path
 
 LATENCY_MS = (0, 2, 4, 6, 8, 10, 15)
-DROP = (0.1, 0.3, 0.5, 0.7)
+DROP = (0.02, 0.05, 0.1, 0.2, 0.3, 0.5)
 IN_PROCESS_LATENCY_MS = (0, 4, 8, 10, 12, 14, 16, 18, 20)
 
 
@@ -76,7 +76,8 @@ def main(argv: list[str]) -> None:
                "lin_vel_error_mps": r["lin_vel_error_mps"], "walk_oscillation_worst_m": r.get("hand_height_oscillation_worst_m"),
                "late_steps": r["bridge"]["late_steps"], "bridge_steps": r["bridge"]["steps"],
                "loop_latency_ms_p50": r["bridge"].get("loop_latency_ms_p50"),
-               "loop_latency_ms_p99": r["bridge"].get("loop_latency_ms_p99"), "wall_s": time.time() - t0}  # fmt: skip
+               "loop_latency_ms_p99": r["bridge"].get("loop_latency_ms_p99"),
+               "controller_tick_ms_p50": r["controller"].get("tick_ms_p50"), "wall_s": time.time() - t0}  # fmt: skip
         rows.append(row)
         print(json.dumps(row), flush=True)
     in_process = []

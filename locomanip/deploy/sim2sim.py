@@ -463,7 +463,8 @@ def run_dds(paths: dict, scenario: str, duration_s: float, out: Path, bridge_opt
 
         summary.update(squat_numbers(t, log["torso_z"][keep], hand_z))
     summary["controller"] = {k: rob[k] for k in ("mode", "reasons", "transitions", "ticks", "states", "sent",
-                                                  "sent_crc_ok", "state_crc_failures", "chain")}  # fmt: skip
+                                                  "sent_crc_ok", "state_crc_failures", "chain", "tick_ms_p50",
+                                                  "tick_ms_p99") if k in rob}  # fmt: skip
     summary["bridge"] = {k: br[k] for k in ("steps", "late_steps", "commands", "applied", "crc_failures",
                                              "commands_dropped", "states_dropped", "latency_ms", "drop", "noise")}  # fmt: skip
     summary["bridge"].update({k: br[k] for k in ("loop_latency_ms_p50", "loop_latency_ms_p99") if k in br})

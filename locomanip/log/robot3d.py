@@ -133,3 +133,30 @@ def log_run(trace, variant: str, arr: dict, stride: int = 2) -> None:
     log_forces(trace.rec, "commanded", steps, times, arr["hands_w"][k], arr["force_cmd_w"][k])
     if "grip_force_w" in arr and len(arr["grip_force_w"]) == len(arr["xpos"]):  # the cart's force at the palms
         log_forces(trace.rec, "measured", steps, times, arr["hands_w"][k], arr["grip_force_w"][k], color=(0, 160, 255))
+
+
+def _quat_mul(a, b) -> np.ndarray:
+    out = np.zeros(4)
+    mujoco.mju_mulQuat(out, np.asarray(a, np.float64), np.asarray(b, np.float64))
+    return out
+
+
+def record_env(tr: dict, base, goal_torso=None, force_cmd_n: float = 0.0, env: int = 0) -> None:
+    """Append one step of env ``env`` of a batched env (``base.sim.field``, ``base.state``) to
+    ``tr`` in ``log_run``'s layout: every body's pose, the hand goals in the world (``goal_torso``:
+    torso-frame positions [2, 3] and quaternions [2, 4]; the torso's pose applied) and the
+    commanded force f* along the heading, at the hands."""
+    s = base.state
+    tr.setdefault("xpos", []).append(np.asarray(base.sim.field("xpos")[env], np.float32).copy())
+    tr.setdefault("xquat", []).append(np.asarray(base.sim.field("xquat")[env], np.float32).copy())
+    p_t = np.asarray(s.torso_pos_w[env], np.float64)
+    q_t = np.asarray(s.torso_quat_w[env], np.float64)
+    r_t = _rot(q_t)
+    if goal_torso is not None:
+        pos, quat = (np.asarray(x, np.float64) for x in goal_torso)
+        tr.setdefault("goal_pos_w", []).append(p_t + pos @ r_t.T)
+        tr.setdefault("goal_quat_w", []).append(np.stack([_quat_mul(q_t, q) for q in quat]))
+    heading = r_t[:, 0] * np.array([1.0, 1.0, 0.0])
+    heading /= max(float(np.linalg.norm(heading)), 1e-9)
+    tr.setdefault("hands_w", []).append(np.asarray(s.hand_pos_w()[env], np.float64).mean(0))
+    tr.setdefault("force_cmd_w", []).append(float(force_cmd_n) * heading)

@@ -145,32 +145,12 @@ def apply_event(ep: DeltaEpisode, e: Event) -> dict:
     raise ValueError(f"scenario event {e.name!r} unknown; allowed: ['payload', 'grasp']")
 
 
-def _record_3d(base, to_torso, c, tr: dict) -> None:
-    """What the Rerun scene shows of a step (env 0): every body's pose, the upper policy's hand
-    goals in the world (the torso's pose applied to the torso-frame goal it was given) and f*."""
-    from locomanip.mdp.math import quat_mul, quat_rotate
-
-    s = base.state
-    tr.setdefault("xpos", []).append(base.sim.field("xpos")[0].numpy().astype(np.float32).copy())
-    tr.setdefault("xquat", []).append(base.sim.field("xquat")[0].numpy().astype(np.float32).copy())
-    p_t, q_t = s.torso_pos_w[0], s.torso_quat_w[0]
-    if to_torso.last_goal_torso is not None:
-        pos, quat = (x[0] for x in to_torso.last_goal_torso)
-        tr.setdefault("goal_pos_w", []).append((p_t + quat_rotate(q_t.expand(2, 4), pos)).numpy())
-        tr.setdefault("goal_quat_w", []).append(quat_mul(q_t.expand(2, 4), quat).numpy())
-    hands = s.hand_pos_w()[0].mean(0)
-    heading = quat_rotate(q_t[None], torch.tensor([[1.0, 0.0, 0.0]]))[0]
-    heading[2] = 0.0
-    heading = heading / heading.norm().clamp_min(1e-9)
-    tr.setdefault("hands_w", []).append(hands.numpy())
-    tr.setdefault("force_cmd_w", []).append((heading * float(c.force_n) * float(c.force_sign)).numpy())
-
-
 def run_delta_arm(sc: Scenario, mode: str, use_delta: bool) -> dict:
     """One episode of the delta stage's loop under ``sc``'s schedule; its trace (arrays) with
     ``fell`` and ``duration_s``. ``torso_frame_goal`` (a^h = 0): from the end of the start
     transient on, the upper policy's goal is held in the torso frame at the torso's height then
     (``HeadingGoalToTorso.torso_frame_height_m``), the paper's baseline without the delta."""
+    from locomanip.log.robot3d import record_env
     from locomanip.mdp.delta import hand_world_errors
     from locomanip.mdp.math import quat_rotate_inv, yaw_of
     from locomanip.transforms import HeadingGoalToTorso
@@ -221,7 +201,8 @@ def run_delta_arm(sc: Scenario, mode: str, use_delta: bool) -> dict:
             tr["v_err"].append(float(torch.hypot(c.lin_vel_x_mps - v_b[0], v_b[1])))
             tr["cmd_v"].append(c.lin_vel_x_mps)
             tr["cmd_f"].append(c.force_n)
-            _record_3d(base, to_torso, c, tr)
+            goal = to_torso.last_goal_torso
+            record_env(tr, base, None if goal is None else (goal[0][0], goal[1][0]), c.force_n * c.force_sign)
             sc.record(ep, tr, extra)  # a scenario that reacts to the step observes it here (the cart's speed)
             if fell:
                 break

@@ -18,6 +18,7 @@ import math
 import sys
 from dataclasses import dataclass, field
 
+import numpy as np
 import torch
 
 from locomanip.config.domain import choice, num, pair
@@ -309,6 +310,7 @@ def evaluate(cfg, ckpt: dict, run_dir, factory) -> dict:
     nominal model, deterministic policy. Per episode: the mean over its steps before any fall
     of ||(v*_x, 0) - v_xy|| (base frame) and |w*_z - w_z|, and whether it fell."""
     from locomanip.log.rerun_log import RerunTrace
+    from locomanip.log.robot3d import log_run, record_env
     from locomanip.mdp.math import quat_rotate_inv
     from locomanip.rl.policy import load_actor
     from locomanip.robot import g1
@@ -333,10 +335,12 @@ def evaluate(cfg, ckpt: dict, run_dir, factory) -> dict:
     wz = torch.tensor([c[1] for c in cells]).repeat_interleave(per)
     out_cells, by_force, totals = [], {}, []
     trace = RerunTrace(run_dir / "eval.rrd", recording="eval-lower")
+    frames: dict = {"t": []}
     t_offset = 0
     for force in FORCES:
         env = factory.make_training_env(cfg, seed=ev.seed)
         base = env.base_env
+        variant = base.task.variant
         base.task.command("velocity").fixed = (vx, wz)
         find_force_command(env).pin(force, 1.0)
         td = env.reset()
@@ -357,6 +361,10 @@ def evaluate(cfg, ckpt: dict, run_dir, factory) -> dict:
             alive_steps += alive.float()
             touchdowns += step_touchdowns(feet) * alive
             fell |= td["terminated"].reshape(-1)
+            if step % 2 == 0:  # the robot in 3D (env 0): its arms' goals as frames, f* as an arrow
+                frames["t"].append((t_offset + step) * step_dt)
+                goal = base.task.command("hand_goal") if "hand_goal" in base.task.command_manager.terms else None
+                record_env(frames, base, None if goal is None else (goal.pos[0], goal.quat[0]), force)
             if step % 5 == 0:
                 trace.log(t_offset + step, (t_offset + step) * step_dt, {
                     "torso/height_m": float(s.torso_pos_w[0, 2]), "base/v_x_mps": float(v_b[0, 0]),
@@ -375,6 +383,7 @@ def evaluate(cfg, ckpt: dict, run_dir, factory) -> dict:
         by_force[f"{force:g}"] = _metrics(lin_mean, ang_mean, fell, steps_hz)
         totals.append((lin_mean, ang_mean, fell, steps_hz))
         env.close()
+    log_run(trace, variant, {k: np.asarray(v) for k, v in frames.items()}, stride=1)
     trace.close()
     lin, ang, fell, steps_hz = (torch.cat(x) for x in zip(*totals))
     return {

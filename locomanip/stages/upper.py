@@ -12,6 +12,7 @@ import copy
 import sys
 from dataclasses import dataclass, field
 
+import numpy as np
 import torch
 from tensordict import TensorDict
 
@@ -189,6 +190,7 @@ def evaluate(cfg, ckpt: dict, run_dir, factory) -> dict:
     after ``eval.settle_s`` the errors are averaged over ``eval.measure_s``, then over goals and
     hands; ``oracle_*`` is the floor on the same goals."""
     from locomanip.log.rerun_log import RerunTrace
+    from locomanip.log.robot3d import log_run, record_env
     from locomanip.rl.policy import check_obs_dims, load_actor
     from locomanip.rl.ppo import concat_obs
 
@@ -199,6 +201,7 @@ def evaluate(cfg, ckpt: dict, run_dir, factory) -> dict:
     policy, keys = actor.net, actor.obs_keys
     td = env.reset()
     trace = RerunTrace(run_dir / "eval.rrd", recording=f"eval-{cfg.stage.name}")
+    frames: dict = {"t": []}
     pos_sum, ori_sum = torch.zeros(ev.num_goals, 2), torch.zeros(ev.num_goals, 2)
     # smoothness while holding the goals: the held-out errors do not see chatter, and a
     # chattering upper policy shakes the floating robot of the later stages
@@ -218,12 +221,17 @@ def evaluate(cfg, ckpt: dict, run_dir, factory) -> dict:
         prev = a
         scalars, points = env.task.trace(0)
         trace.log(step, step * step_dt, scalars, points)
+        if step % 2 == 0:  # the robot in 3D (env 0), its goals as frames
+            frames["t"].append(step * step_dt)
+            goal = env.task.command("hand_goal")
+            record_env(frames, env, (goal.pos[0], goal.quat[0]))
     pos, ori = pos_sum / measure_steps, ori_sum / measure_steps  # [goals, hand]
     floor = oracle(cfg, factory)
     reached = env.state.hand_pos_torso()
     trace.log(settle_steps + measure_steps, (settle_steps + measure_steps) * step_dt, {},
               {"all_goals/goal_torso": goals.pos_torso.reshape(-1, 3).numpy(),
                "all_goals/reached_torso": reached.reshape(-1, 3).numpy()})  # fmt: skip
+    log_run(trace, env.task.variant, {k: np.asarray(v) for k, v in frames.items()}, stride=1)
     trace.close()
     return {
         "position_error_m": float(pos.mean()),

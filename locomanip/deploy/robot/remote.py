@@ -59,7 +59,8 @@ def actions(r: Remote) -> set[str]:
 
 
 def velocity(r: Remote, lin_range=(-0.6, 1.0), ang_range=(-1.0, 1.0), deadband: float = 0.05) -> tuple[float, float]:
-    """(v*_x m/s, w*_z rad/s) from the sticks, scaled into the trained ranges."""
+    """(v*_x m/s, w*_z rad/s) from the sticks, full deflection at the ends of the trained ranges
+    (the export metadata's ``command_ranges``; the robot controller passes them)."""
 
     def scale(v, lo, hi):
         v = 0.0 if abs(v) < deadband else float(np.clip(v, -1.0, 1.0))

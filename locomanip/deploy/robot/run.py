@@ -172,10 +172,13 @@ def run(a: RobotArgs) -> dict:
         return s
 
     period = 1.0 / ctrl.rate_hz
+    r = ctrl.command_ranges
+    stick_ranges = (tuple(r.get("lin_vel_x", (0.0, 0.0))), tuple(r.get("ang_vel_z", (0.0, 0.0))))
     cmd = Commands()
     mode_machine = 0
     counts = {"ticks": 0, "states": 0, "state_crc_failures": 0, "sent": 0, "sent_crc_ok": 0, "non_finite_sent": 0}
     log: dict[str, list] = {k: [] for k in ("wall_s", "t_s", "mode", "sent", "q_des", "kp", "kd", "q", "v_cmd", "w_cmd")}
+    tick_ms: list[float] = []
     hold_since = None
     damp_since = None
     last_sample = None
@@ -183,7 +186,8 @@ def run(a: RobotArgs) -> dict:
     next_t = t0
     try:
         while True:
-            now = time.perf_counter() - t0
+            tick_start = time.perf_counter()
+            now = tick_start - t0
             if a.duration_s is not None and now >= a.duration_s:
                 break
             sample = None
@@ -199,8 +203,8 @@ def run(a: RobotArgs) -> dict:
             if sample is not None:
                 remote = decode(sample.remote)
                 events |= actions(remote)
-                if a.commands == "remote":
-                    cmd.lin_vel_x, cmd.ang_vel_z = velocity(remote)
+                if a.commands == "remote":  # the sticks, scaled into the ranges the policy was trained on
+                    cmd.lin_vel_x, cmd.ang_vel_z = velocity(remote, *stick_ranges)
             if keyboard is not None:
                 events |= keyboard.take()
                 cmd.lin_vel_x, cmd.ang_vel_z = keyboard.dv, keyboard.dw
@@ -226,6 +230,7 @@ def run(a: RobotArgs) -> dict:
                 cmd_w.write(m)
                 counts["sent"] += 1
                 counts["sent_crc_ok"] += codec.crc_ok(m)
+                tick_ms.append((time.perf_counter() - tick_start) * 1e3)  # read, decide, send
             n = len(ctrl.joint_names)
             log["wall_s"].append(time.time())
             log["t_s"].append(now)
@@ -255,6 +260,8 @@ def run(a: RobotArgs) -> dict:
     summary = {"mode": fsm.mode.value, "reasons": list(fsm.reasons),
                "transitions": [{"t_s": t, "from": f, "to": to, "why": list(w)} for t, f, to, w in fsm.transitions],
                "run_started_wall_s": None, "chain": [p.stage for p in ctrl.chain], **counts}  # fmt: skip
+    if tick_ms:
+        summary["tick_ms_p50"], summary["tick_ms_p99"] = float(np.percentile(tick_ms, 50)), float(np.percentile(tick_ms, 99))
     if run_t0:
         summary["run_started_wall_s"] = time.time() - (time.perf_counter() - run_t0[0])
     (out / "robot.json").write_text(json.dumps(summary, indent=2))
