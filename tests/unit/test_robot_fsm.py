@@ -129,3 +129,37 @@ def test_bad_settings_are_refused_before_any_tick():
         FsmConfig(ramp_s=0.0)
     with pytest.raises(ValueError, match=r"robot.joint_margin_rad=-1: must be a finite number >= 0"):
         FsmConfig(joint_margin_rad=-1)
+
+
+def test_the_estimator_gives_what_the_simulator_knows(exported):
+    """Along 20 s of the in-process walk (sim2sim's robot): the palms' torso-frame pose and the
+    torso's orientation from the encoders and the IMU equal the simulator's; the torso's height
+    from the soles is within millimetres (the contacts' penetration). Its spread is noise on the
+    delta policy's height input; taken from the lower ankle instead it is 0.5 mm wider here."""
+    import mujoco
+
+    from locomanip.deploy.sim2sim import _Robot
+    from locomanip.robot import g1
+
+    ctrl = Controller(lower=exported / "lower.onnx", upper=exported / "upper.onnx")
+    robot, est = _Robot(ctrl), KinematicEstimator(ctrl.joint_names)
+    cmd = robot.hold_commands(ctrl, 0.7, 0.0)
+    m, d = robot.model, robot.data
+    torso, pelvis = m.body("torso_link").id, m.body("pelvis").id
+    palms = [m.site(s).id for s in g1.HAND_SITES]
+    z_err, hand_err, quat_err = [], [], []
+    for _ in range(1000):
+        st = robot.state()
+        mujoco.mj_kinematics(m, d)  # the poses of this very state (the sensors lag a substep)
+        e = est(Sample(0.0, d.qpos[robot.qadr].copy(), d.qvel[robot.dadr].copy(), d.xquat[pelvis].copy(), np.zeros(3)))
+        r_t = d.xmat[torso].reshape(3, 3)
+        want = np.stack([r_t.T @ (d.site_xpos[p] - d.xpos[torso]) for p in palms])
+        z_err.append(float(e.torso_pos_w[2]) - d.xpos[torso][2])
+        quat_err.append(1.0 - abs(float(np.dot(e.torso_quat_w, d.xquat[torso]))))
+        hand_err.append(float(np.abs(e.hand_pos_torso - want).max()))
+        robot.apply(ctrl.step(st, cmd))
+    assert max(quat_err) < 1e-6 and max(hand_err) < 1e-5
+    z = np.asarray(z_err[100:])  # after the start
+    # the soles' spread: 1.44 mm on this walk, 1.93 mm from the lower ankle; single impacts
+    # press a sole into the floor by up to ~1 cm for a step, so no bound on the maximum
+    assert abs(z.mean()) < 0.002 and z.std() < 0.0017, (z.mean(), z.std(), z.max())

@@ -4,9 +4,9 @@ the encoders on the vendored model.
 * the palms' pose in the torso frame (policies that observe their hands): exact kinematics;
 * the torso's orientation in the world: the pelvis IMU's quaternion carried through the waist;
 * the torso's height above the floor (the delta chain): leg odometry on a flat floor, i.e.
-  the pelvis is as high above the lower ankle as it is when the robot stands at the default
-  pose. It is off by the stance foot's tilt and by any floor that is not flat; on uneven
-  ground, replace it with a real state estimator.
+  the lowest point of the soles (the feet's collision capsules) is on the floor, whichever foot
+  and whichever part of it (heel, toe) that is. It is off by the contacts' penetration and by
+  any floor that is not flat; on uneven ground, replace it with a real state estimator.
 
 The world x, y of the torso are never needed: the delta chain works in the heading frame.
 """
@@ -42,15 +42,30 @@ class KinematicEstimator:
         self.data = data = mujoco.MjData(model)
         self.qadr = np.array([model.jnt_qposadr[model.joint(j).id] for j in joint_names])
         self.torso = model.body(g1.TORSO_BODY).id
-        self.feet = [model.body(b).id for b in g1.FOOT_BODIES]
+        feet = {model.body(b).id for b in g1.FOOT_BODIES}
+        # the soles: the feet's capsules (radius, half-length); their lowest point is on the floor
+        self.soles = [g for g in range(model.ngeom) if model.geom_bodyid[g] in feet
+                      and model.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE]  # fmt: skip
+        if not self.soles:
+            raise ValueError(f"robot: no foot capsules on {g1.FOOT_BODIES} in the vendored model")
         self.hands = [model.site(s).id for s in g1.HAND_SITES]
         imu = model.site(g1.IMU_SITE)
         # the IMU site's orientation in the pelvis (identity in the vendored model)
         self.imu_in_pelvis = np.asarray(imu.quat, dtype=np.float64) if hasattr(imu, "quat") else np.array([1.0, 0, 0, 0])
         mujoco.mj_resetDataKeyframe(model, data, 0)
         mujoco.mj_kinematics(model, data)
-        # standing flat at the default pose: the ankle frames' height above the floor
-        self.ankle_height_m = float(min(data.xpos[f][2] for f in self.feet))
+        # standing at the default pose the soles' lowest point is this far above z = 0 (the
+        # floor's surface; nearly 0: the model is placed with its feet on the floor)
+        self.sole_height_m = self._lowest_sole_z()
+
+    def _lowest_sole_z(self) -> float:
+        d, m = self.data, self.model
+        low = np.inf
+        for g in self.soles:
+            axis = d.geom_xmat[g].reshape(3, 3)[:, 2]
+            r, half = m.geom_size[g][0], m.geom_size[g][1]
+            low = min(low, d.geom_xpos[g][2] - abs(axis[2]) * half - r)
+        return float(low)
 
     def __call__(self, sample) -> RobotState:
         m, d = self.model, self.data
@@ -59,8 +74,7 @@ class KinematicEstimator:
         d.qpos[3:7] = pelvis_quat / np.linalg.norm(pelvis_quat)
         d.qpos[self.qadr] = sample.q
         mujoco.mj_kinematics(m, d)
-        ankle_z = min(d.xpos[f][2] for f in self.feet)  # below the pelvis origin (< 0)
-        pelvis_z = self.ankle_height_m - ankle_z  # the pelvis above the floor
+        pelvis_z = self.sole_height_m - self._lowest_sole_z()  # the pelvis above the floor
         torso_p = d.xpos[self.torso].copy()
         torso_q = d.xquat[self.torso].copy()
         r_t = d.xmat[self.torso].reshape(3, 3)
