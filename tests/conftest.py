@@ -33,3 +33,16 @@ def whole_body_env(backend):
     env = make_env("whole_body", 4, seed=0, env__nan_actions="raise", env__backend=backend)
     yield env
     env.close()
+
+
+@pytest.fixture(scope="session")
+def exported_pretrained(tmp_path_factory):
+    """The shipped upper, lower and delta policies exported to ONNX once per test session (the
+    folder holds upper.onnx, lower.onnx, delta.onnx and their JSON)."""
+    pytest.importorskip("onnxruntime")
+    from locomanip.export import export
+
+    out = tmp_path_factory.mktemp("pretrained_onnx")
+    for ref in ("pretrained:upper", "pretrained:lower", "pretrained:delta"):
+        export(ref, out)
+    return out

@@ -46,6 +46,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from locomanip.deploy.physics import base_velocity_and_fall
 from locomanip.log.run_dir import output_dir
 from locomanip.scenarios.measures import amplitude
 
@@ -61,7 +62,6 @@ def commanded_velocity(scenario: str) -> tuple[float, float]:
     return c.lin_vel_x_mps, c.ang_vel_z_radps
 SIM_DT_S, SUBSTEPS = 0.002, 10
 TRANSIENT_S = 2.0  # start transient left out of the oscillation and error statistics
-MIN_PELVIS_Z_M, MAX_TILT_COS = 0.4, 0.5  # the training fall rule
 
 
 def _summary(t, v_err, hand_z, fell, duration_s, scenario) -> dict:
@@ -195,12 +195,7 @@ class _Robot:
 
     def base(self):
         """(base-frame linear velocity [3], whether the fall rule holds)."""
-        d = self.data
-        rot = np.zeros(9)
-        mujoco.mju_quat2Mat(rot, d.qpos[self.root_q + 3 : self.root_q + 7])
-        rot = rot.reshape(3, 3)
-        v_b = rot.T @ d.qvel[self.root_v : self.root_v + 3]
-        return v_b, bool(d.qpos[self.root_q + 2] < MIN_PELVIS_Z_M or rot[2, 2] < MAX_TILT_COS)
+        return base_velocity_and_fall(self.data, self.root_q, self.root_v)
 
     def hold_commands(self, controller, vx: float, wz: float, hand_height_m: float | None = None):
         """Commands that hold the hands at their default-pose pose (torso frame), or with a

@@ -47,7 +47,7 @@ def _check(path, frames: int):
     assert rows["/world/forces/commanded"] == frames
     rerun = shutil.which("rerun")
     if rerun:
-        out = subprocess.run([rerun, "rrd", "verify", str(path)], capture_output=True, text=True)
+        out = subprocess.run([rerun, "rrd", "verify", str(path)], capture_output=True, text=True, check=False)
         assert out.returncode == 0, out.stderr
 
 

@@ -22,13 +22,8 @@ MODES = ["wait", "ramp", "hold", "run", "damp"]
 
 
 @pytest.fixture(scope="module")
-def exported(tmp_path_factory):
-    from locomanip.export import export
-
-    out = tmp_path_factory.mktemp("dds_exp")
-    for ref in ("pretrained:upper", "pretrained:lower"):
-        export(ref, out)
-    return out
+def exported(exported_pretrained):
+    return exported_pretrained  # the shipped policies as ONNX (tests/conftest.py)
 
 
 def _run(tmp_path, exported, name: str, bridge_opts=(), robot_opts=()):
@@ -40,7 +35,7 @@ def _run(tmp_path, exported, name: str, bridge_opts=(), robot_opts=()):
     robot = subprocess.run([*py, "robot", f"domain={domain}", f"upper={exported / 'upper.onnx'}",
                             f"lower={exported / 'lower.onnx'}", "commands=stand", "auto_start=true", "ramp_s=0.5",
                             "hold_s=0.5", "duration_s=8", f"out={tmp_path / 'robot'}", *robot_opts],
-                           capture_output=True, text=True, env=env, timeout=120)  # fmt: skip
+                           capture_output=True, text=True, env=env, timeout=120, check=False)  # fmt: skip
     b_out = bridge.communicate(timeout=60)[0]
     assert robot.returncode == 0, robot.stdout[-2000:] + robot.stderr[-2000:]
     assert bridge.returncode == 0, b_out[-2000:]
@@ -93,7 +88,7 @@ def test_bad_input_is_one_line(tmp_path, exported):
         (f"upper={exported / 'upper.onnx'}", "commands=dance"): "commands='dance'; allowed",
     }
     for args, message in cases.items():
-        r = subprocess.run([*py, *args, "duration_s=1"], capture_output=True, text=True, timeout=120)
+        r = subprocess.run([*py, *args, "duration_s=1"], capture_output=True, text=True, timeout=120, check=False)
         assert r.returncode != 0
         lines = [x for x in r.stderr.strip().splitlines() if x]
         assert len(lines) == 1 and message in lines[0], r.stderr

@@ -17,13 +17,8 @@ from locomanip.robot import g1
 
 
 @pytest.fixture(scope="module")
-def exported(tmp_path_factory):
-    from locomanip.export import export
-
-    out = tmp_path_factory.mktemp("chain_exp")
-    for ref in ("pretrained:upper", "pretrained:lower", "pretrained:delta"):
-        export(ref, out)
-    return out
+def exported(exported_pretrained):
+    return exported_pretrained  # the shipped policies as ONNX (tests/conftest.py)
 
 
 def _renamed(path, stage: str) -> OnnxPolicy:

@@ -20,13 +20,8 @@ from locomanip.robot import g1
 
 
 @pytest.fixture(scope="module")
-def exported(tmp_path_factory):
-    from locomanip.export import export
-
-    out = tmp_path_factory.mktemp("safety_exp")
-    for ref in ("pretrained:upper", "pretrained:lower", "pretrained:delta"):
-        export(ref, out)
-    return out
+def exported(exported_pretrained):
+    return exported_pretrained  # the shipped policies as ONNX (tests/conftest.py)
 
 
 CHAINS = ("upper", "upper_lower", "delta_upper_lower")

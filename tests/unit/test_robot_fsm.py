@@ -17,13 +17,8 @@ DT = 0.02
 
 
 @pytest.fixture(scope="module")
-def exported(tmp_path_factory):
-    from locomanip.export import export
-
-    out = tmp_path_factory.mktemp("fsm_exp")
-    for ref in ("pretrained:upper", "pretrained:lower"):
-        export(ref, out)
-    return out
+def exported(exported_pretrained):
+    return exported_pretrained  # the shipped policies as ONNX (tests/conftest.py)
 
 
 def _machine(exported, **cfg):
@@ -111,7 +106,7 @@ def test_each_fault_damps_and_damp_is_latched(exported, fault):
 
 
 def test_targets_move_no_faster_than_the_slew_limit_and_stay_in_range(exported):
-    fsm, est = _machine(exported, max_target_step_rad=0.01)
+    fsm, _ = _machine(exported, max_target_step_rad=0.01)
     c = fsm.controller
     far = c.joint_range[:, 0] + 0.02  # near the lower ends: the ramp to the default pose is long
     t = DT

@@ -34,13 +34,13 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from locomanip.deploy.physics import base_velocity_and_fall
 from locomanip.deploy.robot import codec, dds
 from locomanip.deploy.robot import messages as msgs
 from locomanip.deploy.robot.remote import Remote
 
 SIM_DT_S = 0.002  # 500 Hz, the rate of the robot's motor-side PD and of its LowState
 LOG_EVERY = 10  # steps: the log is at 50 Hz
-MIN_PELVIS_Z_M, MAX_TILT_COS = 0.4, 0.5  # the training fall rule
 SCENES = ("floating", "cart", "cart_slide")  # robot/model.py variants; cart*: the 112.8 kg cart (weld / sliding grip)
 PRESS_S = 0.2
 NOISE = {"q": 0.002, "dq": 0.05, "gyro": 0.01, "acc": 0.05}  # std, SI units
@@ -138,12 +138,7 @@ class SimRobot:
         self.data.ctrl[a] = np.where(on, kp * q + kd * dq + tau, 0.0)
 
     def base(self) -> tuple[np.ndarray, bool]:
-        d = self.data
-        rot = np.zeros(9)
-        mujoco.mju_quat2Mat(rot, d.qpos[self.root_q + 3 : self.root_q + 7])
-        rot = rot.reshape(3, 3)
-        v_b = rot.T @ d.qvel[self.root_v : self.root_v + 3]
-        return v_b, bool(d.qpos[self.root_q + 2] < MIN_PELVIS_Z_M or rot[2, 2] < MAX_TILT_COS)
+        return base_velocity_and_fall(self.data, self.root_q, self.root_v)
 
 
 def run(a: BridgeArgs) -> dict:
@@ -217,7 +212,7 @@ def run(a: BridgeArgs) -> dict:
             if name == "limit" and started_at is not None and t_s >= at:
                 q[0] = robot.range[0, 1] + 0.5
         buttons = frozenset(b for b, at in presses if started_at is not None and at <= t_s < at + PRESS_S)
-        tick_ms = int(round((now - t0) * 1e3))
+        tick_ms = round((now - t0) * 1e3)
         if pause is not None and started_at is not None and pause[0] <= t_s < pause[1]:
             counts["states_paused"] += 1
         elif a.drop and rng.random() < a.drop:

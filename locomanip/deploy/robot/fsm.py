@@ -148,8 +148,8 @@ class StateMachine:
         elif "stop" in events:
             self.damp(now_s, ["stop"])
         elif now_s - s.t_s > self.cfg.stale_periods * self.period_s:
-            self.damp(now_s, [f"stale LowState: none for {1e3 * (now_s - s.t_s):.0f} ms "
-                              f"(> {self.cfg.stale_periods:g} periods)"])  # fmt: skip
+            age_ms = 1e3 * (now_s - s.t_s)
+            self.damp(now_s, [f"stale LowState: none for {age_ms:.0f} ms (> {self.cfg.stale_periods:g} periods)"])
         else:
             bad = self._sample_problems(s)
             if bad:

@@ -8,9 +8,9 @@ types.
 
 from dataclasses import dataclass, field
 
-import cyclonedds.idl as idl
 import cyclonedds.idl.annotations as annotate
-import cyclonedds.idl.types as types
+from cyclonedds import idl
+from cyclonedds.idl import types
 
 from locomanip.deploy.robot.crc import NUM_MOTORS
 
