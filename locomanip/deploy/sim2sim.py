@@ -25,7 +25,7 @@ hand-height error, falls), with that scenario's delta run as the training side.
 h* lowers by 10 cm as in ``python -m locomanip.scenario squat``, with its ``torso_drop_m`` and
 ``hand_height_error_m``; the controller moves the default pose by the lower policy's posture.
 
-``transport=dds`` (walk, stand, squat) runs the same scenario a second time over DDS: the MuJoCo
+``transport=dds`` (every scenario; the cart needs delta) runs the same scenario a second time over DDS: the MuJoCo
 bridge and the robot controller as two processes on an isolated loopback domain
 (``run_dds``, ``deploy/robot``), with ``latency_ms``, ``drop`` and ``noise`` for the bridge and
 ``torso`` (estimate | sim) for the controller; its measures go under ``dds`` in the JSON,
@@ -401,7 +401,7 @@ DDS_RAMP_S, DDS_HOLD_S = 1.0, 1.0  # the robot controller's ramp and hold before
 
 
 def run_dds(paths: dict, scenario: str, duration_s: float, out: Path, bridge_opts: dict | None = None,
-            torso: str = "estimate") -> dict:  # fmt: skip
+            torso: str = "estimate", grip: str = "slide") -> dict:  # fmt: skip
     """The same scenario over DDS: the MuJoCo bridge and the robot controller as two processes
     on an isolated loopback domain (``deploy/robot``), the controller's state machine going
     wait -> ramp -> hold -> run. The measures are those of ``run_deploy``, taken on the bridge's
@@ -412,16 +412,25 @@ def run_dds(paths: dict, scenario: str, duration_s: float, out: Path, bridge_opt
     import subprocess
     import sys
 
-    if scenario not in SCENARIOS:
-        raise ValueError(f"sim2sim transport=dds: scenario={scenario!r}; allowed: {list(SCENARIOS)}")
+    if scenario not in SCENARIOS and scenario not in CART_SCENARIOS:
+        raise ValueError(f"sim2sim transport=dds: scenario={scenario!r}; allowed: {list(SCENARIOS + CART_SCENARIOS)}")
     domain = 100 + os.getpid() % 100  # one domain per run: two runs at once do not hear each other
     lead = DDS_RAMP_S + DDS_HOLD_S + 1.0
+    robot_extra = []
+    if scenario in CART_SCENARIOS:  # the cart scene; the palms take the bar 2 s into the run, as in process
+        from locomanip.robot import cart
+        from locomanip.scenarios.cart import GRASP_S
+
+        if paths.get("delta") is None:
+            raise ValueError(f"sim2sim transport=dds: scenario={scenario} needs delta=<ref>")
+        bridge_opts = {**(bridge_opts or {}), "scene": cart.GRIPS[grip], "grasp": DDS_RAMP_S + DDS_HOLD_S + GRASP_S}
+        robot_extra = [f"hand_height_m={cart.BAR_HEIGHT_M}"]
     py = [sys.executable, "-m", "locomanip.deploy"]
     bridge = [*py, "bridge", f"domain={domain}", "interface=lo", f"duration_s={duration_s + lead + 1.0}",
               f"out={out / 'bridge'}", *(f"{k}={v}" for k, v in (bridge_opts or {}).items())]  # fmt: skip
     robot = [*py, "robot", f"domain={domain}", "interface=lo", f"commands={scenario}", "auto_start=true",
              f"ramp_s={DDS_RAMP_S}", f"hold_s={DDS_HOLD_S}", f"duration_s={duration_s + lead}", f"torso={torso}",
-             f"out={out / 'robot'}", *(f"{k}={v}" for k, v in paths.items() if v is not None)]  # fmt: skip
+             f"out={out / 'robot'}", *robot_extra, *(f"{k}={v}" for k, v in paths.items() if v is not None)]  # fmt: skip
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     with open(out / "bridge.log", "w") as blog, open(out / "robot.log", "w") as rlog:
         b = subprocess.Popen(bridge, stdout=blog, stderr=subprocess.STDOUT, env=env)
@@ -445,10 +454,14 @@ def run_dds(paths: dict, scenario: str, duration_s: float, out: Path, bridge_opt
     t = log["wall_s"] - rob["run_started_wall_s"]
     keep = (t >= 0) & (t <= duration_s)
     t, v_b, hand_z, fell_log = t[keep], log["v_b"][keep], log["hand_z"][keep], log["fell"][keep]
-    vx, _ = commanded_velocity(scenario)
-    v_err = np.hypot(vx - v_b[:, 0], v_b[:, 1])
     fell = bool(fell_log.any())
-    summary = _summary(t, v_err, hand_z, fell, float(t[np.argmax(fell_log)]) if fell else duration_s, scenario)
+    if scenario in CART_SCENARIOS:
+        summary = {"duration_s": float(t[np.argmax(fell_log)]) if fell else duration_s, "fell": fell,
+                   **_cart_numbers(t, log["cart_x"][keep], hand_z)}  # fmt: skip
+    else:
+        vx, _ = commanded_velocity(scenario)
+        v_err = np.hypot(vx - v_b[:, 0], v_b[:, 1])
+        summary = _summary(t, v_err, hand_z, fell, float(t[np.argmax(fell_log)]) if fell else duration_s, scenario)
     if scenario == "walk" and len(t):
         from locomanip.scenarios import measures
 
@@ -465,6 +478,26 @@ def run_dds(paths: dict, scenario: str, duration_s: float, out: Path, bridge_opt
     summary["bridge"].update({k: br[k] for k in ("loop_latency_ms_p50", "loop_latency_ms_p99") if k in br})
     summary["domain"], summary["torso"] = domain, torso
     return summary
+
+
+def _cart_numbers(t, cart_x, hand_z) -> dict:
+    """The cart's displacement (at the end and after the 10 s drive) and the hands' height error
+    from the grasp on, as the cart scenario reports them, from the bridge's 50 Hz log."""
+    from locomanip.robot import cart
+    from locomanip.scenarios.cart import DRIVE_S, GRASP_S, MOVE_SPEED_MPS
+
+    held = t >= GRASP_S
+    if not held.any():
+        return {"cart_displacement_m": 0.0, "cart_displacement_10s_m": 0.0, "hand_height_error_m": float("nan")}
+    x0 = float(cart_x[held][0])
+    v = np.gradient(cart_x, t) if len(t) > 1 else np.zeros_like(cart_x)
+    moving = np.flatnonzero(held & (np.abs(v) > MOVE_SPEED_MPS))
+    since = float(t[moving[0]]) if moving.size else None
+    drive = (t >= since) & (t < since + DRIVE_S) if since is not None else np.zeros_like(held)
+    return {"cart_displacement_m": float(cart_x[-1] - x0),
+            "cart_displacement_10s_m": float(cart_x[drive][-1] - x0) if drive.any() else 0.0,
+            "hand_height_error_m": float(np.abs(hand_z[held].mean(1) - cart.BAR_HEIGHT_M).mean()),
+            "moving_since_s": since}  # fmt: skip
 
 
 def _plot(arr: dict, path: Path, scenario: str) -> None:
@@ -539,8 +572,6 @@ def main(args: dict) -> Path:
     controller = Controller(lower=as_onnx(lower, out / "exported"), upper=as_onnx(upper, out / "exported"),
                             delta=as_onnx(delta, out / "exported"))  # fmt: skip
     cart = scenario in CART_SCENARIOS
-    if args.get("transport", "local") == "dds" and cart:
-        raise ValueError(f"sim2sim transport=dds: scenario={scenario} is not wired over DDS yet; allowed: {list(SCENARIOS)}")
     if cart:
         summary, arr = run_deploy_cart(controller, scenario, duration_s, grip=str(args.get("grip", "slide")))
     else:
@@ -565,7 +596,8 @@ def main(args: dict) -> Path:
         paths = {"lower": controller.lower.path if controller.lower else None, "upper": controller.upper.path,
                  "delta": controller.delta.path if controller.delta else None}  # fmt: skip
         opts = {k: args[k] for k in ("latency_ms", "drop", "noise") if k in args}
-        result["dds"] = run_dds(paths, scenario, duration_s, out, opts, torso=str(args.get("torso", "estimate")))
+        result["dds"] = run_dds(paths, scenario, duration_s, out, opts, torso=str(args.get("torso", "estimate")),
+                                grip=str(args.get("grip", "slide")))  # fmt: skip
     (out / "sim2sim.json").write_text(json.dumps(result, indent=2))
     trace = RerunTrace(out / "sim2sim.rrd", recording=f"sim2sim-{scenario}")
     v_cmd = None if cart else commanded_velocity(scenario)[0]

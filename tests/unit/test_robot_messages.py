@@ -85,3 +85,31 @@ def test_the_remote_bytes_decode_to_buttons_sticks_and_actions():
 def test_metadata_of_another_robot_is_refused_in_one_line():
     with pytest.raises(ValueError, match=r"joints \['arm_joint_1'\] are not G1 motors"):
         codec.motor_slots(["left_hip_pitch_joint", "arm_joint_1"])
+
+
+def test_the_bridge_refuses_bad_options_in_one_line():
+    from locomanip.deploy.robot.bridge import BridgeArgs
+
+    cases = {"scene": ("moon", "scene='moon'; allowed"), "drop": (1.0, "drop=1.0; allowed: 0 <= drop < 1"),
+             "remote": ("Z@1", "remote button 'Z'; allowed"), "fault": ("fire@2", "fault='fire'; allowed: limit@<t>"),
+             "payload": ("4kg", "payload='4kg'; expected <kg>@<seconds>"), "grasp": (2.0, "grasp=2.0 needs a cart scene")}  # fmt: skip
+    for key, (value, message) in cases.items():
+        with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)").replace(".", r"\.")):
+            BridgeArgs(**{key: value})
+
+
+def test_the_cart_numbers_over_dds_follow_the_scenarios_definitions():
+    """From the bridge's log: x0 at the grasp (2 s), the drive from the cart's first motion
+    faster than 0.05 m/s, its displacement 10 s into the drive and at the end."""
+    from locomanip.deploy.sim2sim import _cart_numbers
+
+    t = np.arange(0, 20, 0.02)
+    x = np.where(t < 5.0, 1.0, 1.0 + 0.3 * (t - 5.0))  # still until 5 s, then 0.3 m/s
+    hand_z = np.full((len(t), 2), 0.95)
+    out = _cart_numbers(t, x, hand_z)
+    assert out["moving_since_s"] == pytest.approx(5.0, abs=0.03)
+    assert out["cart_displacement_10s_m"] == pytest.approx(3.0, abs=0.02)
+    assert out["cart_displacement_m"] == pytest.approx(0.3 * (t[-1] - 5.0), abs=1e-9)
+    from locomanip.robot import cart
+
+    assert out["hand_height_error_m"] == pytest.approx(abs(0.95 - cart.BAR_HEIGHT_M))

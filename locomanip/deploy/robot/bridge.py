@@ -18,7 +18,7 @@ LowState or a LowCmd is lost; ``noise`` adds encoder and IMU noise; ``pause`` st
 LowState between two times (a cable pulled); ``remote`` presses buttons for 0.2 s at given
 times (``select@6`` is the e-stop); ``fault=limit@<t>`` makes the left hip pitch encoder read
 0.5 rad past its range from ``t``. ``scene``: ``floating`` or a cart (``cart_slide``, ``cart``), whose bar the palms take at
-``grasp=<t>``.
+``grasp=<t>``; ``payload=<kg>@<t>`` adds a mass to the left palm (the payload scenario).
 Writes ``bridge.npz`` (50 Hz: wall time, torso and hand heights, base velocity, commanded gains)
 and ``bridge.json`` (counts: steps, late steps, commands applied, CRC failures, dropped).
 """
@@ -71,6 +71,7 @@ class BridgeArgs:
     remote: str | None = None  # "<button>@<t>,..." seconds from the first command
     fault: str | None = None  # "limit@<t>"
     grasp: float | None = None  # cart scenes: the palms take the bar this many seconds after the first command
+    payload: str | None = None  # "<kg>@<t>": that mass is added to the left palm's body at t (the payload scenario)
     seed: int = 0
     out: str | None = None
 
@@ -91,6 +92,14 @@ class BridgeArgs:
         for name, _ in _times(self.fault):
             if name != "limit":
                 raise ValueError(f"bridge: fault={name!r}; allowed: limit@<t>")
+        if self.payload is not None:
+            kg, _, at = str(self.payload).partition("@")
+            try:
+                float(kg), float(at)
+            except ValueError:
+                raise ValueError(f"bridge: payload={self.payload!r}; expected <kg>@<seconds>") from None
+        if self.grasp is not None and not self.scene.startswith("cart"):
+            raise ValueError(f"bridge: grasp={self.grasp} needs a cart scene; scene={self.scene!r}")
         if self.pause is not None:
             parts = str(self.pause).split(":")
             if len(parts) != 2:
@@ -158,9 +167,11 @@ def run(a: BridgeArgs) -> dict:
     pending: deque = deque()  # (act_at_s, arrays) commands waiting out the latency
     counts = {"steps": 0, "late_steps": 0, "commands": 0, "crc_failures": 0, "commands_dropped": 0,
               "states_dropped": 0, "states_paused": 0, "applied": 0}  # fmt: skip
-    log: dict[str, list] = {k: [] for k in ("wall_s", "t_s", "torso_z", "hand_z", "v_b", "kp_mean", "fell")}
+    log: dict[str, list] = {k: [] for k in ("wall_s", "t_s", "torso_z", "hand_z", "v_b", "kp_mean", "fell", "cart_x")}
     started_at = None  # the first command's arrival: the robot leaves its gantry
-    fell = grasped = False
+    fell = grasped = loaded = False
+    payload = tuple(float(x) for x in a.payload.split("@")) if a.payload else None
+    cart_x = robot.model.joint("cart_x").qposadr[0] if a.scene.startswith("cart") else None
     loop_ms: list[float] = []
     t_wall0 = time.time()
     t0 = time.perf_counter()
@@ -196,6 +207,11 @@ def run(a: BridgeArgs) -> dict:
 
             cart.grasp(robot.model, d)
             grasped = True
+        if payload is not None and started_at is not None and not loaded and t_s >= payload[1]:
+            body = int(robot.model.site("left_palm").bodyid[0])
+            robot.model.body_mass[body] += payload[0]
+            mujoco.mj_setConst(robot.model, d)
+            loaded = True
         if started_at is not None:  # off the gantry: the physics runs
             mujoco.mj_step(robot.model, d)
             counts["steps"] += 1
@@ -232,6 +248,7 @@ def run(a: BridgeArgs) -> dict:
             log["v_b"].append(v_b.tolist())
             log["kp_mean"].append(float(-robot.model.actuator_biasprm[robot.act, 1].mean()))
             log["fell"].append(f)
+            log["cart_x"].append(float(d.qpos[cart_x]) if cart_x is not None else float("nan"))
         next_t += SIM_DT_S
         sleep = next_t - time.perf_counter()
         if sleep > 0:
