@@ -33,6 +33,15 @@ class RerunTrace:
         for name, xyz in (points or {}).items():
             self.rec.log(name, rr.Points3D(np.asarray(xyz, dtype=np.float32).reshape(-1, 3), radii=0.01))
 
+    def log_series(self, times_s, series: dict) -> None:
+        """Whole scalar series at once (``series``: name -> [T] values at ``times_s``; a step
+        index per sample), far cheaper than ``log`` per step for long recordings."""
+        rr = self._rr
+        t = np.asarray(times_s, dtype=np.float64)
+        index = [rr.TimeColumn("step", sequence=np.arange(len(t))), rr.TimeColumn("sim_time", duration=t)]
+        for name, values in series.items():
+            self.rec.send_columns(name, indexes=index, columns=rr.Scalars.columns(scalars=np.asarray(values, np.float64)))
+
     def close(self) -> None:
         self.rec.flush()
         self.rec.disconnect()

@@ -41,6 +41,15 @@ def _run(tmp_path, exported, name: str, bridge_opts=(), robot_opts=()):
     assert bridge.returncode == 0, b_out[-2000:]
     summary = json.loads((tmp_path / "robot" / "robot.json").read_text())
     log = np.load(tmp_path / "robot" / "robot.npz")
+    # every tick is in the Rerun recording too: the mode and each joint's target beside its reading
+    import rerun.chunk as rc
+
+    rows: dict = {}
+    for ch in rc.RrdReader(str(tmp_path / "robot" / "robot.rrd")).stream():
+        if not ch.is_static:
+            rows[ch.entity_path] = rows.get(ch.entity_path, 0) + ch.num_rows
+    assert rows["/robot/mode"] == len(log["t_s"]) == summary["ticks"]
+    assert rows["/joints/left_knee_joint/q_des_rad"] == rows["/joints/left_knee_joint/q_rad"] == summary["ticks"]
     br = json.loads((tmp_path / "bridge" / "bridge.json").read_text())
     return summary, log, br
 

@@ -13,7 +13,7 @@ empty line e-stop, ``w`` / ``x`` speed +- 0.1 m/s, ``a`` / ``d`` turn), or a sce
 (simulation). The remote's e-stop works whatever ``commands`` is.
 
 Writes ``robot.npz`` (every tick: time, mode, the sent targets and gains, the measured joints,
-v*_x, w*_z) and ``robot.json`` (the transitions with their reasons, the counts); the last line
+v*_x, w*_z), the same in ``robot.rrd`` (Rerun) and ``robot.json`` (the transitions with their reasons, the counts); the last line
 is ``run dir: <path>``.
 """
 
@@ -130,6 +130,24 @@ def _hold_commands(cmd, state, delta: bool, hand_height_m: float):
                                                yaw_of(cmd.hand_goal_quat_torso)[:, None]], -1).astype(np.float32)  # fmt: skip
         cmd.hand_target_w = np.array([(hand_height_m, 0.0, 0.0)] * 2, dtype=np.float32)
     return cmd
+
+
+def _rerun(path: Path, arrays: dict, joint_names: list[str]) -> None:
+    """Every tick into a Rerun recording: the mode, the commands, and per joint the measured
+    position beside the sent target (``python -m locomanip.view <run dir>``)."""
+    from locomanip.log.rerun_log import RerunTrace
+
+    t = arrays["t_s"]
+    if not len(t):
+        return
+    series = {"robot/mode": arrays["mode"], "command/v_x_mps": arrays["v_cmd"], "command/w_z_radps": arrays["w_cmd"],
+              "robot/kp_mean": np.nan_to_num(arrays["kp"].mean(1), nan=0.0)}  # fmt: skip
+    for k, name in enumerate(joint_names):
+        series[f"joints/{name}/q_rad"] = arrays["q"][:, k]
+        series[f"joints/{name}/q_des_rad"] = arrays["q_des"][:, k]
+    trace = RerunTrace(path, recording="robot")
+    trace.log_series(t, series)
+    trace.close()
 
 
 def run(a: RobotArgs) -> dict:
@@ -256,7 +274,9 @@ def run(a: RobotArgs) -> dict:
         fsm.damp(time.perf_counter() - t0, ["Ctrl-C"])
         if last_sample is not None:
             cmd_w.write(codec.lowcmd(fsm.tick(time.perf_counter() - t0, None, (), state_fn, cmd), slots, mode_machine))
-    np.savez_compressed(out / "robot.npz", **{k: np.asarray(v) for k, v in log.items()}, modes=np.array(MODES))
+    arrays = {k: np.asarray(v) for k, v in log.items()}
+    np.savez_compressed(out / "robot.npz", **arrays, modes=np.array(MODES))
+    _rerun(out / "robot.rrd", arrays, ctrl.joint_names)
     summary = {"mode": fsm.mode.value, "reasons": list(fsm.reasons),
                "transitions": [{"t_s": t, "from": f, "to": to, "why": list(w)} for t, f, to, w in fsm.transitions],
                "run_started_wall_s": None, "chain": [p.stage for p in ctrl.chain], **counts}  # fmt: skip
