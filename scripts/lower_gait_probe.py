@@ -3,7 +3,7 @@ v* = 0.5 m/s, w* = 0, f* = 0, arms moving fully, deterministic policy; prints on
 run | iteration | env steps | peak foot lift [cm] | knee range [rad] | contact share | steps/s |
 forward speed [m/s] | net yaw rate [rad/s] | mean |w_z| [rad/s] | hand error [cm].
 
-    python scripts/lower_gait_probe.py runs/lower/jointref_w5_phase5 [vx=1.0] [wz=1.0] [f=20]
+    python scripts/lower_gait_probe.py runs/lower/walk_fine6019_ang2 [vx=1.0] [wz=1.0] [f=20]
 
 f=<N> pushes with that force (its reaction on the torso, as in training); the falls are not
 counted here (the eval's fall_rate is).

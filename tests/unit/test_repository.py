@@ -12,7 +12,7 @@ REPO = Path(__file__).resolve().parents[2]
 
 # side branches still tracked; they leave in a later change (a change may delete only so much)
 LEAVING = {f"runs/lower/{n}" for n in (
-    "jointref_w5_phase5", "squat_knee6", "step_ref1", "walk_ema03_fp0", "walk_fp0_std02",
+    "step_ref1", "walk_ema03_fp0", "walk_fp0_std02",
     "walk_mix20_lin025", "walk_nocurr")}  # fmt: skip
 SHIPPED = ("runs/upper/smooth_mild", "runs/upper/precise", "runs/lower/walk_fine6019_ang2", "runs/lower/squat_posture",
            "runs/delta/fine_fb_vz30_std")  # fmt: skip
