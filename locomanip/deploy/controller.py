@@ -234,20 +234,17 @@ class Controller:
         return self.by_stage.get("delta")
 
     def reset(self) -> None:
-        self.last_action = {stage: np.zeros(p.act_dim, dtype=np.float32) for stage, p in self._loaded().items()}
+        self.last_action = {stage: np.zeros(p.act_dim, dtype=np.float32) for stage, p in self.by_stage.items()}
         self.last_obs: dict[str, np.ndarray] = {}
         self.ticks = 0  # the controller's clock (a gait phase), as training's from a reset
         self.last_status = Status()
         self.last_hand_goal_torso: tuple[np.ndarray, np.ndarray] | None = None
 
-    def _loaded(self) -> dict:
-        return self.by_stage
-
     def observation(self, stage: str, state: RobotState, cmd: Commands, pose_offset: np.ndarray | None = None,
                     last_action: dict | None = None) -> np.ndarray:  # fmt: skip
         """``pose_offset``: ``self.pose_offset(cmd)`` when the caller has it (``step``, once a
         tick); ``last_action``: the previous actions to read (default: the controller's)."""
-        p = self._loaded().get(stage)
+        p = self.by_stage.get(stage)
         if p is None:
             raise ValueError(f"Controller: no {stage} policy loaded")
         last = self.last_action if last_action is None else last_action

@@ -171,27 +171,16 @@ class _Robot:
         return v_b, fell
 
     def record_3d(self, controller, cmd, tr: dict) -> None:
-        """What the Rerun scene shows of a tick: every body's pose, the hands' goals in the world
-        (the torso's pose applied to the torso-frame goals the joint policies read) and f*."""
-        from locomanip.deploy.observations import quat_to_matrix
+        """What the Rerun scene shows of a tick (``log/robot3d.record_frame``): every body's pose,
+        the hand goals the joint policies read, f*."""
+        from locomanip.log.robot3d import record_frame
 
-        d = self.data
-        tr.setdefault("xpos", []).append(d.xpos.astype(np.float32).copy())
-        tr.setdefault("xquat", []).append(d.xquat.astype(np.float32).copy())
-        p_t, q_t = self.sensor("torso_pos_w"), self.sensor("torso_quat_w")
-        r_t = quat_to_matrix(q_t).astype(np.float64)
         goal = controller.last_hand_goal_torso
         if goal is None:
-            goal = (np.asarray(cmd.hand_goal_pos_torso), np.asarray(cmd.hand_goal_quat_torso))
-        pos_w = p_t + np.asarray(goal[0], np.float64) @ r_t.T
-        quat_w = np.stack([_quat_mul(q_t, q) for q in np.asarray(goal[1], np.float64)])
-        tr.setdefault("goal_pos_w", []).append(pos_w)
-        tr.setdefault("goal_quat_w", []).append(quat_w)
-        hands = np.stack([self.sensor(f"{h}_hand_pos_w") for h in ("left", "right")]).mean(0)
-        heading = r_t[:, 0] * np.array([1.0, 1.0, 0.0])
-        heading /= max(np.linalg.norm(heading), 1e-9)
-        tr.setdefault("hands_w", []).append(hands)
-        tr.setdefault("force_cmd_w", []).append(float(cmd.force_n) * float(cmd.force_sign) * heading)
+            goal = (cmd.hand_goal_pos_torso, cmd.hand_goal_quat_torso)
+        hands = np.stack([self.sensor(f"{h}_hand_pos_w") for h in ("left", "right")])
+        record_frame(tr, self.data.xpos, self.data.xquat, self.sensor("torso_pos_w"), self.sensor("torso_quat_w"), hands,
+                     goal, float(cmd.force_n) * float(cmd.force_sign))  # fmt: skip
 
     def base(self):
         """(base-frame linear velocity [3], whether the fall rule holds)."""
@@ -216,13 +205,6 @@ class _Robot:
             h = HAND_HEIGHT_M if hand_height_m is None else hand_height_m
             cmd.hand_target_w = np.array([(h, 0.0, 0.0)] * 2, dtype=np.float32)
         return cmd
-
-
-def _quat_mul(a, b):
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
-    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])  # fmt: skip
 
 
 def _tick_stats(summary: dict, arr: dict) -> dict:
@@ -455,13 +437,13 @@ def run_dds(paths: dict, scenario: str, duration_s: float, out: Path, bridge_opt
     keep = (t >= 0) & (t <= duration_s)
     t, v_b, hand_z, fell_log = t[keep], log["v_b"][keep], log["hand_z"][keep], log["fell"][keep]
     fell = bool(fell_log.any())
+    ran_s = float(t[np.argmax(fell_log)]) if fell else duration_s
     if scenario in CART_SCENARIOS:
-        summary = {"duration_s": float(t[np.argmax(fell_log)]) if fell else duration_s, "fell": fell,
-                   **_cart_numbers(t, log["cart_x"][keep], hand_z)}  # fmt: skip
+        summary = {"duration_s": ran_s, "fell": fell, **_cart_numbers(t, log["cart_x"][keep], hand_z)}
     else:
         vx, _ = commanded_velocity(scenario)
         v_err = np.hypot(vx - v_b[:, 0], v_b[:, 1])
-        summary = _summary(t, v_err, hand_z, fell, float(t[np.argmax(fell_log)]) if fell else duration_s, scenario)
+        summary = _summary(t, v_err, hand_z, fell, ran_s, scenario)
     if scenario == "walk" and len(t):
         from locomanip.scenarios import measures
 

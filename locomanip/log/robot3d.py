@@ -141,16 +141,15 @@ def _quat_mul(a, b) -> np.ndarray:
     return out
 
 
-def record_env(tr: dict, base, goal_torso=None, force_cmd_n: float = 0.0, env: int = 0) -> None:
-    """Append one step of env ``env`` of a batched env (``base.sim.field``, ``base.state``) to
-    ``tr`` in ``log_run``'s layout: every body's pose, the hand goals in the world (``goal_torso``:
-    torso-frame positions [2, 3] and quaternions [2, 4]; the torso's pose applied) and the
-    commanded force f* along the heading, at the hands."""
-    s = base.state
-    tr.setdefault("xpos", []).append(np.asarray(base.sim.field("xpos")[env], np.float32).copy())
-    tr.setdefault("xquat", []).append(np.asarray(base.sim.field("xquat")[env], np.float32).copy())
-    p_t = np.asarray(s.torso_pos_w[env], np.float64)
-    q_t = np.asarray(s.torso_quat_w[env], np.float64)
+def record_frame(tr: dict, xpos, xquat, torso_pos_w, torso_quat_w, hands_w, goal_torso=None,
+                 force_cmd_n: float = 0.0) -> None:  # fmt: skip
+    """Append one frame to ``tr`` in ``log_run``'s layout: every body's pose (``xpos`` /
+    ``xquat`` of all bodies), the hand goals in the world (``goal_torso``: torso-frame positions
+    [2, 3] and quaternions [2, 4]; the torso's pose applied) and the commanded force f* along the
+    heading, at the hands (``hands_w`` [2, 3])."""
+    tr.setdefault("xpos", []).append(np.asarray(xpos, np.float32).copy())
+    tr.setdefault("xquat", []).append(np.asarray(xquat, np.float32).copy())
+    p_t, q_t = np.asarray(torso_pos_w, np.float64), np.asarray(torso_quat_w, np.float64)
     r_t = _rot(q_t)
     if goal_torso is not None:
         pos, quat = (np.asarray(x, np.float64) for x in goal_torso)
@@ -158,5 +157,12 @@ def record_env(tr: dict, base, goal_torso=None, force_cmd_n: float = 0.0, env: i
         tr.setdefault("goal_quat_w", []).append(np.stack([_quat_mul(q_t, q) for q in quat]))
     heading = r_t[:, 0] * np.array([1.0, 1.0, 0.0])
     heading /= max(float(np.linalg.norm(heading)), 1e-9)
-    tr.setdefault("hands_w", []).append(np.asarray(s.hand_pos_w()[env], np.float64).mean(0))
+    tr.setdefault("hands_w", []).append(np.asarray(hands_w, np.float64).mean(0))
     tr.setdefault("force_cmd_w", []).append(float(force_cmd_n) * heading)
+
+
+def record_env(tr: dict, base, goal_torso=None, force_cmd_n: float = 0.0, env: int = 0) -> None:
+    """``record_frame`` of env ``env`` of a batched env (``base.sim.field``, ``base.state``)."""
+    s = base.state
+    record_frame(tr, base.sim.field("xpos")[env], base.sim.field("xquat")[env], s.torso_pos_w[env], s.torso_quat_w[env],
+                 s.hand_pos_w()[env], goal_torso, force_cmd_n)  # fmt: skip

@@ -92,7 +92,8 @@ def test_the_bridge_refuses_bad_options_in_one_line():
 
     cases = {"scene": ("moon", "scene='moon'; allowed"), "drop": (1.0, "drop=1.0; allowed: 0 <= drop < 1"),
              "remote": ("Z@1", "remote button 'Z'; allowed"), "fault": ("fire@2", "fault='fire'; allowed: limit@<t>"),
-             "payload": ("4kg", "payload='4kg'; expected <kg>@<seconds>"), "grasp": (2.0, "grasp=2.0 needs a cart scene")}  # fmt: skip
+             "payload": ("4kg", "payload='4kg'; expected <kg>@<seconds>"), "grasp": (2.0, "grasp=2.0 needs a cart scene"),
+             "pause": ("a:b", "pause='a:b'; expected <t0>:<t1> in seconds")}  # fmt: skip
     for key, (value, message) in cases.items():
         with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)").replace(".", r"\.")):
             BridgeArgs(**{key: value})

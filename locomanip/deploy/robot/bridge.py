@@ -102,8 +102,12 @@ class BridgeArgs:
             raise ValueError(f"bridge: grasp={self.grasp} needs a cart scene; scene={self.scene!r}")
         if self.pause is not None:
             parts = str(self.pause).split(":")
-            if len(parts) != 2:
-                raise ValueError(f"bridge: pause={self.pause!r}; expected <t0>:<t1> in seconds")
+            try:
+                if len(parts) != 2:
+                    raise ValueError
+                [float(x) for x in parts]
+            except ValueError:
+                raise ValueError(f"bridge: pause={self.pause!r}; expected <t0>:<t1> in seconds") from None
 
 
 class SimRobot:

@@ -17,18 +17,8 @@ import mujoco
 import numpy as np
 
 from locomanip.deploy.controller import RobotState
+from locomanip.deploy.goals import quat_conj, quat_mul
 from locomanip.robot import g1
-
-
-def _quat_conj(q):
-    return np.array([q[0], -q[1], -q[2], -q[3]])
-
-
-def _quat_mul(a, b):
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
-    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])  # fmt: skip
 
 
 class KinematicEstimator:
@@ -69,7 +59,7 @@ class KinematicEstimator:
 
     def __call__(self, sample) -> RobotState:
         m, d = self.model, self.data
-        pelvis_quat = _quat_mul(np.asarray(sample.imu_quat_wxyz, np.float64), _quat_conj(self.imu_in_pelvis))
+        pelvis_quat = quat_mul(np.asarray(sample.imu_quat_wxyz, np.float64), quat_conj(self.imu_in_pelvis))
         d.qpos[:3] = 0.0
         d.qpos[3:7] = pelvis_quat / np.linalg.norm(pelvis_quat)
         d.qpos[self.qadr] = sample.q
@@ -83,7 +73,7 @@ class KinematicEstimator:
         for s in self.hands:
             q = np.zeros(4)
             mujoco.mju_mat2Quat(q, d.site_xmat[s])
-            hand_quat.append(_quat_mul(_quat_conj(torso_q), q))
+            hand_quat.append(quat_mul(quat_conj(torso_q), q))
         f32 = np.float32
         torso_pos_w = torso_p + np.array([0.0, 0.0, pelvis_z])
         return RobotState(joint_pos=np.asarray(sample.q, f32), joint_vel=np.asarray(sample.dq, f32),

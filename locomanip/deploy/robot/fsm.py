@@ -195,9 +195,7 @@ class StateMachine:
             return self._damping(s)
         self.last_q = target
         n = len(target)
-        # no feed-forward torque; were there one, it would stay inside the exported effort limits
-        tau = np.clip(np.zeros(n), -c.effort_limit, c.effort_limit)
-        return Command(mode, target, np.zeros(n), tau, c.kp.copy(), c.kd.copy(), self.reasons)
+        return Command(mode, target, np.zeros(n), np.zeros(n), c.kp.copy(), c.kd.copy(), self.reasons)  # no feed-forward
 
     def _damping(self, s: Sample | None) -> Command:
         c = self.controller

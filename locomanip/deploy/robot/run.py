@@ -194,7 +194,7 @@ def run(a: RobotArgs) -> dict:
     stick_ranges = (tuple(r.get("lin_vel_x", (0.0, 0.0))), tuple(r.get("ang_vel_z", (0.0, 0.0))))
     cmd = Commands()
     mode_machine = 0
-    counts = {"ticks": 0, "states": 0, "state_crc_failures": 0, "sent": 0, "sent_crc_ok": 0, "non_finite_sent": 0}
+    counts = {"ticks": 0, "states": 0, "state_crc_failures": 0, "sent": 0, "sent_crc_ok": 0}
     log: dict[str, list] = {k: [] for k in ("wall_s", "t_s", "mode", "sent", "q_des", "kp", "kd", "q", "v_cmd", "w_cmd")}
     tick_ms: list[float] = []
     hold_since = None
