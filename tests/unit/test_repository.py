@@ -1,6 +1,6 @@
 """What the repository keeps of its runs (docs/runs.md): the kept runs named in .gitignore, each
-as config.yaml, metrics.jsonl.gz and one checkpoint; nothing else tracked under runs/ except the
-side branches still to leave (LEAVING); a new run's output ignored."""
+as config.yaml, metrics.jsonl.gz and one checkpoint; nothing else tracked under runs/; a new
+run's output ignored."""
 
 import re
 import subprocess
@@ -10,10 +10,6 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 
-# side branches still tracked; they leave in a later change (a change may delete only so much)
-LEAVING = {f"runs/lower/{n}" for n in (
-    "step_ref1", "walk_ema03_fp0", "walk_fp0_std02",
-    "walk_mix20_lin025", "walk_nocurr")}  # fmt: skip
 SHIPPED = ("runs/upper/smooth_mild", "runs/upper/precise", "runs/lower/walk_fine6019_ang2", "runs/lower/squat_posture",
            "runs/delta/fine_fb_vz30_std")  # fmt: skip
 MILESTONES = {"runs/upper/recipe/checkpoints/iter_000800.pt"}  # Table IV's optimal sigma, seed 0
@@ -40,8 +36,6 @@ def test_every_tracked_run_file_is_a_kept_runs_config_log_or_checkpoint():
     assert set(SHIPPED) <= kept
     for path in tracked():
         run = "/".join(path.split("/")[:3])
-        if run in LEAVING:
-            continue
         assert run in kept, f"{path}: not in a run .gitignore keeps"
         rest = path[len(run) + 1:]
         assert rest in ("config.yaml", "metrics.jsonl.gz", "policy.pt", "checkpoints/last.pt") or path in MILESTONES, path
