@@ -38,13 +38,15 @@ def main(argv: list[str] | None = None) -> dict:
         raise ckpt_io.CheckpointError(
             f"checkpoint {ckpt['path']!r} is of stage {ckpt['stage']!r}, not stage={base.stage.name!r}"
         )
-    cfg = config_from_checkpoint(ckpt, base)
+    # the stage is the checkpoint's; keys the command line names on it go on top
+    stage_overrides = [o.split(".", 1)[1] for o in overrides if o.startswith("stage.")]
+    cfg = config_from_checkpoint(ckpt, base, stage_overrides)
     run_dir = output_dir(base.run_dir, Path("runs") / "eval", "{stamp}_" + cfg.stage.name)
     t0 = time.perf_counter()
     result = evaluate(cfg, ckpt, run_dir, factory)
     result.update({"checkpoint": ckpt["path"], "ablation": ckpt.get("ablation"), "iteration": ckpt["iteration"],
                    "trained_env_steps": ckpt["env_steps"], "schedule_phase": ckpt_io.schedule_phase(ckpt),
-                   "eval_wall_s": time.perf_counter() - t0})  # fmt: skip
+                   "stage_overrides": stage_overrides, "eval_wall_s": time.perf_counter() - t0})  # fmt: skip
     (run_dir / "eval.json").write_text(json.dumps(result, indent=2))
     print(stage_module(cfg.stage.name).summary(result))
     print(f"run dir: {run_dir}")

@@ -98,6 +98,11 @@ class RandomizationConfig:
     hand_force_interval_s: tuple[float, float] = pair((2.0, 5.0), gt=0.0)
     hand_force_n: tuple[float, float] = pair((0.0, 35.0), ge=0.0)
     hand_force_duration_s: float = num(0.5, ge=0.0)
+    # Ours, not Table III (0 = the paper): the actuation latency, drawn per episode, ms. For
+    # that long at the start of every policy step the step before's PD targets stay in force
+    # (``mdp.events.ActionDelay``); at most one policy step (20 ms at 5 ms x 4). The robot's
+    # loop takes ~8 ms and the shipped lower policy falls from 14 ms (docs/deploy.md).
+    action_delay_ms: tuple[float, float] = pair((0.0, 0.0), ge=0.0)
     # only the start of an episode is drawn (initial joints, and the floating base's initial
     # velocity): the nominal model with a seed that changes where each episode starts, the
     # benchmark's nominal rows (docs/benchmark.md)

@@ -180,6 +180,8 @@ class G1Env(EnvBase):
             self.counters["nan_action"] += len(bad_ids)
         self.last_action.copy_(self.action)
         self.action.copy_(action.clamp(-self.action_clip, self.action_clip))
+        delay = self.task.action_delay_substeps
+        held = None if delay is None else self.ctrl[:, self.action_ctrl_idx].clone()
         target = self.default_ctrl[self.action_ctrl_idx] + self.action_scale * self.action.double()
         if self.task.pose_offset is not None:
             target = target + self.task.pose_offset[:, self.action_ctrl_idx].to(target)
@@ -190,7 +192,7 @@ class G1Env(EnvBase):
             xfrc[:, self.wrench_body_ids] = 0.0 if wrench is None else wrench.to(xfrc.dtype)
 
         self.task.pre_physics()
-        unstable = self.sim.step()
+        unstable = self.sim.step() if held is None else self._delayed_substeps(held, delay)
         if unstable.any():
             ids = unstable.nonzero().flatten()
             self.counters["sim_unstable"] += int(ids.numel())
@@ -208,6 +210,19 @@ class G1Env(EnvBase):
         )
 
     # --- helpers ------------------------------------------------------------------------
+    def _delayed_substeps(self, held: torch.Tensor, delay: torch.Tensor) -> torch.Tensor:
+        """The substeps one at a time: env i keeps ``held`` (the step before's targets) for its
+        first ``delay[i]`` substeps, then the new ones (the actuation latency)."""
+        idx = self.action_ctrl_idx
+        new = self.ctrl[:, idx].clone()
+        unstable = torch.zeros(self.num_envs, dtype=torch.bool, device=self.ctrl.device)
+        for s in range(self.sim.decimation):
+            late = (delay > s)[:, None].to(self.ctrl.device)
+            self.ctrl[:, idx] = torch.where(late, held, new)
+            unstable |= self.sim.step(nstep=1)
+        self.ctrl[:, idx] = new  # the next step holds these (a whole step's delay never wrote them)
+        return unstable
+
     def _output(self, terminated, truncated, unstable, bad, reward) -> TensorDict:
         out = dict(self.task.observations())
         out["sim_unstable"] = unstable

@@ -28,6 +28,10 @@ class Task:
     # actions are residuals around and joint_pos_rel is measured from moves with them (the
     # squat's posture prior, ``mdp.commands.HeightCommand``, writes it; None costs nothing).
     pose_offset: torch.Tensor | None = None
+    # Per-env actuation latency [N] in physics substeps, or None: for that many substeps of a
+    # policy step the step before's PD targets stay in force (``mdp.events.ActionDelay`` writes
+    # it; None costs nothing and steps the substeps in one call).
+    action_delay_substeps: torch.Tensor | None = None
 
     def __init__(self, action_joints: tuple[str, ...], action_scale) -> None:
         """``action_scale``: one float, or one per action joint."""

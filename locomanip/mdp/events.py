@@ -81,12 +81,54 @@ class InitialJointScale(TermBase):
         self.env.sim.field("qpos")[env_ids[:, None], self.adr] = (self.default * scale).to(self.env.sim.field("qpos"))
 
 
+class ActionDelay(TermBase):
+    """Ours (``stage.randomization.action_delay_ms``): the actuation latency. Each episode
+    draws k physics substeps, uniform over the integers from round(lo / dt) to round(hi / dt)
+    (dt the physics timestep); for the first k substeps of every policy step the step before's
+    PD targets stay in force (``G1Env`` reads ``Task.action_delay_substeps``). Added only where
+    hi > 0, so the paper's configuration draws nothing more from ``env.rng``."""
+
+    def __init__(self, delay_ms: tuple[float, float]) -> None:
+        self.delay_ms = tuple(delay_ms)
+
+    def bind(self, env) -> None:
+        super().bind(env)
+        dt_ms = env.model.opt.timestep * 1e3
+        self.lo, self.hi = (int(round(v / dt_ms)) for v in self.delay_ms)
+        if self.hi > env.sim.decimation:
+            raise ValueError(f"stage.randomization.action_delay_ms={list(self.delay_ms)}: must be at most one "
+                             f"policy step ({env.step_dt_s * 1e3:g} ms)")  # fmt: skip
+        self.substeps = torch.zeros(env.num_envs, dtype=torch.long)
+        env.task.action_delay_substeps = self.substeps
+
+    def reset(self, env_ids):
+        self.substeps[env_ids] = torch.randint(self.lo, self.hi + 1, (env_ids.numel(),), generator=self.env.rng)
+
+    def metrics(self) -> dict:
+        return {"action_delay_ms": float(self.substeps.double().mean()) * self.env.model.opt.timestep * 1e3}
+
+    def state_dict(self) -> dict:
+        return {"substeps": self.substeps.clone()}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.substeps.copy_(state["substeps"])
+
+
+def with_action_delay(cfg: RandomizationConfig, events: dict[str, TermBase]) -> dict[str, TermBase]:
+    """``events`` plus the actuation latency, last (its draws follow Table III's), where the
+    config asks for one."""
+    if cfg.action_delay_ms[1] > 0:
+        events = {**events, "action_delay": ActionDelay(cfg.action_delay_ms)}
+    return events
+
+
 def randomization_events(cfg: RandomizationConfig) -> dict[str, TermBase]:
     """Table III's upper-body column as events, in the order they draw from ``env.rng``."""
     if not cfg.enabled:
         return {}
-    return start_only(cfg, {"model": ModelRandomization(cfg), "hand_pushes": HandPushEvent(cfg),
-                            "initial_joints": InitialJointScale(cfg.joint_pos_scale)})  # fmt: skip
+    return start_only(cfg, with_action_delay(cfg, {
+        "model": ModelRandomization(cfg), "hand_pushes": HandPushEvent(cfg),
+        "initial_joints": InitialJointScale(cfg.joint_pos_scale)}))  # fmt: skip
 
 
 START_EVENTS = ("initial_joints", "root_velocity")  # what ``start_only`` keeps

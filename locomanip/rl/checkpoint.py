@@ -302,9 +302,12 @@ def load(ref: str) -> dict:
         raise
 
 
-def config_from_checkpoint(ckpt: dict, base):
+def config_from_checkpoint(ckpt: dict, base, stage_overrides: list[str] | tuple = ()):
     """The training run's stage and algo config (so observations and networks match), with
-    ``base``'s env, eval and logger settings (``base``: the typed ``Config`` of this command)."""
+    ``base``'s env, eval and logger settings (``base``: the typed ``Config`` of this command).
+    ``stage_overrides`` (``key=value`` relative to ``stage``, e.g. the command line's
+    ``stage.randomization.action_delay_ms=[10,10]`` less its ``stage.``) go on top of the
+    checkpoint's stage: what the user names wins, the rest is the run's."""
     import copy
 
     from omegaconf import OmegaConf
@@ -316,7 +319,12 @@ def config_from_checkpoint(ckpt: dict, base):
     name = saved.stage.name
     stage = upgrade_config(name, OmegaConf.to_container(saved.stage))  # older layouts too
     cfg = copy.deepcopy(base)
-    cfg.stage = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(stage_schemas()[name]), stage))
+    cfg.stage = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(stage_schemas()[name]), stage,
+                                                    OmegaConf.from_dotlist(list(stage_overrides))))  # fmt: skip
+    if stage_overrides:
+        from locomanip.config.domain import validate
+
+        validate(cfg.stage, "stage.")
     cfg.algo = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(PPOConfig), saved.algo))
     return cfg
 

@@ -31,9 +31,9 @@ class SimBackend(Protocol):
     def set_const(self, env_ids: np.ndarray | None = None) -> None:
         """Recompute derived model constants after editing ``model_field`` values."""
 
-    def step(self) -> torch.Tensor:
-        """Advance every env by ``decimation`` physics steps; return a bool [N] mask of envs
-        that went unstable (MuJoCo warning or non-finite state) during the call."""
+    def step(self, nstep: int | None = None) -> torch.Tensor:
+        """Advance every env by ``nstep`` (default ``decimation``) physics steps; return a bool
+        [N] mask of envs that went unstable (MuJoCo warning or non-finite state) during the call."""
 
     def reset(self, env_ids: np.ndarray | None = None) -> None:
         """Reset these envs to the default pose (keyframe 0), zero velocity."""

@@ -102,8 +102,8 @@ class MjBatchSim:
         """The per-env model fields expanded so far (what randomisation changed)."""
         return dict(self._model_views)
 
-    def step(self) -> torch.Tensor:
-        self._batch.step(nstep=self.decimation)
+    def step(self, nstep: int | None = None) -> torch.Tensor:
+        self._batch.step(nstep=self.decimation if nstep is None else nstep)
         counts = self._warning[:, _UNSTABLE_WARNINGS, 1]
         warned = (counts != self._warn_count).any(axis=1)
         self._warn_count[:] = counts

@@ -234,8 +234,13 @@ class WarpSim:
     def synchronize(self) -> None:
         self._wp.synchronize_device(self.wp_device)
 
-    def step(self) -> torch.Tensor:
-        self.advance()
+    def step(self, nstep: int | None = None) -> torch.Tensor:
+        if nstep is None or nstep == self.decimation:
+            self.advance()
+        else:  # another count than the captured graph's (the actuation latency's single substeps)
+            with self._wp.ScopedDevice(self.wp_device):
+                for _ in range(nstep):
+                    self._mjw.step(self.m, self.d)
         bad = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
         for k in ("qpos", "qvel", "qacc"):
             v = self.field(k)

@@ -147,12 +147,12 @@ def build(cfg: Config):
     r = cfg.randomization
     events = {"feet": ev.FeetContactTracker()}
     if r.enabled:  # Table III's delta column: every term
-        events.update(ev.start_only(r, {
+        events.update(ev.start_only(r, ev.with_action_delay(r, {
             "model": ev.ModelRandomization(r), "torso_mass": ev.BodyMassOffset(g1.TORSO_BODY, r.torso_mass_offset_kg),
             "hand_pushes": ev.HandPushEvent(r), "initial_joints": ev.InitialJointScale(r.joint_pos_scale),
             "root_velocity": ev.RootVelocityReset(r.root_velocity),
             "push": ev.PushRobot(r.push_interval_s, r.push_velocity),
-        }))  # fmt: skip
+        })))  # fmt: skip
     v, t = cfg.velocity, cfg.target
     commands = {
         "velocity": VelocityCommand(tuple(v.lin_vel_x), tuple(v.ang_vel_z), v.period_s, v.rest_prob),

@@ -204,12 +204,12 @@ def build(cfg: Config):
         events["gait"] = ev.GaitClock(cfg.gait.period_s, cfg.gait.offset, cfg.gait.stance)
     dist = LinearGain(cfg.disturbance_ramp_iterations, "disturbance_gain")
     if r.enabled:
-        events.update(ev.start_only(r, {
+        events.update(ev.start_only(r, ev.with_action_delay(r, {
             "model": ev.ModelRandomization(r), "torso_mass": ev.BodyMassOffset(g1.TORSO_BODY, r.torso_mass_offset_kg),
             "hand_pushes": ev.HandPushEvent(r, dist), "initial_joints": ev.InitialJointScale(r.joint_pos_scale, dist),
             "root_velocity": ev.RootVelocityReset(r.root_velocity, dist),
             "push": ev.PushRobot(r.push_interval_s, r.push_velocity, dist),
-        }))  # fmt: skip
+        })))  # fmt: skip
     v = cfg.velocity
     commands = {
         "velocity": VelocityCommand(tuple(v.lin_vel_x), tuple(v.ang_vel_z), v.period_s, v.rest_prob),

@@ -48,3 +48,20 @@ def test_every_stage_module_imports_first_in_a_fresh_interpreter(module):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)  # stderr in the assert
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip().splitlines()[-1] == "upper"
+
+
+def test_eval_applies_the_command_lines_stage_keys_over_the_checkpoints_stage():
+    """``eval stage.<key>=...`` used to be dropped silently (the stage came whole from the
+    checkpoint); now the keys named win, the rest stays the run's, and a bad value is refused."""
+    from locomanip.factory import compose, to_typed
+    from locomanip.rl import checkpoint as ckpt_io
+
+    ckpt = ckpt_io.load("pretrained:lower")
+    base = to_typed(compose(["stage=lower"]))
+    plain = ckpt_io.config_from_checkpoint(ckpt, base)
+    late = ckpt_io.config_from_checkpoint(ckpt, base, ["randomization.action_delay_ms=[10,10]"])
+    assert tuple(plain.stage.randomization.action_delay_ms) == (0.0, 0.0)
+    assert tuple(late.stage.randomization.action_delay_ms) == (10.0, 10.0)
+    assert late.stage.rewards == plain.stage.rewards and late.stage.policy_obs == plain.stage.policy_obs
+    with pytest.raises(ValueError, match=r"stage.randomization.action_delay_ms=\[-1.0, 10.0\]"):
+        ckpt_io.config_from_checkpoint(ckpt, base, ["randomization.action_delay_ms=[-1,10]"])

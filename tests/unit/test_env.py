@@ -115,3 +115,84 @@ def test_unstable_sim_resets_only_that_env_and_counts_it(whole_body_env):
     for key in ("joint_pos_rel", "joint_vel", "projected_gravity_b"):
         assert torch.isfinite(out[key]).all()
     assert np.isfinite(env.sim.field("qpos").cpu().numpy()).all()
+
+
+# --- the actuation latency (stage.randomization.action_delay_ms) ---------------------------
+# Table III's draws pinned to one value each, so two envs differ only by the latency.
+_PINNED = dict(stage__randomization__static_friction=[0.8, 0.8], stage__randomization__dynamic_friction=[0.6, 0.6],
+               stage__randomization__hand_mass_scale=[1.0, 1.0], stage__randomization__joint_pos_scale=[1.0, 1.0],
+               stage__randomization__hand_force_n=[0.0, 0.0])  # fmt: skip
+
+
+def _delay_env(delay_ms):
+    return make_env("upper", 4, seed=5, stage__randomization__action_delay_ms=list(delay_ms), **_PINNED)
+
+
+def test_a_whole_step_of_latency_is_the_action_one_step_later():
+    """20 ms at 5 ms x 4: every substep of step t runs on step t-1's targets, so the run equals
+    the undelayed run fed the same actions one step later (the first step holds the reset's
+    default targets, which an action of 0 commands)."""
+    late, now = _delay_env((20.0, 20.0)), _delay_env((0.0, 0.0))
+    gen = torch.Generator().manual_seed(2)
+    actions = [_rand_actions(late, gen) for _ in range(4)]
+    td_late, td_now = late.reset(), now.reset()
+    assert torch.equal(late.task.action_delay_substeps, torch.full((4,), 4))
+    assert now.task.action_delay_substeps is None  # the paper's configuration: no extra draw
+    for t in range(4):
+        td_late["action"] = actions[t]
+        td_now["action"] = actions[t - 1] if t else torch.zeros_like(actions[0])
+        td_late, td_now = late.step(td_late)["next"], now.step(td_now)["next"]
+    assert torch.equal(late.sim.field("qpos"), now.sim.field("qpos"))
+    assert torch.equal(late.sim.field("qvel"), now.sim.field("qvel"))
+
+
+def test_a_partial_latency_holds_the_old_targets_for_its_substeps_then_the_new():
+    """10 ms = 2 substeps: the env's step equals 2 substeps on the old targets and 2 on the new,
+    done by hand on an undelayed twin."""
+    late, twin = _delay_env((10.0, 10.0)), _delay_env((0.0, 0.0))
+    late.reset(), twin.reset()
+    gen = torch.Generator().manual_seed(3)
+    a0, a1 = _rand_actions(late, gen), _rand_actions(late, gen)
+    td = late.reset()
+    td["action"] = a0
+    td = late.step(td)["next"]
+    td["action"] = a1
+    late.step(td)
+    idx = twin.action_ctrl_idx
+    old = twin.default_ctrl[idx] + twin.action_scale * a0.double()
+    new = twin.default_ctrl[idx] + twin.action_scale * a1.double()
+    twin.ctrl[:, idx] = twin.default_ctrl[idx].to(twin.ctrl)  # step 0: the reset's targets for 2 substeps
+    twin.sim.step(nstep=2)
+    twin.ctrl[:, idx] = old.to(twin.ctrl)
+    twin.sim.step(nstep=2)
+    twin.sim.step(nstep=2)  # step 1: a0's targets held for 2 substeps, then a1's
+    twin.ctrl[:, idx] = new.to(twin.ctrl)
+    twin.sim.step(nstep=2)
+    assert torch.equal(late.sim.field("qpos"), twin.sim.field("qpos"))
+    assert not torch.equal(late.sim.field("qpos"), _stepped_without_delay(a0, a1))
+
+
+def _stepped_without_delay(a0, a1):
+    env = _delay_env((0.0, 0.0))
+    td = env.reset()
+    for a in (a0, a1):
+        td["action"] = a
+        td = env.step(td)["next"]
+    return env.sim.field("qpos")
+
+
+def test_the_latency_is_drawn_per_episode_over_its_range_and_resumes():
+    env = make_env("upper", 64, seed=1, stage__randomization__action_delay_ms=[5.0, 15.0])
+    env.reset()
+    drawn = env.task.action_delay_substeps.clone()
+    assert set(drawn.tolist()) == {1, 2, 3}  # 5, 10 and 15 ms at 5 ms per substep
+    state = env.get_env_state()
+    env.reset_envs(torch.arange(64))  # new episodes draw again
+    assert not torch.equal(env.task.action_delay_substeps, drawn)
+    env.set_env_state(state)  # a checkpoint puts the episode's draw back
+    assert torch.equal(env.task.action_delay_substeps, drawn)
+
+
+def test_a_latency_longer_than_a_policy_step_is_refused():
+    with pytest.raises(ValueError, match=r"stage.randomization.action_delay_ms=\[0.0, 25.0\]: must be at most one policy step \(20 ms\)"):
+        make_env("upper", 2, stage__randomization__action_delay_ms=[0.0, 25.0])
