@@ -91,7 +91,7 @@ class ManagerTask(Task):
 
     def metrics(self) -> dict:
         return {**self.curriculum_manager.metrics(), **self.command_manager.metrics(),
-                **self.termination_manager.metrics()}  # fmt: skip
+                **self.event_manager.metrics(), **self.termination_manager.metrics()}  # fmt: skip
 
     def trace(self, env_id: int):
         scalars, points = super().trace(env_id) if not self.command_manager.terms else ({}, {})

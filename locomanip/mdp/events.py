@@ -104,8 +104,8 @@ class ActionDelay(TermBase):
     def reset(self, env_ids):
         self.substeps[env_ids] = torch.randint(self.lo, self.hi + 1, (env_ids.numel(),), generator=self.env.rng)
 
-    def metrics(self) -> dict:
-        return {"action_delay_ms": float(self.substeps.double().mean()) * self.env.model.opt.timestep * 1e3}
+    def metrics(self) -> dict:  # the mean drawn latency over the envs, ms
+        return {"randomization/action_delay_ms": float(self.substeps.double().mean()) * self.env.model.opt.timestep * 1e3}
 
     def state_dict(self) -> dict:
         return {"substeps": self.substeps.clone()}

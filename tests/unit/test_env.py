@@ -196,3 +196,11 @@ def test_the_latency_is_drawn_per_episode_over_its_range_and_resumes():
 def test_a_latency_longer_than_a_policy_step_is_refused():
     with pytest.raises(ValueError, match=r"stage.randomization.action_delay_ms=\[0.0, 25.0\]: must be at most one policy step \(20 ms\)"):
         make_env("upper", 2, stage__randomization__action_delay_ms=[0.0, 25.0])
+
+
+def test_the_training_log_carries_the_mean_drawn_latency():
+    env = make_env("upper", 64, seed=1, stage__randomization__action_delay_ms=[5.0, 15.0])
+    env.reset()
+    mean_ms = float(env.task.action_delay_substeps.double().mean()) * 5.0
+    assert env.task.metrics()["randomization/action_delay_ms"] == pytest.approx(mean_ms)
+    assert "randomization/action_delay_ms" not in make_env("upper", 2).task.metrics()
