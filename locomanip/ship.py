@@ -94,8 +94,8 @@ def finish(run: str, *, resumable: bool = False) -> list[str]:
     """Bring a run folder to the shape the repository keeps (``.gitignore`` lists it): its
     ``config.yaml``, its log compressed as ``metrics.jsonl.gz``, and one checkpoint: the
     stripped ``policy.pt`` (weights, normaliser, config, provenance; enough to evaluate it or
-    freeze it under a later stage) or, with ``resumable``, ``checkpoints/last.pt`` whole, to
-    continue it. Everything else (milestones, train.log, wandb, rerun, Hydra's files) goes.
+    freeze it under a later stage) or, with ``resumable``, ``checkpoints/last.pt`` whole and
+    gzip-compressed (``last.pt.gz``), to continue it. Everything else (milestones, train.log, wandb, rerun, Hydra's files) goes.
     Refused while a training holds the folder. Returns what was removed."""
     import shutil
     from pathlib import Path
@@ -104,7 +104,8 @@ def finish(run: str, *, resumable: bool = False) -> list[str]:
     from locomanip.log.run_dir import LOCK_FILE, RunFolderLock
 
     folder = Path(run)
-    last = folder / "checkpoints" / "last.pt"
+    plain, packed = folder / "checkpoints" / "last.pt", folder / "checkpoints" / ckpt_io.RESUMABLE_GZ
+    last = plain if plain.is_file() else packed  # a resume's plain last.pt is newer than the committed one
     if not (folder / "config.yaml").is_file() or not (last.is_file() or (folder / ckpt_io.FINISHED).is_file()):
         raise SystemExit(f"finish {run!r}: not a run folder (it needs config.yaml and checkpoints/last.pt, "
                          f"or {ckpt_io.FINISHED} once finished)")  # fmt: skip
@@ -125,9 +126,11 @@ def finish(run: str, *, resumable: bool = False) -> list[str]:
             shutil.rmtree(p) if p.is_dir() else p.unlink()
         if resumable:
             for p in sorted((folder / "checkpoints").iterdir()):
-                if p.name != "last.pt":
+                if p != last:
                     removed.append(f"checkpoints/{p.name}")
                     p.unlink()
+            if last == plain:
+                ckpt_io.compress(plain)
     (folder / LOCK_FILE).unlink(missing_ok=True)
     return removed
 

@@ -183,6 +183,10 @@ def pin_frozen_policies(stage_cfg, *saved_stages) -> list[str]:
 
 
 FINISHED = "policy.pt"  # a finished run's stripped checkpoint (python -m locomanip.ship finish)
+# a committed run's resumable checkpoint: last.pt gzip-compressed (``ship finish --resumable``;
+# half the size: most of it is the 1024 envs' float64 state). A resume writes a plain last.pt
+# beside it, which then wins.
+RESUMABLE_GZ = "last.pt.gz"
 
 
 def resolve(ref: str) -> Path:
@@ -217,16 +221,52 @@ def _resolve_path(ref: str) -> Path:
             raise CheckpointError(f"checkpoint={ref!r}: no shipped policy {name!r}; shipped: {shipped}")
         return path
     p = Path(ref)
-    if p.is_dir():  # a run folder: its resumable checkpoint, or a finished run's stripped policy
-        p = p / "checkpoints" / "last.pt" if (p / "checkpoints" / "last.pt").is_file() or not (p / FINISHED).is_file() else p / FINISHED
+    if p.is_dir():  # a run folder: its resumable checkpoint (plain, then compressed), or a finished run's stripped policy
+        found = [c for c in (p / "checkpoints" / "last.pt", p / "checkpoints" / RESUMABLE_GZ, p / FINISHED) if c.is_file()]
+        p = found[0] if found else p / "checkpoints" / "last.pt"
     if not p.is_file():
         raise CheckpointError(f"checkpoint {str(p)!r} does not exist (from {ref!r})")
     return p
 
 
+def compress(path: str | Path) -> Path:
+    """``path`` (a run's ``last.pt``) as ``last.pt.gz``, written atomically and byte-for-byte
+    reproducible (no timestamp in the gzip header); ``path`` is removed once the copy is whole."""
+    import gzip
+    import shutil
+
+    path = Path(path)
+    out = path.with_name(path.name + ".gz")
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{out.name}.", suffix=".tmp")
+    try:
+        with open(path, "rb") as src, os.fdopen(fd, "wb") as raw:
+            with gzip.GzipFile(fileobj=raw, mode="wb", mtime=0) as dst:
+                shutil.copyfileobj(src, dst)
+            raw.flush()
+            os.fsync(raw.fileno())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, out)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    path.unlink()
+    return out
+
+
+def _open(path: Path):
+    """The file's bytes as torch.load reads them; a ``.gz`` is decompressed in memory."""
+    if path.name.endswith(".gz"):
+        import gzip
+        import io
+
+        return io.BytesIO(gzip.decompress(path.read_bytes()))
+    return path
+
+
 def _read(path: Path) -> dict:
     try:
-        ckpt = torch.load(path, map_location="cpu", weights_only=True)
+        ckpt = torch.load(_open(path), map_location="cpu", weights_only=True)
     except Exception as exc:
         text = str(exc)
         first = text.split("WeightsUnpickler error:")[-1].strip().splitlines()[0] if text.strip() else type(exc).__name__
@@ -289,7 +329,7 @@ def load(ref: str) -> dict:
     try:
         return _read(path)
     except CheckpointError as exc:
-        if path.name != "last.pt" or not exc.fallback:
+        if path.name not in ("last.pt", RESUMABLE_GZ) or not exc.fallback:
             raise
         for milestone in _milestones(path.parent):
             try:

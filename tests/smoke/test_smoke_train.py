@@ -145,11 +145,17 @@ def test_finish_leaves_the_committed_shape_and_it_still_evaluates_and_resumes(tm
 
     full = train(smoke_cfg(tmp_path / "full", "iterations=3", stage="upper"))
     part = train(smoke_cfg(tmp_path / "part", "iterations=2", stage="upper"))
+    whole = ckpt_io.load(str(part / "checkpoints" / "last.pt"))
     ship.main(["finish", str(part), "--resumable"])
     assert sorted(p.relative_to(part).as_posix() for p in part.rglob("*")) == [
-        "checkpoints", "checkpoints/last.pt", "config.yaml", "metrics.jsonl.gz"]
+        "checkpoints", "checkpoints/last.pt.gz", "config.yaml", "metrics.jsonl.gz"]
+    packed = ckpt_io.load(str(part))  # the folder resolves to the compressed checkpoint, whole
+    assert packed["path"].endswith("last.pt.gz") and packed[ckpt_io.HASH_KEY] == whole[ckpt_io.HASH_KEY]
     resumed = train(smoke_cfg(tmp_path / "part", "iterations=3", f"resume={part}", stage="upper"))
     assert metrics_without_timing(resumed) == metrics_without_timing(full)
+    assert ckpt_io.load(str(part))["path"].endswith("checkpoints/last.pt")  # the resume's own checkpoint wins
+    ship.main(["finish", str(part), "--resumable"])  # and becomes the committed one
+    assert ckpt_io.load(str(part))["iteration"] == 2 and not (part / "checkpoints" / "last.pt").exists()
 
 
 def test_finish_refuses_a_folder_a_training_holds(tmp_path):

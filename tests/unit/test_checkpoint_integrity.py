@@ -123,3 +123,22 @@ def test_eval_and_export_refuse_a_nan_policy(tmp_path):
     with pytest.raises(ckpt_io.CheckpointError, match="is not finite") as e:
         eval_mod.main(["stage=upper", f"checkpoint={ref}", "eval.num_goals=4", f"run_dir={tmp_path / 'ev'}"])
     assert "\n" not in str(e.value) and not (tmp_path / "ev" / "eval.json").exists()
+
+
+def test_a_compressed_resumable_checkpoint_loads_whole_and_a_cut_one_is_refused(tmp_path):
+    """``ship finish --resumable`` keeps ``last.pt.gz``: the run folder resolves to it, its
+    content hash still verifies, the bytes are reproducible, and a truncated copy (a partial
+    clone) is refused in one line naming the file."""
+    run = tmp_path / "run"
+    ckpt_io.save_atomic(_ckpt(iteration=7), run / "checkpoints" / "last.pt")
+    packed = ckpt_io.compress(run / "checkpoints" / "last.pt")
+    assert packed.name == "last.pt.gz" and not (run / "checkpoints" / "last.pt").exists()
+    ckpt = ckpt_io.load(str(run))
+    assert ckpt["path"] == str(packed) and ckpt["iteration"] == 7
+    assert torch.equal(ckpt["ppo"]["actor"]["w"], _ckpt()["ppo"]["actor"]["w"])
+    again = tmp_path / "again"
+    ckpt_io.save_atomic(_ckpt(iteration=7), again / "last.pt")
+    assert ckpt_io.compress(again / "last.pt").read_bytes() == packed.read_bytes()  # no timestamp inside
+    packed.write_bytes(packed.read_bytes()[:-20])
+    with pytest.raises(ckpt_io.CheckpointError, match=r"last.pt.gz' could not be read"):
+        ckpt_io.load(str(run))

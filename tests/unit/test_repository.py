@@ -38,24 +38,25 @@ def test_every_tracked_run_file_is_a_kept_runs_config_log_or_checkpoint():
         run = "/".join(path.split("/")[:3])
         assert run in kept, f"{path}: not in a run .gitignore keeps"
         rest = path[len(run) + 1:]
-        assert rest in ("config.yaml", "metrics.jsonl.gz", "policy.pt", "checkpoints/last.pt") or path in MILESTONES, path
+        assert rest in ("config.yaml", "metrics.jsonl.gz", "policy.pt", "checkpoints/last.pt.gz") or path in MILESTONES, path
 
 
 def test_each_kept_run_has_its_config_its_compressed_log_and_one_checkpoint():
     files = set(tracked())
     for run in kept_runs():
         assert f"{run}/config.yaml" in files and f"{run}/metrics.jsonl.gz" in files, run
-        checkpoints = {f"{run}/checkpoints/last.pt", f"{run}/policy.pt"} | MILESTONES
+        checkpoints = {f"{run}/checkpoints/last.pt.gz", f"{run}/policy.pt"} | MILESTONES
         assert len(files & {c for c in checkpoints if c.startswith(run + "/")}) == 1, run
 
 
 def test_a_new_runs_output_is_ignored_and_a_kept_runs_files_are_not():
     probes = ["runs/upper/2026-01-01_00-00-00_seed-1/config.yaml", "runs/upper/smooth_mild/train.log",
               "runs/upper/smooth_mild/checkpoints/iter_000100.pt", "runs/upper/smooth_mild/metrics.jsonl",
+              "runs/upper/smooth_mild/checkpoints/last.pt",
               "runs/upper/smooth_mild/wandb/run.wandb"]  # fmt: skip
     out = subprocess.run(["git", "check-ignore", *probes], cwd=REPO, capture_output=True, text=True).stdout.split()
     assert out == probes
-    keep = ["runs/upper/smooth_mild/config.yaml", "runs/upper/smooth_mild/checkpoints/last.pt",
+    keep = ["runs/upper/smooth_mild/config.yaml", "runs/upper/smooth_mild/checkpoints/last.pt.gz",
             "runs/upper/table4_wo_pose/metrics.jsonl.gz"]  # fmt: skip
     assert subprocess.run(["git", "check-ignore", *keep], cwd=REPO, capture_output=True).returncode == 1  # none ignored
 
@@ -65,8 +66,11 @@ def test_shipped_lineages_resume_and_the_shipped_files_are_stripped():
     policy in the package keeps only what inference and a frozen stage need."""
     import torch
 
+    from locomanip.rl import checkpoint as ckpt_io
+
     for run in SHIPPED:
-        ckpt = torch.load(REPO / run / "checkpoints" / "last.pt", map_location="cpu", weights_only=False)
+        ckpt = ckpt_io.load(str(REPO / run))
+        assert ckpt["path"].endswith("checkpoints/last.pt.gz"), run
         assert "optimizer" in ckpt["ppo"] and "env" in ckpt and "rng" in ckpt, run
     for path in sorted((REPO / "locomanip" / "pretrained").glob("*.pt")):
         ckpt = torch.load(path, map_location="cpu", weights_only=False)
