@@ -18,11 +18,11 @@ import numpy as np
 import yaml
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
-from locomanip.log.metrics import read_lineage  # noqa: E402
+from locomanip.log.metrics import read_lineage
 
 # what each policy's training curve shows: (metrics key, axis label, scale). Unweighted
 # quantities where a lineage changed reward weights on the way (the lower's tracking weights, the

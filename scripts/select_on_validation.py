@@ -20,7 +20,7 @@ import yaml
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
-from locomanip.benchmark.run import main as benchmark  # noqa: E402
+from locomanip.benchmark.run import main as benchmark
 
 
 def parse(argv: list[str]) -> dict:

@@ -94,7 +94,7 @@ class ActionDelay(TermBase):
     def bind(self, env) -> None:
         super().bind(env)
         dt_ms = env.model.opt.timestep * 1e3
-        self.lo, self.hi = (int(round(v / dt_ms)) for v in self.delay_ms)
+        self.lo, self.hi = (round(v / dt_ms) for v in self.delay_ms)
         if self.hi > env.sim.decimation:
             raise ValueError(f"stage.randomization.action_delay_ms={list(self.delay_ms)}: must be at most one "
                              f"policy step ({env.step_dt_s * 1e3:g} ms)")  # fmt: skip

@@ -119,9 +119,9 @@ def test_unstable_sim_resets_only_that_env_and_counts_it(whole_body_env):
 
 # --- the actuation latency (stage.randomization.action_delay_ms) ---------------------------
 # Table III's draws pinned to one value each, so two envs differ only by the latency.
-_PINNED = dict(stage__randomization__static_friction=[0.8, 0.8], stage__randomization__dynamic_friction=[0.6, 0.6],
-               stage__randomization__hand_mass_scale=[1.0, 1.0], stage__randomization__joint_pos_scale=[1.0, 1.0],
-               stage__randomization__hand_force_n=[0.0, 0.0])  # fmt: skip
+_PINNED = {"stage__randomization__static_friction": [0.8, 0.8], "stage__randomization__dynamic_friction": [0.6, 0.6],
+           "stage__randomization__hand_mass_scale": [1.0, 1.0], "stage__randomization__joint_pos_scale": [1.0, 1.0],
+           "stage__randomization__hand_force_n": [0.0, 0.0]}  # fmt: skip
 
 
 def _delay_env(delay_ms):
