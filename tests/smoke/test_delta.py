@@ -113,6 +113,23 @@ def test_delta_reward_terms_against_hand_computations():
     torch.testing.assert_close(D.hand_height_exp(env, std=0.05), torch.tensor([math.exp(-4.0)]))
 
 
+def test_the_hand_terms_worst_hand_form_pays_only_the_worse_hand():
+    """``params.reduce=worst``: left 0.05 m off, right 0.1 m off at std 0.05 -> exp(-4), the
+    right hand's alone (the mean would be (exp(-1) + exp(-4)) / 2); v_z 0.1 / 0.3 m/s -> 2 x 0.09
+    (the sum would be 0.01 + 0.09). An unknown reduce names the key and what is allowed."""
+    pos = torch.tensor([[[0.3, 0.2, 0.85], [0.3, -0.2, 1.0]]])
+    quat = torch.tensor([[[1.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]]])
+    target = torch.tensor([[[0.9, 0.0, 0.0], [0.9, 0.0, 0.0]]])
+    env = _fake_env(pos, quat, target, torch.zeros(1, 6), torch.zeros(1, 6))
+    torch.testing.assert_close(D.hand_height_exp(env, std=0.05, reduce="worst"), torch.tensor([math.exp(-4.0)]))
+    torch.testing.assert_close(D.hand_height_exp(env, std=0.05), torch.tensor([(math.exp(-1.0) + math.exp(-4.0)) / 2]))
+    env.state.hand_lin_vel_w = lambda: torch.tensor([[[0.0, 0.0, 0.1], [0.5, 0.0, -0.3]]])
+    torch.testing.assert_close(D.hand_vel_z_l2(env, reduce="worst"), torch.tensor([2 * 0.09]))
+    torch.testing.assert_close(D.hand_vel_z_l2(env), torch.tensor([0.01 + 0.09]))
+    with pytest.raises(ValueError, match=r"params.reduce='max'; allowed: \['mean', 'worst'\]"):
+        D.hand_height_exp(env, reduce="max")
+
+
 def test_torso_frame_baseline_holds_the_goal_still_while_the_torso_bobs():
     """HeadingGoalToTorso.torso_frame_height_m (the scenarios' paper baseline): the upper
     policy's torso-frame goal is the heading goal minus that height, whatever the torso's
