@@ -158,3 +158,20 @@ def test_the_estimator_gives_what_the_simulator_knows(exported):
     # the soles' spread: 1.44 mm on this walk, 1.93 mm from the lower ankle; single impacts
     # press a sole into the floor by up to ~1 cm for a step, so no bound on the maximum
     assert abs(z.mean()) < 0.002 and z.std() < 0.0017, (z.mean(), z.std(), z.max())
+
+
+def test_a_cart_schedule_on_the_robot_commands_the_drive():
+    """``deploy robot commands=cart_push``: the schedule never saw the grasp, so it stayed at
+    rest (v* = 0 for the whole run) while f* ramped; told of the grasp at the scenario's grasp
+    time, it drives from the force ramp's end, the scenario's rule when the cart's speed is not
+    measured."""
+    from locomanip.deploy.robot.run import _scheduled
+    from locomanip.scenarios import make
+    from locomanip.scenarios.cart import CART, DRIVE_S, RAMP_END_S
+
+    for name in ("cart_push", "cart_pull"):
+        sc = make(name, delta=None, lower=None)
+        v = {t: _scheduled(sc, t, 0.9).lin_vel_x_mps for t in np.arange(0.0, 20.0, 0.02).round(2)}
+        assert v[round(RAMP_END_S - 0.1, 2)] == 0.0
+        assert v[round(RAMP_END_S + 0.1, 2)] == CART[name]["v_mps"]
+        assert v[round(RAMP_END_S + DRIVE_S + 0.1, 2)] == 0.0

@@ -132,6 +132,19 @@ def _hold_commands(cmd, state, delta: bool, hand_height_m: float):
     return cmd
 
 
+def _scheduled(schedule, t_s: float, hand_z_m: float):
+    """The schedule's commands ``t_s`` into the run. A cart schedule is told of the grasp at the
+    scenario's grasp time (the bridge takes the bar then, and a robot's operator closes the grip
+    then): without it the schedule never leaves its rest and never commands v*. The cart's speed
+    is not measured here, so its drive starts at the force ramp's end, the scenario's own rule
+    when the cart has not moved by then."""
+    from locomanip.scenarios.cart import GRASP_S, Cart
+
+    if isinstance(schedule, Cart) and not schedule.grasped and t_s >= GRASP_S:
+        schedule.observe(t_s, {"event": "grasp", "cart_x_m": 0.0, "hand_z_m": hand_z_m})
+    return schedule.commands(t_s)
+
+
 def _rerun(path: Path, arrays: dict, joint_names: list[str]) -> None:
     """Every tick into a Rerun recording: the mode, the commands, and per joint the measured
     position beside the sent target (``python -m locomanip.view <run dir>``)."""
@@ -234,7 +247,7 @@ def run(a: RobotArgs) -> dict:
                 cmd = _hold_commands(cmd, estimator(last_sample), ctrl.goal_policy is not None, a.hand_height_m)
                 run_t0.append(time.perf_counter())
             if schedule is not None and run_t0:
-                c = schedule.commands(time.perf_counter() - run_t0[0])
+                c = _scheduled(schedule, time.perf_counter() - run_t0[0], a.hand_height_m)
                 cmd.lin_vel_x, cmd.ang_vel_z, cmd.force_n, cmd.force_sign = (c.lin_vel_x_mps, c.ang_vel_z_radps,
                                                                             c.force_n, c.force_sign)  # fmt: skip
                 if c.pelvis_height_m is not None:
