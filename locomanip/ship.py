@@ -130,7 +130,7 @@ def finish(run: str, *, resumable: bool = False) -> list[str]:
                     removed.append(f"checkpoints/{p.name}")
                     p.unlink()
             if last == plain:
-                ckpt_io.compress(plain)
+                compress(plain)
     (folder / LOCK_FILE).unlink(missing_ok=True)
     return removed
 

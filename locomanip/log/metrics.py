@@ -49,17 +49,26 @@ def read_metrics(path: str | Path) -> list[dict]:
 
 
 def compress(path: str | Path) -> Path:
-    """Replace ``path`` (a run's ``metrics.jsonl``) by ``path.gz``, written atomically; where
-    both are there (a committed run that was resumed) the plain file is the newer, whole log."""
+    """Replace ``path`` (a run's ``metrics.jsonl``, or its ``checkpoints/last.pt``) by
+    ``path.gz``: written to a temporary file, synced, then renamed over, so a kill leaves the old
+    file whole; where both are there (a committed run that was resumed) the plain file is the
+    newer one."""
     import os
 
     path = Path(path)
     out = gz_path(path)
     tmp = out.with_name(out.name + ".tmp")
-    # mtime 0: the same rows give the same bytes, so recompressing an unchanged log is no change
-    with open(path, "rb") as src, open(tmp, "wb") as raw, gzip.GzipFile(fileobj=raw, mode="wb", mtime=0) as dst:
-        shutil.copyfileobj(src, dst)
-    os.replace(tmp, out)
+    try:
+        # mtime 0: the same bytes give the same file, so recompressing an unchanged one is no change
+        with open(path, "rb") as src, open(tmp, "wb") as raw:
+            with gzip.GzipFile(fileobj=raw, mode="wb", mtime=0) as dst:
+                shutil.copyfileobj(src, dst)
+            raw.flush()
+            os.fsync(raw.fileno())
+        os.replace(tmp, out)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     path.unlink()
     return out
 

@@ -183,9 +183,9 @@ def pin_frozen_policies(stage_cfg, *saved_stages) -> list[str]:
 
 
 FINISHED = "policy.pt"  # a finished run's stripped checkpoint (python -m locomanip.ship finish)
-# a committed run's resumable checkpoint: last.pt gzip-compressed (``ship finish --resumable``;
-# half the size: most of it is the 1024 envs' float64 state). A resume writes a plain last.pt
-# beside it, which then wins.
+# a committed run's resumable checkpoint: last.pt gzip-compressed (``ship finish --resumable``
+# with ``log.metrics.compress``; half the size: most of it is the 1024 envs' float64 state). A
+# resume writes a plain last.pt beside it, which then wins.
 RESUMABLE_GZ = "last.pt.gz"
 
 
@@ -227,31 +227,6 @@ def _resolve_path(ref: str) -> Path:
     if not p.is_file():
         raise CheckpointError(f"checkpoint {str(p)!r} does not exist (from {ref!r})")
     return p
-
-
-def compress(path: str | Path) -> Path:
-    """``path`` (a run's ``last.pt``) as ``last.pt.gz``, written atomically and byte-for-byte
-    reproducible (no timestamp in the gzip header); ``path`` is removed once the copy is whole."""
-    import gzip
-    import shutil
-
-    path = Path(path)
-    out = path.with_name(path.name + ".gz")
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{out.name}.", suffix=".tmp")
-    try:
-        with open(path, "rb") as src, os.fdopen(fd, "wb") as raw:
-            with gzip.GzipFile(fileobj=raw, mode="wb", mtime=0) as dst:
-                shutil.copyfileobj(src, dst)
-            raw.flush()
-            os.fsync(raw.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, out)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    path.unlink()
-    return out
 
 
 def _open(path: Path):

@@ -129,16 +129,18 @@ def test_a_compressed_resumable_checkpoint_loads_whole_and_a_cut_one_is_refused(
     """``ship finish --resumable`` keeps ``last.pt.gz``: the run folder resolves to it, its
     content hash still verifies, the bytes are reproducible, and a truncated copy (a partial
     clone) is refused in one line naming the file."""
+    from locomanip.log.metrics import compress
+
     run = tmp_path / "run"
     ckpt_io.save_atomic(_ckpt(iteration=7), run / "checkpoints" / "last.pt")
-    packed = ckpt_io.compress(run / "checkpoints" / "last.pt")
+    packed = compress(run / "checkpoints" / "last.pt")
     assert packed.name == "last.pt.gz" and not (run / "checkpoints" / "last.pt").exists()
     ckpt = ckpt_io.load(str(run))
     assert ckpt["path"] == str(packed) and ckpt["iteration"] == 7
     assert torch.equal(ckpt["ppo"]["actor"]["w"], _ckpt()["ppo"]["actor"]["w"])
     again = tmp_path / "again"
     ckpt_io.save_atomic(_ckpt(iteration=7), again / "last.pt")
-    assert ckpt_io.compress(again / "last.pt").read_bytes() == packed.read_bytes()  # no timestamp inside
+    assert compress(again / "last.pt").read_bytes() == packed.read_bytes()  # no timestamp inside
     packed.write_bytes(packed.read_bytes()[:-20])
     with pytest.raises(ckpt_io.CheckpointError, match=r"last.pt.gz' could not be read"):
         ckpt_io.load(str(run))
