@@ -216,9 +216,9 @@ class G1Env(EnvBase):
         idx = self.action_ctrl_idx
         new = self.ctrl[:, idx].clone()
         unstable = torch.zeros(self.num_envs, dtype=torch.bool, device=self.ctrl.device)
+        delay = delay.to(self.ctrl.device)[:, None]
         for s in range(self.sim.decimation):
-            late = (delay > s)[:, None].to(self.ctrl.device)
-            self.ctrl[:, idx] = torch.where(late, held, new)
+            self.ctrl[:, idx] = torch.where(delay > s, held, new)
             unstable |= self.sim.step(nstep=1)
         self.ctrl[:, idx] = new  # the next step holds these (a whole step's delay never wrote them)
         return unstable

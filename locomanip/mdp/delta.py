@@ -154,12 +154,11 @@ def hand_height_l2(env, command: str = "delta") -> torch.Tensor:
 HAND_REDUCE = ("mean", "worst")  # how a two-hand term combines its hands (``params.reduce``)
 
 
-def _hands(x: torch.Tensor, reduce: str, both, worst) -> torch.Tensor:
-    """[N, 2] -> [N]: ``both(x)``, the shipped form, or ``worst(x)``, the worse hand alone, so a
-    better hand cannot pay for a worse one (the walk's gate is the worst hand)."""
+def _check_reduce(reduce: str) -> None:
+    """``mean`` is the shipped form; ``worst`` pays the worse hand alone, so a better hand cannot
+    pay for a worse one (the walk's gate is the worst hand)."""
     if reduce not in HAND_REDUCE:
         raise ValueError(f"params.reduce={reduce!r}; allowed: {list(HAND_REDUCE)}")
-    return worst(x) if reduce == "worst" else both(x)
 
 
 def hand_height_exp(env, std: float = 0.03, command: str = "delta", reduce: str = "mean") -> torch.Tensor:
@@ -167,8 +166,9 @@ def hand_height_exp(env, std: float = 0.03, command: str = "delta", reduce: str 
     (ours, ``experiment=delta``): Table II's -10 (d*_z - d_z)^2 is worth 0.004 per step at a
     2 cm error, too flat to climb from the kinematic baseline's 2 cm oscillation to the gate's
     1.2 cm; a narrow kernel has its slope there."""
+    _check_reduce(reduce)
     k = torch.exp(-delta_height_error(env, command).square() / std**2)
-    return _hands(k, reduce, lambda x: x.mean(-1), lambda x: x.amin(-1))
+    return k.amin(-1) if reduce == "worst" else k.mean(-1)
 
 
 def hand_vel_z_l2(env, reduce: str = "mean") -> torch.Tensor:
@@ -177,8 +177,9 @@ def hand_vel_z_l2(env, reduce: str = "mean") -> torch.Tensor:
     the hands' gait-frequency oscillation, a zero-mean part of the height error that the height
     terms weigh together with its mean offset; v_z is that part alone, and its sign at each step
     says which way a^h must push. A 1.7 cm, 2.5 Hz oscillation is v_z^2 ~ 0.036 per hand."""
+    _check_reduce(reduce)
     v2 = env.state.hand_lin_vel_w()[..., 2].square()
-    return _hands(v2, reduce, lambda x: x.sum(-1), lambda x: 2.0 * x.amax(-1))
+    return 2.0 * v2.amax(-1) if reduce == "worst" else v2.sum(-1)
 
 
 def hand_orientation_log(env, command: str = "delta") -> torch.Tensor:

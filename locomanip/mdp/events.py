@@ -93,8 +93,8 @@ class ActionDelay(TermBase):
 
     def bind(self, env) -> None:
         super().bind(env)
-        dt_ms = env.model.opt.timestep * 1e3
-        self.lo, self.hi = (round(v / dt_ms) for v in self.delay_ms)
+        self.dt_ms = env.model.opt.timestep * 1e3
+        self.lo, self.hi = (round(v / self.dt_ms) for v in self.delay_ms)
         if self.hi > env.sim.decimation:
             raise ValueError(f"stage.randomization.action_delay_ms={list(self.delay_ms)}: must be at most one "
                              f"policy step ({env.step_dt_s * 1e3:g} ms)")  # fmt: skip
@@ -105,7 +105,7 @@ class ActionDelay(TermBase):
         self.substeps[env_ids] = torch.randint(self.lo, self.hi + 1, (env_ids.numel(),), generator=self.env.rng)
 
     def metrics(self) -> dict:  # the mean drawn latency over the envs, ms
-        return {"randomization/action_delay_ms": float(self.substeps.double().mean()) * self.env.model.opt.timestep * 1e3}
+        return {"randomization/action_delay_ms": float(self.substeps.double().mean()) * self.dt_ms}
 
     def state_dict(self) -> dict:
         return {"substeps": self.substeps.clone()}
