@@ -3,7 +3,7 @@
     python -m locomanip.benchmark [tier=quick|full|smoke] [seeds=[1,2,3]] [split=test|validation]
                                   [measures=[walk_oscillation_worst_m,...]] [out=<dir>]
                                   [upper=<ref>] [lower=<ref>] [delta=<ref>] [upper_precise=<ref>]
-                                  [lower_squat=<ref>] [letters=[T,J,L,U,O]]
+                                  [lower_squat=<ref>] [letters=[T,J,L,U,O]] [reuse=<benchmark.json>]
 
 Each measure group (``groups.py``) runs once per seed; its raw values go to
 ``<out>/raw/<group>_s<seed>.json``, and a run given the same ``out=`` reuses the groups it has
@@ -13,6 +13,9 @@ max, the paper's value, the gate and whether it holds at the interval's unfavour
 measures, units, paper values, gates and tiers are in ``conf/benchmark/measures.yaml``; the
 protocol (seeds, what they change, how checkpoints are chosen) is in ``docs/benchmark.md``.
 Test seeds are 1..N, validation seeds 1001..1000+N: a checkpoint is chosen on validation seeds.
+``reuse=<benchmark.json>`` takes a (group, seed) from an earlier benchmark of the same tier and
+split whose policies for that group have the same sha256s (so a new delta re-runs only the delta's
+groups); every reused group is named in ``reused`` of the result.
 """
 
 from __future__ import annotations
@@ -51,6 +54,7 @@ class BenchmarkArgs:
     delta: str = "pretrained:delta"
     upper_precise: str = "pretrained:upper_precise"
     lower_squat: str = "pretrained:lower_squat"
+    reuse: str | None = None  # an earlier benchmark.json: its records whose policies match are taken, not re-run
 
 
 def load_spec(path: Path = MEASURES_FILE) -> dict:
@@ -91,7 +95,31 @@ def check_args(a: BenchmarkArgs, spec: dict) -> tuple[list[int], list[str]]:
         unknown = [x for x in a.letters if x not in have]
         if unknown or not a.letters:
             raise ValueError(f"benchmark: letters={list(a.letters)}: unknown {unknown}; known: {sorted(have)}")
+    if a.reuse is not None and not Path(a.reuse).is_file():
+        raise ValueError(f"benchmark: reuse={a.reuse!r} is not a file; give an earlier run's benchmark.json")
     return seeds, measures
+
+
+DEFAULT_LETTERS = ("T", "J", "L", "U", "O")
+
+
+def reusable(prior: dict, group: str, seed: int, shas: dict, tier: str, split: str, letters: tuple, spec: dict,
+             wanted: list[str]) -> dict | None:
+    """The values of the ``wanted`` measures of ``group`` at ``seed`` in an earlier
+    ``benchmark.json``, or None where that run differs in tier, split, letters or the sha256 of any
+    policy the group runs, or lacks one of the values."""
+    if prior.get("tier") != tier or prior.get("split") != split or seed not in prior.get("seeds", []):
+        return None
+    if group == "letters" and tuple(prior.get("letters", DEFAULT_LETTERS)) != letters:
+        return None
+    if {r: prior["policies"].get(r, {}).get("sha256") for r in shas} != shas:
+        return None
+    i = prior["seeds"].index(seed)
+    names = [m for m in wanted if spec["measures"][m]["group"] == group]
+    vals = {m: prior["measures"][m]["values"][i] for m in names if m in prior["measures"]}
+    if len(vals) != len(names) or any(v is None for v in vals.values()):
+        return None  # a measure added since, or a seed that failed there: run it
+    return vals
 
 
 def check_policies(a: BenchmarkArgs, roles: set[str]) -> dict[str, dict]:
@@ -123,7 +151,9 @@ def run(a: BenchmarkArgs) -> dict:
     scratch = out / "scratch"
     scratch.mkdir(exist_ok=True)
     ctx = Context({k: v["ref"] for k, v in policies.items()}, tier, scratch,
-                  letters=tuple(a.letters) if a.letters else ("T", "J", "L", "U", "O"))  # fmt: skip
+                  letters=tuple(a.letters) if a.letters else DEFAULT_LETTERS)  # fmt: skip
+    prior = json.loads(Path(a.reuse).read_text()) if a.reuse else None
+    reused: dict[str, list[int]] = {}
     from tqdm import tqdm
 
     values: dict[str, dict[int, float]] = {m: {} for m in measures}
@@ -133,7 +163,13 @@ def run(a: BenchmarkArgs) -> dict:
         path = raw_dir / f"{g}_s{s}.json"
         shas = {r: policies[r]["sha256"] for r in ROLES[g]}
         rec = json.loads(path.read_text()) if path.is_file() else None
-        if rec is None or rec.get("sha256") != shas or rec.get("tier") != a.tier:
+        old = None if prior is None else reusable(prior, g, s, shas, a.tier, a.split, ctx.letters, spec, measures)
+        if old is not None and (rec is None or rec.get("sha256") != shas or rec.get("tier") != a.tier):
+            n = len(prior["seeds"])
+            rec = {"group": g, "seed": s, "tier": a.tier, "sha256": shas, "values": old, "error": None,
+                   "wall_s": prior.get("group_wall_s", {}).get(g, 0.0) / n, "reused_from": a.reuse}  # fmt: skip
+            reused.setdefault(g, []).append(s)
+        elif rec is None or rec.get("sha256") != shas or rec.get("tier") != a.tier:
             t0 = time.perf_counter()
             try:
                 vals, error = GROUPS[g](ctx, s), None
@@ -160,8 +196,8 @@ def run(a: BenchmarkArgs) -> dict:
                     "policy": policies[role]["ref"], "sha256": policies[role]["sha256"], "group": ms["group"],
                     "values": [values[m].get(s) for s in seeds]})  # fmt: skip
         rows[m] = row
-    result = {"tier": a.tier, "split": a.split, "seeds": seeds, "measures": rows,
-              "policies": policies, "group_wall_s": wall,
+    result = {"tier": a.tier, "split": a.split, "seeds": seeds, "letters": list(ctx.letters), "measures": rows,
+              "policies": policies, "group_wall_s": wall, "reused": {g: {"from": a.reuse, "seeds": v} for g, v in reused.items()},
               "host": {"machine": platform.machine(), "processor": platform.processor(), "python": platform.python_version()},
               "command": "python -m locomanip.benchmark " + " ".join(sys.argv[1:])}  # fmt: skip
     (out / "benchmark.json").write_text(json.dumps(result, indent=2))

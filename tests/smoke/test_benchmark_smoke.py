@@ -36,3 +36,41 @@ def test_smoke_tier_writes_rows_with_intervals_and_resumes(tmp_path):
     again = main(["tier=smoke", "seeds=[1,2]", MEASURES, f"out={tmp_path}"])
     assert again["measures"]["upper_position_error_m"]["values"] == up
     assert again["measures"]["cart_pull_fall_rate"] == saved["measures"]["cart_pull_fall_rate"]
+
+
+def test_reuse_takes_only_the_records_whose_policies_match(tmp_path, monkeypatch):
+    """``reuse=<benchmark.json>``: a new benchmark takes an earlier run's (group, seed) values where
+    the group's policies have the same sha256 and re-runs the rest (a new delta re-runs only the
+    delta's groups)."""
+    from locomanip.benchmark import groups, run
+
+    first = main(["tier=smoke", "seeds=[1,2]", "measures=[upper_position_error_m,upper_action_rate]",
+                  f"out={tmp_path / 'a'}"])  # fmt: skip
+    prior = json.loads((tmp_path / "a" / "benchmark.json").read_text())
+    calls = []
+
+    def fake(ctx, seed):
+        calls.append(seed)
+        return {"upper_position_error_m": 1.0 + seed, "upper_action_rate": 0.5, "upper_orientation_error_rad": 0.1,
+                "upper_position_error_worst_hand_m": 1.0}  # fmt: skip
+
+    monkeypatch.setitem(groups.GROUPS, "upper", fake)
+    again = main(["tier=smoke", "seeds=[1,2]", "measures=[upper_position_error_m,upper_action_rate]",
+                  f"reuse={tmp_path / 'a' / 'benchmark.json'}", f"out={tmp_path / 'b'}"])  # fmt: skip
+    assert calls == [] and again["reused"] == {"upper": {"from": str(tmp_path / "a" / "benchmark.json"), "seeds": [1, 2]}}
+    assert again["measures"]["upper_position_error_m"]["values"] == first["measures"]["upper_position_error_m"]["values"]
+    # another upper policy (here: the earlier run's sha changed) is run again, seed by seed
+    prior["policies"]["upper"]["sha256"] = "0" * 64
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps(prior))
+    third = main(["tier=smoke", "seeds=[1,2]", "measures=[upper_position_error_m,upper_action_rate]",
+                  f"reuse={other}", f"out={tmp_path / 'c'}"])  # fmt: skip
+    assert calls == [1, 2] and third["reused"] == {}
+    assert third["measures"]["upper_position_error_m"]["values"] == [2.0, 3.0]
+    # another tier is never reused
+    calls.clear()
+    main(["tier=quick", "seeds=[1]", "measures=[upper_position_error_m]", f"reuse={tmp_path / 'a' / 'benchmark.json'}",
+          f"out={tmp_path / 'd'}"])  # fmt: skip
+    assert calls == [1]
+    assert run.reusable(prior, "upper", 3, {"upper": prior["policies"]["upper"]["sha256"]}, "smoke", "test",
+                        run.DEFAULT_LETTERS, run.load_spec(), ["upper_position_error_m"]) is None  # a seed the earlier run lacks

@@ -66,6 +66,7 @@ def test_every_required_measure_is_in_the_measures_file_with_a_known_group():
     ({"seeds": [1001], "split": "test"}, "not all test seeds"),
     ({"seeds": [3], "split": "validation"}, "not all validation seeds"),
     ({"letters": ["T", "Q"]}, "unknown ['Q']"),
+    ({"reuse": "/nowhere/benchmark.json"}, "reuse='/nowhere/benchmark.json' is not a file"),
 ])  # fmt: skip
 def test_bad_requests_fail_in_one_line_naming_the_key(kw, needle):
     with pytest.raises(ValueError) as e:
