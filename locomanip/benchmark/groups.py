@@ -19,13 +19,15 @@ from locomanip.scenarios.squat import (
     PRIOR_STANCE_RAD,  # pretrained:lower's stance, the squat's zero-shot prior
 )
 
+DEFAULT_LETTERS = ("T", "J", "L", "U", "O")  # every shipped letter; ``letters=`` picks fewer
+
 
 @dataclass
 class Context:
     policies: dict[str, str]
     tier: dict
     scratch: Path
-    letters: tuple[str, ...] = ("T", "J", "L", "U", "O")
+    letters: tuple[str, ...] = DEFAULT_LETTERS
     cache: dict = field(default_factory=dict)
 
     def letter_pairs(self) -> list[tuple[str, str]]:

@@ -31,7 +31,7 @@ from pathlib import Path
 import yaml
 
 from locomanip.benchmark import stats
-from locomanip.benchmark.groups import GROUPS, ROLES, Context
+from locomanip.benchmark.groups import DEFAULT_LETTERS, GROUPS, ROLES, Context
 from locomanip.config.domain import choice
 from locomanip.log.run_dir import output_dir
 
@@ -100,9 +100,6 @@ def check_args(a: BenchmarkArgs, spec: dict) -> tuple[list[int], list[str]]:
     return seeds, measures
 
 
-DEFAULT_LETTERS = ("T", "J", "L", "U", "O")
-
-
 def reusable(prior: dict, group: str, seed: int, shas: dict, tier: str, split: str, letters: tuple, spec: dict,
              wanted: list[str]) -> dict | None:
     """The values of the ``wanted`` measures of ``group`` at ``seed`` in an earlier
@@ -163,13 +160,14 @@ def run(a: BenchmarkArgs) -> dict:
         path = raw_dir / f"{g}_s{s}.json"
         shas = {r: policies[r]["sha256"] for r in ROLES[g]}
         rec = json.loads(path.read_text()) if path.is_file() else None
-        old = None if prior is None else reusable(prior, g, s, shas, a.tier, a.split, ctx.letters, spec, measures)
-        if old is not None and (rec is None or rec.get("sha256") != shas or rec.get("tier") != a.tier):
+        stale = rec is None or rec.get("sha256") != shas or rec.get("tier") != a.tier
+        old = reusable(prior, g, s, shas, a.tier, a.split, ctx.letters, spec, measures) if stale and prior else None
+        if old is not None:
             n = len(prior["seeds"])
             rec = {"group": g, "seed": s, "tier": a.tier, "sha256": shas, "values": old, "error": None,
                    "wall_s": prior.get("group_wall_s", {}).get(g, 0.0) / n, "reused_from": a.reuse}  # fmt: skip
             reused.setdefault(g, []).append(s)
-        elif rec is None or rec.get("sha256") != shas or rec.get("tier") != a.tier:
+        elif stale:
             t0 = time.perf_counter()
             try:
                 vals, error = GROUPS[g](ctx, s), None
