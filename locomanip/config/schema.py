@@ -103,6 +103,13 @@ class RandomizationConfig:
     # (``mdp.events.ActionDelay``); at most one policy step (20 ms at 5 ms x 4). The robot's
     # loop takes ~8 ms and the shipped lower policy falls from 14 ms (docs/deploy.md).
     action_delay_ms: tuple[float, float] = pair((0.0, 0.0), ge=0.0)
+    # Ours, not Table III (0 = the paper): a held payload, the benchmark's ``payload`` in
+    # training. With probability hand_load_prob each hand of an episode carries U(hand_load_kg)
+    # from U(hand_load_onset_s) s to the episode's end, as the downward force m g on the hand
+    # body (``mdp.randomization.HandPushes``): a force, so the hand's inertia is unchanged.
+    hand_load_prob: float = num(0.0, ge=0.0, le=1.0)
+    hand_load_kg: tuple[float, float] = pair((0.0, 4.0), ge=0.0)
+    hand_load_onset_s: tuple[float, float] = pair((1.0, 10.0), ge=0.0)
     # only the start of an episode is drawn (initial joints, and the floating base's initial
     # velocity): the nominal model with a seed that changes where each episode starts, the
     # benchmark's nominal rows (docs/benchmark.md)

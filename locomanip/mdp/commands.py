@@ -224,10 +224,17 @@ class HeightCommand(TermBase):
       joints follows h*, ``Task.pose_offset`` = the leg IK offsets for a drop of
       ``nominal_m - h*`` from the legs' ``stance_rad``, so the policy's actions (scale 0.1)
       stay residuals of a squat they could not reach (0.88 rad of knee for 10 cm).
+    - ``active_share`` < 1 (the delta stage's ``squat_share``): only the first
+      round(active_share * N) envs draw h*; the others stand at ``nominal_m`` (no posture
+      offset), where a lower policy without the height command drives the legs.
     """
 
     def __init__(self, range_m: tuple[float, float] = (0.68, 0.78), period_s: float = 10.0, rate_mps: float = 0.0,
-                 posture: bool = False, nominal_m: float = 0.78, stance_rad=(0.0, 0.0, 0.0)) -> None:  # fmt: skip
+                 posture: bool = False, nominal_m: float = 0.78, stance_rad=(0.0, 0.0, 0.0),
+                 active_share: float = 1.0) -> None:  # fmt: skip
+        if not 0.0 <= active_share <= 1.0:
+            raise ValueError(f"HeightCommand active_share={active_share!r}: must be in [0, 1]")
+        self.active_share = float(active_share)
         self.range_m, self.period_s = tuple(range_m), period_s
         self.rate_mps, self.posture, self.nominal_m = float(rate_mps), bool(posture), float(nominal_m)
         self.stance_rad = tuple(float(x) for x in stance_rad)
@@ -236,17 +243,21 @@ class HeightCommand(TermBase):
         self.fixed: float | torch.Tensor | None = None  # set by pin()
 
     @classmethod
-    def from_config(cls, h) -> HeightCommand:
+    def from_config(cls, h, active_share: float = 1.0) -> HeightCommand:
         """From a ``stage.height`` config, typed or as saved in a checkpoint (which may predate
         ``rate_mps``, ``posture`` and ``nominal_m``: their defaults, the runs before them)."""
         get = h.get if hasattr(h, "get") else lambda k, d: getattr(h, k, d)
         return cls(tuple(get("range_m", (0.68, 0.78))), float(get("period_s", 10.0)), float(get("rate_mps", 0.0)),
-                   bool(get("posture", False)), float(get("nominal_m", 0.78)), tuple(get("stance_rad", (0.0, 0.0, 0.0))))  # fmt: skip
+                   bool(get("posture", False)), float(get("nominal_m", 0.78)), tuple(get("stance_rad", (0.0, 0.0, 0.0))),
+                   active_share)  # fmt: skip
 
     def bind(self, env) -> None:
         super().bind(env)
-        self.height_m = torch.zeros(env.num_envs)
-        self.target_m = torch.zeros(env.num_envs)
+        # standing until the first reset draws h*: a resume from a run without this command
+        # (the delta's squat_share added to a walking run) starts its envs upright
+        self.height_m = torch.full((env.num_envs,), self.nominal_m)
+        self.target_m = torch.full((env.num_envs,), self.nominal_m)
+        self.standing = torch.arange(env.num_envs) >= round(self.active_share * env.num_envs)
         self.period_steps = max(1, round(self.period_s / env.step_dt_s))
         if self.posture:
             from locomanip.robot.squat import LEG_JOINTS
@@ -272,6 +283,8 @@ class HeightCommand(TermBase):
         else:
             lo, hi = self.range_m
             self.target_m[ids] = lo + (hi - lo) * torch.rand(ids.numel(), generator=self.env.rng)
+            if self.active_share < 1.0:
+                self.target_m[ids[self.standing[ids]]] = self.nominal_m
 
     def _apply_posture(self) -> None:
         if self.posture:

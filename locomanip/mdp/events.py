@@ -52,11 +52,17 @@ class HandPushEvent(TermBase):
 
     def state_dict(self) -> dict:
         p = self.pushes
-        return {"next_push_s": p.next_push_s.clone(), "push_left_s": p.push_left_s.clone(), "force": p.force.clone()}
+        out = {"next_push_s": p.next_push_s.clone(), "push_left_s": p.push_left_s.clone(), "force": p.force.clone()}
+        if p.load_prob > 0.0:
+            out.update(load_kg=p.load_kg.clone(), load_wait_s=p.load_wait_s.clone())
+        return out
 
     def load_state_dict(self, state: dict) -> None:
         for k in ("next_push_s", "push_left_s", "force"):
             getattr(self.pushes, k).copy_(state[k])
+        for k in ("load_kg", "load_wait_s"):  # absent from a run without payloads: none until the next reset
+            if k in state:
+                getattr(self.pushes, k).copy_(state[k])
 
 
 class InitialJointScale(TermBase):

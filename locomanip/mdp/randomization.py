@@ -50,7 +50,14 @@ class ModelRandomizer:
 
 class HandPushes:
     """A force on each hand every U(2, 5) s, of magnitude U(0, 35) N in a uniformly random
-    direction, held for ``hand_force_duration_s`` (Table III's "add force on hand")."""
+    direction, held for ``hand_force_duration_s`` (Table III's "add force on hand").
+
+    With ``hand_load_prob`` > 0 (ours), also a held payload: per episode and hand, with that
+    probability, m ~ U(hand_load_kg) from U(hand_load_onset_s) s on, the force (0, 0, -m g)
+    added to the pushes'. Nothing more is drawn from the generator at 0 (the paper's runs
+    stay bit-identical)."""
+
+    GRAVITY_MPS2 = 9.81
 
     def __init__(self, cfg: RandomizationConfig, sim, hand_bodies: tuple[int, ...], step_dt_s: float):
         self.cfg, self.sim, self.dt = cfg, sim, step_dt_s
@@ -59,12 +66,26 @@ class HandPushes:
         self.next_push_s = torch.zeros(n, len(hand_bodies), dtype=torch.float64)
         self.push_left_s = torch.zeros(n, len(hand_bodies), dtype=torch.float64)
         self.force = torch.zeros(n, len(hand_bodies), 3, dtype=torch.float64)
+        self.load_prob = float(getattr(cfg, "hand_load_prob", 0.0))
+        self.load_kg = torch.zeros(n, len(hand_bodies), dtype=torch.float64)  # 0: no payload
+        self.load_wait_s = torch.zeros(n, len(hand_bodies), dtype=torch.float64)  # until it is put on
 
     def reset(self, env_ids: torch.Tensor, gen: torch.Generator) -> None:
         n = env_ids.numel()
         self.next_push_s[env_ids] = uniform(self.cfg.hand_force_interval_s, (n, len(self.hand_bodies)), gen)
         self.push_left_s[env_ids] = 0.0
         self.force[env_ids] = 0.0
+        if self.load_prob > 0.0:
+            shape = (n, len(self.hand_bodies))
+            on = torch.rand(shape, generator=gen, dtype=torch.float64) < self.load_prob
+            self.load_kg[env_ids] = uniform(self.cfg.hand_load_kg, shape, gen) * on
+            self.load_wait_s[env_ids] = uniform(self.cfg.hand_load_onset_s, shape, gen)
+
+    def load_force_n(self) -> torch.Tensor:
+        """[N, H, 3] the payloads' force on the hands now, N."""
+        out = torch.zeros_like(self.force)
+        out[..., 2] = -self.GRAVITY_MPS2 * self.load_kg * (self.load_wait_s <= 0.0)
+        return out
 
     def step(self, gen: torch.Generator, gain: float = 1.0) -> None:
         self.next_push_s -= self.dt
@@ -82,4 +103,8 @@ class HandPushes:
             self.next_push_s[start] = uniform(self.cfg.hand_force_interval_s, (k,), gen)
         active = (self.push_left_s > 0.0)[..., None]
         xfrc = self.sim.field("xfrc_applied")
-        xfrc[:, self.hand_bodies, 0:3] = torch.where(active, self.force, torch.zeros_like(self.force)).to(xfrc)
+        f = torch.where(active, self.force, torch.zeros_like(self.force))
+        if self.load_prob > 0.0:
+            self.load_wait_s -= self.dt
+            f = f + self.load_force_n()
+        xfrc[:, self.hand_bodies, 0:3] = f.to(xfrc)

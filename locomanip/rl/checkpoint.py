@@ -124,7 +124,7 @@ PLAIN_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
 
 PIN = re.compile(r"^(?P<ref>.+)@(?P<pin>[0-9a-f]{8,64})$")
 ARCHIVE_DIR = PRETRAINED_DIR / "archive"  # earlier versions of shipped policies, <name>@<sha8>.pt
-FROZEN_KEYS = ("upper_policy", "lower_policy")  # stage fields that name a frozen policy
+FROZEN_KEYS = ("upper_policy", "lower_policy", "squat_policy")  # stage fields that name a frozen policy
 _SHA_CACHE: dict[tuple, str] = {}
 
 

@@ -341,6 +341,7 @@ class Trainer:
         self.ppo.load_state_dict(ckpt["ppo"])
         ckpt["env"]["task"] = upgrade_state(self.cfg.stage.name, ckpt["env"]["task"])  # older layouts
         self.env.set_env_state(ckpt["env"])
+        self._fill_new_observations()
         self.resume_changes = self._apply_changed_rewards(ckpt)
         self.config_changes = config_changes(OmegaConf.create(ckpt["config_yaml"]),
                                              OmegaConf.create(_config_yaml(self.cfg)))  # fmt: skip
@@ -350,6 +351,17 @@ class Trainer:
         self.env_steps = ckpt["env_steps"]
         self.start_iteration = ckpt["iteration"] + 1
         self.wandb_id = ckpt.get("wandb_id")
+
+    def _fill_new_observations(self) -> None:
+        """A resume whose env observes more than the checkpoint's did (a frozen policy added
+        on resume: the delta's squat_share brings height_command) takes the new keys from the
+        restored env; the saved tensordict's own keys are kept as they were."""
+        td = self.ppo.td
+        if td is None:
+            return
+        obs = self.env.base_env.task.observations()
+        for k in [k for k in obs if k not in td.keys()]:
+            td[k] = obs[k]
 
     def _apply_changed_rewards(self, ckpt: dict) -> list[str]:
         """The checkpoint restores each reward term's running weight and parameters (curricula

@@ -33,9 +33,12 @@ def stage_env(stage_ref: str, overrides: list[str], seed: int = 0):
     cfg.stage.randomization.enabled = seed > 0
     if seed > 0:
         cfg.stage.randomization.hand_force_n = (0.0, 0.0)
+    cfg.stage.randomization.hand_load_prob = 0.0  # a scenario puts its own payload on
     for k in ("upper_ramp_iterations", "disturbance_ramp_iterations"):
         if hasattr(cfg.stage, k):
             setattr(cfg.stage, k, 0)
+    if hasattr(cfg.stage, "squat_share"):  # one env: the delta's own lower policy (or the scenario's lower=)
+        cfg.stage.squat_share = 0.0
     return cfg, ckpt, make_training_env
 
 

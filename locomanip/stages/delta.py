@@ -52,6 +52,14 @@ class Config(StageConfig):
     iterations: int = num(3000, ge=0)  # Table I
     upper_policy: str = "pretrained:upper"
     lower_policy: str = "pretrained:lower"  # the shipped walking policy
+    # Ours ("" / 0 = the paper, whose delta trains on the walking policy alone): a
+    # height-commanded lower policy (experiment=lower_squat) drives the legs of the first
+    # round(squat_share * num_envs) envs, its h* drawn as in its own training, so the delta
+    # also learns to hold the hands through the squat it runs in (scenario squat); the other
+    # envs run lower_policy at the standing height. The two must share the gait clock, the
+    # push/pull sign input and the arms' filter.
+    squat_policy: str = ""
+    squat_share: float = num(0.0, ge=0.0, le=1.0)
     goal_period_s: float = num(5.0, gt=0.0)
     target: DeltaTargetConfig = field(default_factory=DeltaTargetConfig)
     workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
@@ -165,13 +173,17 @@ def build(cfg: Config):
     lower_ref, upper_ref = ckpt_io.frozen_ref(cfg, "lower_policy"), ckpt_io.frozen_ref(cfg, "upper_policy")
     lower_stage = _trained_stage(lower_ref, "lower_policy")
     gait, height = lower_stage.get("gait"), lower_stage.get("height")
+    share = 1.0
+    squat = squat_lower(cfg)
+    if squat is not None:  # the squat policy's h*, on its share of the envs
+        height, share = _trained_stage(squat, "squat_policy").height, float(cfg.squat_share)
     if gait is not None and gait.enabled:
         events["gait"] = ev.GaitClock(gait.period_s, gait.offset, gait.stance)
         observations.terms["gait_phase"] = (O["gait_phase"], {})
     if height is not None and height.enabled:
         from locomanip.mdp.commands import HeightCommand
 
-        commands["height"] = HeightCommand.from_config(height)
+        commands["height"] = HeightCommand.from_config(height, active_share=share)
         observations.terms["height_command"] = (O["height_command"], {})
     # the frozen policies' own action scales, as they were trained
     scale = [_trained_action_scale(lower_ref, "lower_policy")] * 15 + \
@@ -184,6 +196,33 @@ def build(cfg: Config):
         events=EventManager(events), commands=CommandManager(commands),
         wrench_bodies=(g1.TORSO_BODY,) if cfg.force.enabled else (),
     )  # fmt: skip
+
+
+def squat_lower(stage_cfg) -> str | None:
+    """The pinned reference of ``stage.squat_policy`` when ``squat_share`` > 0, checked against
+    ``lower_policy`` (None: every env runs lower_policy). One-line errors name the key."""
+    from locomanip.rl import checkpoint as ckpt_io
+
+    share, ref = float(ckpt_io._field(stage_cfg, "squat_share") or 0.0), ckpt_io._field(stage_cfg, "squat_policy") or ""
+    if share <= 0.0:
+        return None
+    if not ref:
+        raise ValueError(f"stage.squat_share={share}: needs stage.squat_policy, a lower policy trained with "
+                         "the height command (e.g. pretrained:lower_squat)")  # fmt: skip
+    squat_ref, lower_ref = ckpt_io.frozen_ref(stage_cfg, "squat_policy"), ckpt_io.frozen_ref(stage_cfg, "lower_policy")
+    sq, lo = _trained_stage(squat_ref, "squat_policy"), _trained_stage(lower_ref, "lower_policy")
+    if sq.get("height") is None or not sq.height.enabled:
+        raise ValueError(f"stage.squat_policy={ref!r} was trained without the height command (stage.height); "
+                         "allowed: a lower policy of experiment=lower_squat")  # fmt: skip
+    same = {"gait": (sq.get("gait"), lo.get("gait")),
+            "force.sign_obs": ((sq.get("force") or {}).get("sign_obs", "always"),
+                               (lo.get("force") or {}).get("sign_obs", "always")),
+            "upper_action_ema": (sq.get("upper_action_ema", 1.0), lo.get("upper_action_ema", 1.0))}  # fmt: skip
+    for k, (a, b) in same.items():
+        if a != b:
+            raise ValueError(f"stage.squat_policy={ref!r}: its stage.{k}={a} differs from stage.lower_policy's {b}; "
+                             "the two run in one env and must agree")  # fmt: skip
+    return squat_ref
 
 
 def _frozen(ref: str, keys: dict, spec, action_ids: list[int], what: str, ema: float = 1.0):
@@ -223,6 +262,12 @@ def transforms(cfg, base_env) -> list:
     for t in out:  # the force command's observations, as the frozen lower policy sees them
         spec = t.transform_observation_spec(spec)
     _, lower_t = _frozen(lower_ref, LOWER_KEYS, spec, list(range(15)), "lower_policy")
+    squat_ref = squat_lower(st)
+    if squat_ref is not None:  # the first envs' legs under the squat policy
+        from locomanip.transforms import FrozenPolicySplit
+
+        _, squat_t = _frozen(squat_ref, LOWER_KEYS, spec, list(range(15)), "squat_policy")
+        lower_t = FrozenPolicySplit(lower_t, squat_t, round(float(st.squat_share) * base_env.num_envs))
     # the upper policy reads its goal after HeadingGoalToTorso: check it as the env's goal
     up_spec = spec.clone()
     upper_ckpt = _load_frozen(upper_ref, "upper_policy")
@@ -267,6 +312,8 @@ def evaluate(cfg, ckpt: dict, run_dir, factory) -> dict:
     cfg.env.num_envs = len(vxs) * per
     cfg.env.nan_actions = "reset"
     cfg.stage.randomization.enabled = ev.randomization
+    cfg.stage.randomization.hand_load_prob = 0.0  # the training's extensions off: the walking
+    cfg.stage.squat_share = 0.0  # policy and the hands' targets alone are measured
     cfg.stage.episode_length_s = (steps + 1) * step_dt
     actor = load_actor(ckpt)
     vx = torch.tensor(vxs).repeat_interleave(per)

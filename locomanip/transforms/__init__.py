@@ -15,11 +15,11 @@
 
 from locomanip.transforms.delta_goal import DeltaGoal
 from locomanip.transforms.force_command import ForceCommand, ForceRule
-from locomanip.transforms.frozen_policy import FrozenPolicyAction
+from locomanip.transforms.frozen_policy import FrozenPolicyAction, FrozenPolicySplit
 from locomanip.transforms.goal_frames import HeadingGoalToTorso
 from locomanip.transforms.obs_groups import CRITIC_OBS_KEY, POLICY_OBS_KEY, observation_groups
 
 __all__ = [
-    "CRITIC_OBS_KEY", "POLICY_OBS_KEY", "DeltaGoal", "ForceCommand", "ForceRule", "FrozenPolicyAction",
+    "CRITIC_OBS_KEY", "POLICY_OBS_KEY", "DeltaGoal", "ForceCommand", "ForceRule", "FrozenPolicyAction", "FrozenPolicySplit",
     "HeadingGoalToTorso", "observation_groups",
 ]  # fmt: skip

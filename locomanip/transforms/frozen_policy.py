@@ -83,3 +83,38 @@ class FrozenPolicyAction(Transform):
         full[..., self.action_ids] = self.frozen_action(tensordict).to(full.dtype)
         tensordict.set("action", full)
         return tensordict
+
+
+class FrozenPolicySplit(FrozenPolicyAction):
+    """Two frozen actors on the same joints, split by env: the first ``first_envs`` envs take
+    ``other``'s action, the rest ``base``'s (the delta stage's ``squat_share``: the squat policy
+    on some envs, the walking policy on the others). Both run on every env, so each keeps
+    reading its own keys; only the rows written differ."""
+
+    def __init__(self, base: FrozenPolicyAction, other: FrozenPolicyAction, first_envs: int) -> None:
+        if not torch.equal(base.action_ids, other.action_ids):
+            raise ValueError(f"FrozenPolicySplit: the two actors fill different joints ({base.action_ids.tolist()} "
+                             f"and {other.action_ids.tolist()})")  # fmt: skip
+        if first_envs < 0:
+            raise ValueError(f"FrozenPolicySplit first_envs={first_envs!r}: must be >= 0")
+        super().__init__(base.actor, base.obs_keys, base.action_ids.tolist(), gain=base.gain, ema=base.ema,
+                         prev_key=base.prev_key)  # fmt: skip
+        # held outside the module tree: its weights stay out of the env's state_dict, so a run
+        # that adds the split resumes from a checkpoint without it (they come from its pinned file)
+        self._other = (other,)
+        self.first_envs = int(first_envs)
+
+    @property
+    def other(self) -> FrozenPolicyAction:
+        return self._other[0]
+
+    @torch.no_grad()
+    def frozen_action(self, tensordict: TensorDictBase) -> torch.Tensor:
+        out = super().frozen_action(tensordict)
+        k = self.first_envs
+        if k:
+            if self.other.action_ids.device != out.device:  # follows this transform to the env's device
+                self.other.to(out.device)
+            out = out.clone()
+            out[..., :k, :] = self.other.frozen_action(tensordict)[..., :k, :].to(out.dtype)
+        return out
