@@ -1,5 +1,5 @@
 # @package _global_
-# pretrained:delta: the resolved config of its source run runs/delta/fine_fb_vz30_std (iteration 979, 24,109,056 env steps),
+# pretrained:delta: the resolved config of its source run runs/delta/mix1369 (iteration 1668, 41,041,920 env steps),
 # written by scripts/shipped_experiments.py. Train with: python -m locomanip.train stage=delta experiment=delta
 stage:
   name: delta
@@ -59,13 +59,21 @@ stage:
       weight: 5.0
       params:
         std: 0.03
+        reduce: worst
       func: hand_height_exp
     hand_vel_z:
       weight: -30.0
-      params: {}
+      params:
+        reduce: worst
       func: hand_vel_z_l2
+  frozen_sha256:
+    pretrained:upper: aa1cbfa1f8fa86d5b7ea848cf03c632bee17b16a834c06547cf7c5be99766887
+    pretrained:lower: 2cc46ec94aa5800d663f3ff262d06359302f3ffd15f67cad0ad9525a7ef4e71a
+    pretrained:lower_squat: f88e332ba2ca1f00771e7bf39d1aa693aa5f21a3242f333af82131b9750c0fb2
   upper_policy: pretrained:upper
   lower_policy: pretrained:lower
+  squat_policy: pretrained:lower_squat
+  squat_share: 0.25
   goal_period_s: 5.0
   target:
     height_m:
@@ -90,6 +98,8 @@ stage:
     max_elbow_angle_rad: 1.5707963267948966
     collision_free: true
     max_tries: 200
+    mirror: true
+    pair_spread_rad: null
   velocity:
     lin_vel_x:
     - -0.6
@@ -141,6 +151,17 @@ stage:
     - 0.0
     - 35.0
     hand_force_duration_s: 0.5
+    action_delay_ms:
+    - 0.0
+    - 0.0
+    hand_load_prob: 0.25
+    hand_load_kg:
+    - 0.0
+    - 4.0
+    hand_load_onset_s:
+    - 1.0
+    - 10.0
+    start_only: false
     torso_mass_offset_kg:
     - -5.0
     - 5.0
@@ -200,6 +221,6 @@ algo:
   torch_threads: 1
 ablation: none
 seed: 0
-iterations: null
+iterations: 1669
 save_every: 10
 milestone_every: 500

@@ -213,7 +213,7 @@ def squat_lower(stage_cfg) -> str | None:
     sq, lo = _trained_stage(squat_ref, "squat_policy"), _trained_stage(lower_ref, "lower_policy")
     if sq.get("height") is None or not sq.height.enabled:
         raise ValueError(f"stage.squat_policy={ref!r} was trained without the height command (stage.height); "
-                         "allowed: a lower policy of experiment=lower_squat")  # fmt: skip
+                         "allowed: a lower policy of experiment=lower_squat, or stage.squat_share=0")  # fmt: skip
     same = {"gait": (sq.get("gait"), lo.get("gait")),
             "force.sign_obs": ((sq.get("force") or {}).get("sign_obs", "always"),
                                (lo.get("force") or {}).get("sign_obs", "always")),
@@ -221,7 +221,8 @@ def squat_lower(stage_cfg) -> str | None:
     for k, (a, b) in same.items():
         if a != b:
             raise ValueError(f"stage.squat_policy={ref!r}: its stage.{k}={a} differs from stage.lower_policy's {b}; "
-                             "the two run in one env and must agree")  # fmt: skip
+                             "the two run in one env and must agree (stage.squat_share=0 trains over lower_policy "
+                             "alone)")  # fmt: skip
     return squat_ref
 
 

@@ -221,7 +221,9 @@ def exported_delta_fb(tmp_path_factory):
     o = ",".join(GAIT_LOWER_OBS)
     lower = str(train(smoke_cfg(tmp / "lower", "stage.gait.enabled=true", f"stage.policy_obs=[{o}]",
                                 f"stage.critic_obs=[{o}]", stage="lower")))  # fmt: skip
-    run = train(smoke_cfg(tmp / "delta_run", "experiment=delta", "iterations=2", f"stage.lower_policy={lower}", stage="delta"))
+    # squat_share=0: experiment=delta's squat policy (pretrained:lower_squat) does not share this smoke lower's inputs
+    run = train(smoke_cfg(tmp / "delta_run", "experiment=delta", "iterations=2", f"stage.lower_policy={lower}",
+                          "stage.squat_share=0", stage="delta"))  # fmt: skip
     for ref in (str(run), lower, "pretrained:upper"):
         export(ref, tmp / "exp")
     return run, lower, tmp / "exp"
@@ -243,7 +245,7 @@ def test_delta_chain_golden_trace_matches_training(which, request):
     ctrl = Controller(lower=exp / "lower.onnx", upper=exp / "upper.onnx", delta=exp / "delta.onnx")
     ctrl.swap("delta", _Amplified(ctrl.delta, 3.0))  # as the env's actions below: large offsets, so F matters
     cfg = to_typed(compose(["stage=delta", "env.num_envs=4", f"stage.lower_policy={lower}",
-                            *(["experiment=delta"] if fb else [])]))  # fmt: skip
+                            *(["experiment=delta", "stage.squat_share=0"] if fb else [])]))  # fmt: skip
     if fb:
         assert {"gait_phase", "delta_height_error"} <= set(cfg.stage.policy_obs)
     cfg.stage.velocity.period_s = 0.5
