@@ -268,7 +268,9 @@ def transforms(cfg, base_env) -> list:
         from locomanip.transforms import FrozenPolicySplit
 
         _, squat_t = _frozen(squat_ref, LOWER_KEYS, spec, list(range(15)), "squat_policy")
-        lower_t = FrozenPolicySplit(lower_t, squat_t, round(float(st.squat_share) * base_env.num_envs))
+        # the envs whose h* is drawn (HeightCommand's own split, so the two cannot disagree)
+        squatting = int((~base_env.task.command("height").standing).sum())
+        lower_t = FrozenPolicySplit(lower_t, squat_t, squatting)
     # the upper policy reads its goal after HeadingGoalToTorso: check it as the env's goal
     up_spec = spec.clone()
     upper_ckpt = _load_frozen(upper_ref, "upper_policy")
