@@ -69,9 +69,10 @@ class DeltaEpisode:
     force command; ``act`` runs one policy step (a^h = 0 without the delta)."""
 
     def __init__(self, delta_ref: str, duration_s: float, variant: str | None = None, lower: str | None = None,
-                 seed: int = 0) -> None:  # fmt: skip
+                 seed: int = 0, upper_query: str | None = None) -> None:  # fmt: skip
         """``lower``: a lower policy in place of the one the delta was trained with (the squat's
-        height-commanded lower; the delta policy's inputs do not include the lower's)."""
+        height-commanded lower; the delta policy's inputs do not include the lower's);
+        ``upper_query``: ``stage.upper_query`` in place of the delta's own (the oracles)."""
         from locomanip.rl.policy import load_actor
         from locomanip.transforms.force_command import find_force_command
 
@@ -80,6 +81,8 @@ class DeltaEpisode:
             cfg.stage.model_variant = variant
         if lower is not None:
             cfg.stage.lower_policy = lower
+        if upper_query is not None:
+            cfg.stage.upper_query = upper_query
         cfg.stage.episode_length_s = duration_s + 1.0
         self.env = make(cfg, seed=seed)
         self.base = self.env.base_env
@@ -93,12 +96,15 @@ class DeltaEpisode:
         self.td = self.env.reset()
         return self.td
 
-    def act(self, use_delta: bool) -> bool:
-        """One step; True when the robot fell."""
+    def act(self, use_delta: bool, action: torch.Tensor | None = None) -> bool:
+        """One step; True when the robot fell. ``action`` [1, 6] (a^h in policy units) replaces
+        the delta policy's (an oracle's)."""
         from locomanip.transforms import POLICY_OBS_KEY
 
-        a = self.actor.net(self.td[POLICY_OBS_KEY])[0]
-        self.td["action"] = a if use_delta else torch.zeros_like(a)
+        if action is None:
+            a = self.actor.net(self.td[POLICY_OBS_KEY])[0]
+            action = a if use_delta else torch.zeros_like(a)
+        self.td["action"] = action
         self.td = self.env.step(self.td)["next"]
         return bool(self.td["terminated"][0])
 
@@ -148,17 +154,21 @@ def apply_event(ep: DeltaEpisode, e: Event) -> dict:
     raise ValueError(f"scenario event {e.name!r} unknown; allowed: ['payload', 'grasp']")
 
 
-def run_delta_arm(sc: Scenario, mode: str, use_delta: bool) -> dict:
+def run_delta_arm(sc: Scenario, mode: str, use_delta: bool, controller=None, upper_query: str | None = None) -> dict:
     """One episode of the delta stage's loop under ``sc``'s schedule; its trace (arrays) with
     ``fell`` and ``duration_s``. ``torso_frame_goal`` (a^h = 0): from the end of the start
     transient on, the upper policy's goal is held in the torso frame at the torso's height then
-    (``HeadingGoalToTorso.torso_frame_height_m``), the paper's baseline without the delta."""
+    (``HeadingGoalToTorso.torso_frame_height_m``), the paper's baseline without the delta.
+    ``controller(ep, t_s) -> a^h [1, 6]``, if given, acts in place of the delta policy, in the
+    same loop and measures (the oracles, ``scripts/delta_payload_oracle.py``), with
+    ``upper_query`` as ``DeltaEpisode``'s."""
     from locomanip.log.robot3d import record_env
     from locomanip.mdp.delta import hand_world_errors
     from locomanip.mdp.math import quat_rotate_inv, yaw_of
     from locomanip.transforms import HeadingGoalToTorso
 
-    ep = DeltaEpisode(sc.delta, sc.duration_s, variant=sc.variant, lower=sc.lower, seed=sc.seed)
+    ep = DeltaEpisode(sc.delta, sc.duration_s, variant=sc.variant, lower=sc.lower, seed=sc.seed,
+                      upper_query=upper_query)  # fmt: skip
     env, base = ep.env, ep.base
     dt = base.step_dt_s
     sc.start()
@@ -187,7 +197,7 @@ def run_delta_arm(sc: Scenario, mode: str, use_delta: bool) -> dict:
                 height.pin(c.pelvis_height_m)
             if mode == "torso_frame_goal" and to_torso.torso_frame_height_m is None and t >= TRANSIENT_S:
                 to_torso.torso_frame_height_m = float(base.state.torso_pos_w[0, 2])
-            fell = ep.act(use_delta)
+            fell = ep.act(use_delta, None if controller is None else controller(ep, t))
             s = base.state
             tr["t"].append(t if sc.clock == "end" else t + dt)
             tr["torso_z"].append(float(s.torso_pos_w[0, 2]))

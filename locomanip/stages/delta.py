@@ -60,6 +60,11 @@ class Config(StageConfig):
     # push/pull sign input and the arms' filter.
     squat_policy: str = ""
     squat_share: float = num(0.0, ge=0.0, le=1.0)
+    # How the frozen upper policy is asked for its arms' action: "joint" (the paper: one query
+    # for both arms) or "per_arm" (ours, rl/per_arm.py: each arm from a mirrored query). Alg. 1
+    # trains the upper policy on mirror-image goal pairs only, so under one query a goal offset
+    # on one hand moves both (docs/results.md, "The payload through the goal channel").
+    upper_query: str = choice("joint", ("joint", "per_arm"))
     goal_period_s: float = num(5.0, gt=0.0)
     target: DeltaTargetConfig = field(default_factory=DeltaTargetConfig)
     workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
@@ -226,9 +231,10 @@ def squat_lower(stage_cfg) -> str | None:
     return squat_ref
 
 
-def _frozen(ref: str, keys: dict, spec, action_ids: list[int], what: str, ema: float = 1.0):
+def _frozen(ref: str, keys: dict, spec, action_ids: list[int], what: str, ema: float = 1.0, query: str = "joint"):
     """A frozen policy from ``ref`` reading ``keys`` (its names -> the env's) out of ``spec``;
-    ``ema`` < 1 low-passes its action against ``keys["last_action"]`` (``FrozenPolicyAction``)."""
+    ``ema`` < 1 low-passes its action against ``keys["last_action"]`` (``FrozenPolicyAction``);
+    ``query="per_arm"`` asks an upper policy once per arm (``PerArmQuery``)."""
     from locomanip.rl.policy import check_obs_dims, load_actor
     from locomanip.transforms import FrozenPolicyAction
 
@@ -238,8 +244,14 @@ def _frozen(ref: str, keys: dict, spec, action_ids: list[int], what: str, ema: f
     if unknown:
         raise ValueError(f"stage.{what}={ref!r} reads {unknown}; the delta stage provides {sorted(keys)}")
     check_obs_dims(actor, spec, keys)
+    wrapper = None
+    if query == "per_arm":
+        from locomanip.rl.per_arm import PerArmQuery
+        from locomanip.rl.policy import orientation_encoding
+
+        wrapper = PerArmQuery(actor.net, actor.obs_keys, actor.obs_dims, orientation_encoding(ckpt))
     return ckpt, FrozenPolicyAction(actor.net, [keys[k] for k in actor.obs_keys], action_ids, ema=ema,
-                                    prev_key=keys["last_action"] if ema < 1.0 else None)  # fmt: skip
+                                    prev_key=keys["last_action"] if ema < 1.0 else None, query=wrapper)  # fmt: skip
 
 
 def transforms(cfg, base_env) -> list:
@@ -283,7 +295,8 @@ def transforms(cfg, base_env) -> list:
     # the arms move as they did while the frozen lower policy learned: with its stage's
     # upper_action_ema filter (1, none, for the paper's recipe)
     ema = float(_trained_stage(lower_ref, "lower_policy").get("upper_action_ema", 1.0))
-    _, upper_t = _frozen(upper_ref, UPPER_KEYS, up_spec, list(range(14)), "upper_policy", ema=ema)
+    _, upper_t = _frozen(upper_ref, UPPER_KEYS, up_spec, list(range(14)), "upper_policy", ema=ema,
+                         query=st.upper_query)
     command = base_env.task.command("delta")
     out += [lower_t, upper_t, HeadingGoalToTorso(base_env, encoding=encoding),
             DeltaGoal(ref_key="hand_goal_ref_w", goal_key="hand_goal_w", scale=st.action_scale,

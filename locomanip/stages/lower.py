@@ -270,13 +270,14 @@ def transforms(cfg, base_env) -> list:
         raise ValueError(f"stage.upper_policy={st.upper_policy!r} reads {unknown}; the lower stage provides {sorted(UPPER_KEYS)}")
     check_obs_dims(actor, base_env.observation_spec, UPPER_KEYS)
     gain = base_env.task.curriculum("upper_gain")
-    net = actor.net
+    query = None
     if st.upper_query == "per_arm":
         from locomanip.rl.per_arm import PerArmQuery
 
-        net = PerArmQuery(actor.net, actor.obs_keys, actor.obs_dims, orientation_encoding(upper_ckpt))
-    out.append(FrozenPolicyAction(net, [UPPER_KEYS[k] for k in actor.obs_keys], list(range(15, 29)),
-                                  gain=lambda: gain.value, ema=st.upper_action_ema, prev_key="upper_last_action"))
+        query = PerArmQuery(actor.net, actor.obs_keys, actor.obs_dims, orientation_encoding(upper_ckpt))
+    out.append(FrozenPolicyAction(actor.net, [UPPER_KEYS[k] for k in actor.obs_keys], list(range(15, 29)),
+                                  gain=lambda: gain.value, ema=st.upper_action_ema, prev_key="upper_last_action",
+                                  query=query))  # fmt: skip
     return out
 
 

@@ -26,10 +26,15 @@ class FrozenPolicyAction(Transform):
     ``prev_key`` holding the action these joints were given last step (e.g. ``last_action`` of
     their slice). The filter's state is that observation, so it resets with the env (to the
     default pose) and a checkpoint of the env resumes it exactly. ``ema=1`` is no filter.
+
+    ``query``: an optional module that asks ``actor`` in its own way (``rl.per_arm.PerArmQuery``,
+    which holds ``actor`` as its ``net``); it is run in place of ``actor``. It is held outside
+    the module tree, so the env's state_dict has the same ``actor.*`` keys whatever the query,
+    and a run that changes ``stage.upper_query`` resumes from a checkpoint made without it.
     """
 
     def __init__(self, actor: torch.nn.Module, obs_keys: list[str], action_ids: list[int], gain=None,
-                 ema: float = 1.0, prev_key: str | None = None) -> None:  # fmt: skip
+                 ema: float = 1.0, prev_key: str | None = None, query: torch.nn.Module | None = None) -> None:  # fmt: skip
         super().__init__(in_keys=[], out_keys=[], in_keys_inv=["action"], out_keys_inv=["action"])
         if not 0.0 < ema <= 1.0:
             raise ValueError(f"FrozenPolicyAction ema={ema!r}: must be in (0, 1] (1 = no filter)")
@@ -41,6 +46,9 @@ class FrozenPolicyAction(Transform):
         self._learner_ids: torch.Tensor | None = None
         self.gain = gain
         self.ema, self.prev_key = float(ema), prev_key
+        if query is not None and getattr(query, "net", None) is not actor:
+            raise ValueError("FrozenPolicyAction query: must wrap this actor (query.net is actor)")
+        self._query = (query.eval().requires_grad_(False),) if query is not None else ()
 
     def _ids(self, total: int) -> torch.Tensor:
         if self._learner_ids is None or self._learner_ids.numel() + self.action_ids.numel() != total:
@@ -66,7 +74,13 @@ class FrozenPolicyAction(Transform):
     @torch.no_grad()
     def frozen_action(self, tensordict: TensorDictBase) -> torch.Tensor:
         obs = torch.cat([tensordict.get(k) for k in self.obs_keys], dim=-1)
-        loc, _ = self.actor(obs)
+        if self._query:
+            query = self._query[0]
+            if next(query.buffers()).device != obs.device:  # follows this transform to the env's device
+                query.to(obs.device)
+            loc, _ = query(obs)
+        else:
+            loc, _ = self.actor(obs)
         if self.gain is not None:
             g = float(self.gain())
             if g != 1.0:
@@ -98,7 +112,7 @@ class FrozenPolicySplit(FrozenPolicyAction):
         if first_envs < 0:
             raise ValueError(f"FrozenPolicySplit first_envs={first_envs!r}: must be >= 0")
         super().__init__(base.actor, base.obs_keys, base.action_ids.tolist(), gain=base.gain, ema=base.ema,
-                         prev_key=base.prev_key)  # fmt: skip
+                         prev_key=base.prev_key, query=base._query[0] if base._query else None)  # fmt: skip
         # held outside the module tree: its weights stay out of the env's state_dict, so a run
         # that adds the split resumes from a checkpoint without it (they come from its pinned file)
         self._other = (other,)
