@@ -183,6 +183,19 @@ class Controller:
             if ema_of is None and p.meta.get("upper_action_ema") is not None:  # exported before action_ema_of
                 ema_of = {"upper": p.meta["upper_action_ema"]}
             self.action_ema.update({k: float(v) for k, v in (ema_of or {}).items()})
+        # and how another's network is asked (stage.upper_query): the hand-goal policy's word
+        # is last, as its stage ran the arms its own way over the frozen lower policy
+        self.query_of: dict[str, str] = {}
+        for p in sorted(self.chain, key=lambda p: p is self.goal_policy):
+            self.query_of.update(p.meta.get("query_of") or {})
+        from locomanip.deploy.per_arm import QUERIES, PerArmPolicy
+
+        self._asked: dict[str, object] = {}  # stage -> the per-arm wrapper of its policy
+        for stage, q in self.query_of.items():
+            if q not in QUERIES:
+                raise ValueError(f"Controller: query_of[{stage!r}] = {q!r} in the metadata; allowed {list(QUERIES)}")
+            if q == "per_arm" and stage in self.by_stage:
+                self._asked[stage] = PerArmPolicy(self.by_stage[stage])
         n = len(self.joint_names)
         self.kp, self.kd, self.effort_limit = np.zeros(n), np.zeros(n), np.zeros(n)
         self.default = np.zeros(n)
@@ -205,6 +218,18 @@ class Controller:
             self.command_ranges.update(p.meta.get("command_ranges") or {})
         self._needs_hands = any(e["key"] in obs_builder.READS_HANDS for p in self.chain for e in p.layout)
         self.reset()
+
+    def _ask(self, p):
+        """``p``, or its per-arm wrapper where the metadata says ``query_of: per_arm`` (kept in
+        step with ``swap``)."""
+        w = self._asked.get(p.stage)
+        if w is None:
+            return p
+        if w.policy is not p:
+            from locomanip.deploy.per_arm import PerArmPolicy
+
+            w = self._asked[p.stage] = PerArmPolicy(p)
+        return w
 
     def swap(self, stage: str, policy) -> None:
         """Run ``policy`` in ``stage``'s place (same interface: a wrapper that injects a fault,
@@ -350,7 +375,7 @@ class Controller:
                     return q_des, last, obs, cmd
                 cmd = self.compose_goal(state, cmd, a)
                 continue
-            a = p(o)
+            a = self._ask(p)(o)
             ema = self.action_ema.get(p.stage, 1.0)
             if ema < 1.0:
                 a = ema * a + (1.0 - ema) * last[p.stage]

@@ -387,7 +387,9 @@ def export_metadata(stage_cfg) -> dict:
     h, a = [float(x) for x in t.height_m], [float(x) for x in t.angle_rad]
     out = {"command_ranges": {"hand_target_w": [h, a, a]},
            "action_meaning": "per hand (height m, roll rad, pitch rad) offsets of the world-frame goal, left then right;"
-                             " G^u = F(G^u_ref, action_scale * action)"}  # fmt: skip
+                             " G^u = F(G^u_ref, action_scale * action)",
+           # how its stage asked the frozen upper policy (the controller asks it the same way)
+           "query_of": {"upper": str(stage_cfg.get("upper_query", "joint"))}}  # fmt: skip
     if stage_cfg.get("lower_policy"):
         lower = _trained_stage(ckpt_io.frozen_ref(stage_cfg, "lower_policy"), "lower_policy")
         gait = lower.get("gait")

@@ -422,7 +422,8 @@ def export_metadata(stage_cfg) -> dict:
     return {"command_ranges": ranges, "squat_posture": _squat_posture(stage_cfg),
             "upper_action_ema": float(stage_cfg.get("upper_action_ema", 1.0)),
             # the same, in the controller's generic form: a low-pass on another stage's action
-            "action_ema_of": {"upper": float(stage_cfg.get("upper_action_ema", 1.0))}}
+            "action_ema_of": {"upper": float(stage_cfg.get("upper_action_ema", 1.0))},
+            "query_of": {"upper": str(stage_cfg.get("upper_query", "joint"))}}
 
 
 def _squat_posture(stage_cfg) -> dict | None:

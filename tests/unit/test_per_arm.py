@@ -1,5 +1,7 @@
 """upper_query=per_arm (ours): each arm's action from a query in which the other arm mirrors it."""
 
+import numpy as np
+import pytest
 import torch
 
 from locomanip.factory import compose, make_training_env, to_typed
@@ -69,3 +71,62 @@ def test_lower_stage_drives_the_arms_by_per_arm_queries():
 
     with pytest.raises(ValueError, match="stage.upper_query='both'"):
         to_typed(compose(["stage=lower", "stage.upper_query=both"]))
+
+
+def test_the_deployed_per_arm_query_is_the_trained_one(exported_pretrained):
+    """The robot side asks the exported upper policy per arm (numpy, one ONNX call on two
+    mirrored inputs) and gets the action the training env's PerArmQuery gets from the torch
+    network, on an input whose arms differ."""
+    pytest.importorskip("onnxruntime")
+    from locomanip.deploy.per_arm import PerArmPolicy
+    from locomanip.deploy.policy import OnnxPolicy
+
+    onnx = OnnxPolicy(exported_pretrained / "upper.onnx")
+    actor = load_actor("pretrained:upper")
+    wrap = PerArmQuery(actor.net, actor.obs_keys, actor.obs_dims)
+    gen = torch.Generator().manual_seed(1)
+    q_l, q_r, v_l, v_r, a_l, a_r = (torch.randn(1, 7, generator=gen) * 0.3 for _ in range(6))
+    (p_l, quat_l), (p_r, quat_r) = _random_pose(1, gen), _random_pose(1, gen)
+    obs = _obs(q_l, q_r, v_l, v_r, a_l, a_r, torch.stack((p_l, p_r * torch.tensor([1.0, -1.0, 1.0])), 1),
+               torch.stack((quat_l, quat_r), 1))[0]  # fmt: skip
+    want = wrap(obs[None])[0][0].detach().numpy()
+    got = PerArmPolicy(onnx)(obs.numpy())
+    np.testing.assert_allclose(got, want, atol=1e-4)
+    assert np.abs(got - onnx(obs.numpy())).max() > 1e-3  # the single query differs on it
+
+
+def test_the_controller_asks_the_upper_policy_as_the_delta_was_trained(exported_pretrained):
+    """A delta exported with ``query_of: {upper: per_arm}`` makes the controller run the upper
+    policy per arm; the lower's own entry (joint) does not override the delta's; an unknown
+    query is refused before any tick."""
+    pytest.importorskip("onnxruntime")
+    import copy
+
+    from locomanip.deploy import Controller
+    from locomanip.deploy.per_arm import PerArmPolicy
+    from locomanip.deploy.policy import OnnxPolicy
+
+    def delta_with(query):
+        d = OnnxPolicy(exported_pretrained / "delta.onnx")
+        d.meta = copy.deepcopy(d.meta) | {"query_of": {"upper": query}}
+        return d
+
+    up, lo = exported_pretrained / "upper.onnx", exported_pretrained / "lower.onnx"
+    assert OnnxPolicy(lo).meta["query_of"] == {"upper": "joint"}
+    assert OnnxPolicy(exported_pretrained / "delta.onnx").meta["query_of"] == {"upper": "joint"}
+    per_arm = Controller(lower=lo, upper=up, delta=delta_with("per_arm"))
+    joint = Controller(lower=lo, upper=up, delta=delta_with("joint"))
+    assert isinstance(per_arm._ask(per_arm.upper), PerArmPolicy) and joint._ask(joint.upper) is joint.upper
+    from locomanip.deploy import Commands, RobotState
+
+    q = per_arm.default + 0.05 * np.sin(np.arange(len(per_arm.default)))  # the arms not mirror images
+    state = RobotState(q.astype(np.float32), np.zeros(len(q), np.float32), np.array([1.0, 0, 0, 0]), np.zeros(3),
+                       hand_pos_torso=np.array([[0.3, 0.2, 0.1], [0.3, -0.2, 0.1]]),
+                       hand_quat_torso=np.array([[1.0, 0, 0, 0]] * 2),
+                       torso_pos_w=np.array([0.0, 0.0, 1.05]), torso_quat_w=np.array([1.0, 0, 0, 0]))  # fmt: skip
+    arms = [per_arm.joint_names.index(j) for j in per_arm.upper.joint_names]
+    a, b = per_arm.step(state, Commands()), joint.step(state, Commands())
+    assert a.status.mode == b.status.mode == "run", (a.status, b.status)
+    assert np.abs(a.q_des[arms] - b.q_des[arms]).max() > 1e-3
+    with pytest.raises(ValueError, match=r"query_of\['upper'\] = 'both'"):
+        Controller(lower=lo, upper=up, delta=delta_with("both"))
