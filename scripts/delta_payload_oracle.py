@@ -4,6 +4,11 @@ law on each hand's true world height writes a^h_z in place of the delta policy, 
 4 kg on the left palm at 4 s, each hand's drop from the 1.5 s before the load to the last 1.5 s).
 
     python scripts/delta_payload_oracle.py <delta ref> kp=0.5 ki=5 seeds=1001-1010 [upper_query=per_arm] [duration_s=12]
+    python scripts/delta_payload_oracle.py <delta ref> probe=true seeds=0,1001 [upper_query=per_arm]
+
+``probe=true`` measures the channel itself, open loop and without a payload: each hand's height
+change (mean of the last 0.5 s of 3.9 s standing) under a constant +10 cm a^h_z on the left hand,
+on the right hand, and -10 cm on the left, against a^h = 0.
 
 Per hand, e = 0.9 m - hand height; a^h_z = kp e + integral(ki e dt), the integral clamped to
 +-i_max_m (0.4 m) and a^h_z to +-out_max_m (0.5 m); a^h's roll and pitch stay 0. The walk
@@ -11,7 +16,7 @@ oracle's +-15 / +-30 cm clamps bind here: the unloaded right hand rises as the t
 towards the load, and its goal must go down by more than 15 cm. An integrator removes a steady error, so what is left is what the
 upper policy and the arm cannot follow: the bound of this channel, not of a policy. Prints each
 seed's worst-hand drop with the oracle, with the delta and at a^h = 0, and the means with 95 %
-intervals (``locomanip.benchmark.stats``). ``upper_query`` (``stage.upper_query``, the delta's own
+intervals (``locomanip.benchmark.stats``) over the seeds that did not fall (falls are counted). ``upper_query`` (``stage.upper_query``, the delta's own
 by default) sets how the frozen upper policy is asked, for the oracle arm only.
 """
 
@@ -54,12 +59,41 @@ def seed_list(spec: str) -> list[int]:
     return [int(x) for x in spec.split(",")]
 
 
+def probe(ref: str, seeds: list[int], upper_query: str | None, out: str | None) -> None:
+    """The open-loop response of both hands to a one-hand goal offset (``probe=true``)."""
+    cases = {"left +10 cm": (1.0, 0.0), "right +10 cm": (0.0, 1.0), "left -10 cm": (-1.0, 0.0)}
+    rows = []
+    for seed in seeds:
+        sc = make("payload", delta=ref, duration_s=3.9, seed=seed)  # the load comes at 4 s: none here
+
+        def heights(left: float, right: float) -> np.ndarray:
+            def constant(ep, t_s):
+                a = torch.zeros(1, 6)
+                a[0, Z_LEFT], a[0, Z_RIGHT] = left, right
+                return a
+
+            sc.start()
+            z = run_delta_arm(sc, "probe", True, controller=constant, upper_query=upper_query)["trace"]["hand_z"]
+            return z[-25:].mean(0)
+
+        base = heights(0.0, 0.0)
+        row = {"seed": seed, "a_h_zero_m": base.tolist()}
+        for name, (lft, rgt) in cases.items():
+            row[name] = (heights(lft, rgt) - base).tolist()
+            print(f"seed {seed} {upper_query or 'trained'} query, {name}: left {row[name][0] * 100:+.2f} cm, "
+                  f"right {row[name][1] * 100:+.2f} cm", flush=True)  # fmt: skip
+        rows.append(row)
+    if out:
+        with open(out, "w") as f:
+            json.dump({"command": " ".join(sys.argv), "delta": ref, "upper_query": upper_query, "rows": rows}, f, indent=1)
+
+
 def main(argv: list[str]) -> None:
     if not argv or "=" in argv[0]:
         raise SystemExit(__doc__)
     ref = argv[0]
     kw = dict(a.split("=", 1) for a in argv[1:])
-    allowed = {"upper_query", "kp", "ki", "i_max_m", "out_max_m", "seeds", "duration_s", "out"}
+    allowed = {"probe", "upper_query", "kp", "ki", "i_max_m", "out_max_m", "seeds", "duration_s", "out"}
     if set(kw) - allowed:
         raise SystemExit(f"unknown keys {sorted(set(kw) - allowed)}; allowed: {sorted(allowed)}")
     kp, ki = float(kw.get("kp", 0.5)), float(kw.get("ki", 5.0))
@@ -68,6 +102,8 @@ def main(argv: list[str]) -> None:
     from locomanip.benchmark.stats import t_interval
 
     torch.set_num_threads(1)
+    if kw.get("probe", "false").lower() == "true":
+        return probe(ref, seeds, kw.get("upper_query"), kw.get("out"))
     rows = []
     for seed in seeds:
         sc = make("payload", delta=ref, duration_s=duration_s, seed=seed)
@@ -83,10 +119,12 @@ def main(argv: list[str]) -> None:
     summary = {}
     for arm in ("oracle", "with_delta", "without_delta"):
         v = np.array([r[arm]["hand_height_drop_worst_m"] for r in rows])
-        lo, hi = t_interval(v)
-        summary[arm] = {"mean_m": float(v.mean()), "ci95_m": [float(lo), float(hi)],
-                        "falls": int(sum(r[arm]["fell"] for r in rows))}  # fmt: skip
-        print(f"{arm}: {v.mean() * 100:.2f} cm [{lo * 100:.2f}, {hi * 100:.2f}], falls {summary[arm]['falls']}")
+        v = v[np.isfinite(v)]  # a fall leaves no end window: counted in falls, not in the mean
+        lo, hi = t_interval(v) if len(v) > 1 else (float("nan"), float("nan"))
+        summary[arm] = {"mean_m": float(v.mean()) if len(v) else float("nan"), "ci95_m": [float(lo), float(hi)],
+                        "seeds_measured": int(len(v)), "falls": int(sum(r[arm]["fell"] for r in rows))}  # fmt: skip
+        print(f"{arm}: {summary[arm]['mean_m'] * 100:.2f} cm [{lo * 100:.2f}, {hi * 100:.2f}] over {len(v)} seeds, "
+              f"falls {summary[arm]['falls']}")  # fmt: skip
     if "out" in kw:
         with open(kw["out"], "w") as f:
             json.dump({"command": " ".join(["python scripts/delta_payload_oracle.py", *argv]), "delta": ref,

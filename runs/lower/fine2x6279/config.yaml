@@ -262,6 +262,16 @@ stage:
     - 0.0
     - 35.0
     hand_force_duration_s: 0.5
+    action_delay_ms:
+    - 0.0
+    - 0.0
+    hand_load_prob: 0.0
+    hand_load_kg:
+    - 0.0
+    - 4.0
+    hand_load_onset_s:
+    - 1.0
+    - 10.0
     start_only: false
     torso_mass_offset_kg:
     - -5.0
@@ -339,7 +349,7 @@ seed: 0
 iterations: 15000
 save_every: 20
 milestone_every: 200
-resume: runs/lower/walk_fine6019_ang2
+resume: runs/lower/fine2x6279
 init_from: null
 checkpoint: null
 eval:
