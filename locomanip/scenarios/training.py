@@ -224,6 +224,9 @@ def run_delta_arm(sc: Scenario, mode: str, use_delta: bool, controller=None, upp
     return {"fell": fell, "duration_s": float(arr["t"][-1]) if len(arr["t"]) else 0.0, "trace": arr}
 
 
+BASELINE_UPPER_QUERY = "joint"
+
+
 def run(sc: Scenario) -> tuple[dict, dict]:
     """Every arm of ``sc`` on the training env: (result, traces)."""
     if getattr(sc, "runner", "delta") != "delta":
@@ -231,7 +234,10 @@ def run(sc: Scenario) -> tuple[dict, dict]:
     out = sc.header()
     traces = {}
     for mode, use in sc.modes:
-        r = run_delta_arm(sc, mode, use)
+        # the arms without the delta (a^h = 0, the torso-frame goal) are the paper's chain: its
+        # upper policy asked with one query, whatever query the delta was trained with, so a
+        # delta's reduction is against the same baseline as every other delta's
+        r = run_delta_arm(sc, mode, use, upper_query=None if use else BASELINE_UPPER_QUERY)
         tr = r.pop("trace")
         out[mode] = {**r, **sc.measures(tr)}
         traces[mode] = tr

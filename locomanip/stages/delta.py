@@ -334,7 +334,12 @@ def evaluate(cfg, ckpt: dict, run_dir, factory) -> dict:
     actor = load_actor(ckpt)
     vx = torch.tensor(vxs).repeat_interleave(per)
     out = {}
+    from locomanip.scenarios.training import BASELINE_UPPER_QUERY
+
+    delta_query = cfg.stage.upper_query
     for mode in ("with_delta", "without_delta"):
+        # the baseline is the paper's chain, as in the scenarios (scenarios/training.py: run)
+        cfg.stage.upper_query = delta_query if mode == "with_delta" else BASELINE_UPPER_QUERY
         env = factory.make_training_env(cfg, seed=ev.seed)
         base = env.base_env
         base.task.command("velocity").fixed = (vx, torch.zeros_like(vx))

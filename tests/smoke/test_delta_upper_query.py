@@ -75,3 +75,24 @@ def test_per_arm_delta_env_uses_the_wrapper_and_keeps_the_state_keys():
     env_p, up_p = upper_of("per_arm")
     assert not up_j._query and isinstance(up_p._query[0], PerArmQuery)
     assert sorted(env_j.transform.state_dict()) == sorted(env_p.transform.state_dict())
+
+
+def test_the_arms_without_the_delta_are_the_papers_chain(monkeypatch):
+    """Whatever query a delta was trained with, its scenario baselines (a^h = 0, the torso-frame
+    goal) ask the upper policy with the paper's one query, so every delta's reduction is against
+    the same baseline; the delta's own arm uses its own query."""
+    from locomanip.scenarios import make, training
+
+    calls = []
+
+    def fake(sc, mode, use_delta, controller=None, upper_query=None):
+        calls.append((mode, use_delta, upper_query))
+        return {"fell": False, "duration_s": 0.0, "trace": {}}
+
+    monkeypatch.setattr(training, "run_delta_arm", fake)
+    sc = make("walk", delta="pretrained:delta", duration_s=1.0)
+    monkeypatch.setattr(type(sc), "measures", lambda self, tr: {})
+    monkeypatch.setattr(type(sc), "summary", lambda self, out: {})
+    training.run(sc)
+    assert {m: q for m, use, q in calls if not use} == {"without_delta": "joint", "torso_frame_goal": "joint"}
+    assert [q for m, use, q in calls if use] == [None]
