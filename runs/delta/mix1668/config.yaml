@@ -235,8 +235,8 @@ ablation: none
 seed: 0
 iterations: 3000
 save_every: 10
-milestone_every: 500
-resume: runs/delta/mix1369
+milestone_every: 100
+resume: runs/delta/mix1668
 init_from: null
 checkpoint: null
 eval:
