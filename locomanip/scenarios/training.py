@@ -15,6 +15,7 @@ import numpy as np
 import torch
 
 from locomanip.scenarios.base import TRANSIENT_S, Commands, Event, Scenario
+from locomanip.stages.delta import BASELINE_UPPER_QUERY
 
 
 def stage_env(stage_ref: str, overrides: list[str], seed: int = 0):
@@ -222,9 +223,6 @@ def run_delta_arm(sc: Scenario, mode: str, use_delta: bool, controller=None, upp
     env.close()
     arr = {k: np.asarray(v) for k, v in tr.items()}
     return {"fell": fell, "duration_s": float(arr["t"][-1]) if len(arr["t"]) else 0.0, "trace": arr}
-
-
-BASELINE_UPPER_QUERY = "joint"
 
 
 def run(sc: Scenario) -> tuple[dict, dict]:

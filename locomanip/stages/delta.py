@@ -78,6 +78,10 @@ class Config(StageConfig):
     model_variant: str = choice("floating", ("floating", "cart", "cart_slide"))  # the cart scenarios (robot/cart.py)
 
 
+# the query of the arms without the delta (a^h = 0, the torso-frame goal, eval's baseline): the
+# paper's chain whatever the delta's stage.upper_query, so every delta meets the same baseline
+BASELINE_UPPER_QUERY = "joint"
+
 LOWER_KEYS = {"joint_pos_rel": "lower_joint_pos_rel", "joint_vel": "lower_joint_vel",
               "base_ang_vel_b": "base_ang_vel_b", "projected_gravity_b": "projected_gravity_b",
               "last_action": "lower_last_action", "velocity_command": "velocity_command",
@@ -334,8 +338,6 @@ def evaluate(cfg, ckpt: dict, run_dir, factory) -> dict:
     actor = load_actor(ckpt)
     vx = torch.tensor(vxs).repeat_interleave(per)
     out = {}
-    from locomanip.scenarios.training import BASELINE_UPPER_QUERY
-
     delta_query = cfg.stage.upper_query
     for mode in ("with_delta", "without_delta"):
         # the baseline is the paper's chain, as in the scenarios (scenarios/training.py: run)
