@@ -8,7 +8,7 @@ import numpy as np
 
 from locomanip.robot import arm_mirror
 
-QUERIES = ("joint", "per_arm")
+QUERIES = arm_mirror.QUERIES
 
 
 class PerArmPolicy:

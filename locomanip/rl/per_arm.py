@@ -21,8 +21,7 @@ import torch
 
 from locomanip.robot import arm_mirror
 
-JOINT_KEYS, POSE_KEYS = arm_mirror.JOINT_KEYS, arm_mirror.POSE_KEYS
-QUERIES = ("joint", "per_arm")
+JOINT_KEYS, POSE_KEYS, QUERIES = arm_mirror.JOINT_KEYS, arm_mirror.POSE_KEYS, arm_mirror.QUERIES
 
 
 class PerArmQuery(torch.nn.Module):
@@ -51,3 +50,13 @@ class PerArmQuery(torch.nn.Module):
         loc_left, scale = self.net(self.symmetric(obs, 0))
         loc_right, _ = self.net(self.symmetric(obs, 1))
         return torch.cat((loc_left[..., :7], loc_right[..., 7:]), -1), scale
+
+
+def query_wrapper(query: str, actor, ckpt: dict) -> PerArmQuery | None:
+    """The wrapper ``FrozenPolicyAction(query=)`` takes for ``stage.upper_query=query`` over the
+    frozen upper ``actor`` (``rl.policy.load_actor(ckpt)``); None for the paper's one query."""
+    if query != "per_arm":
+        return None
+    from locomanip.rl.policy import orientation_encoding
+
+    return PerArmQuery(actor.net, actor.obs_keys, actor.obs_dims, orientation_encoding(ckpt))

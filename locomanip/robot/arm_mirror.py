@@ -16,6 +16,9 @@ import numpy as np
 
 from locomanip.robot import g1
 
+# how an upper policy is asked (``stage.upper_query``, the letters' ``query``, the export's
+# ``query_of``): one query for both arms (the paper) or one per arm
+QUERIES = ("joint", "per_arm")
 JOINT_KEYS = ("joint_pos_rel", "joint_vel", "last_action")
 POSE_KEYS = ("hand_goal_torso", "hand_pose_torso")
 JOINT_DIM, POSE_DIM = 14, 18

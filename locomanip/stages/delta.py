@@ -29,6 +29,7 @@ import torch
 from locomanip.config.domain import choice, num, pair
 from locomanip.config.registry import register
 from locomanip.config.schema import StageConfig, WorkspaceConfig
+from locomanip.robot import arm_mirror
 from locomanip.robot import g1 as _g1
 from locomanip.stages.lower import ForceConfig, LowerRandomizationConfig, VelocityConfig
 
@@ -64,7 +65,7 @@ class Config(StageConfig):
     # for both arms) or "per_arm" (ours, rl/per_arm.py: each arm from a mirrored query). Alg. 1
     # trains the upper policy on mirror-image goal pairs only, so under one query a goal offset
     # on one hand moves both (docs/results.md, "The payload through the goal channel").
-    upper_query: str = choice("joint", ("joint", "per_arm"))
+    upper_query: str = choice("joint", arm_mirror.QUERIES)
     goal_period_s: float = num(5.0, gt=0.0)
     target: DeltaTargetConfig = field(default_factory=DeltaTargetConfig)
     workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
@@ -248,12 +249,9 @@ def _frozen(ref: str, keys: dict, spec, action_ids: list[int], what: str, ema: f
     if unknown:
         raise ValueError(f"stage.{what}={ref!r} reads {unknown}; the delta stage provides {sorted(keys)}")
     check_obs_dims(actor, spec, keys)
-    wrapper = None
-    if query == "per_arm":
-        from locomanip.rl.per_arm import PerArmQuery
-        from locomanip.rl.policy import orientation_encoding
+    from locomanip.rl.per_arm import query_wrapper
 
-        wrapper = PerArmQuery(actor.net, actor.obs_keys, actor.obs_dims, orientation_encoding(ckpt))
+    wrapper = query_wrapper(query, actor, ckpt)
     return ckpt, FrozenPolicyAction(actor.net, [keys[k] for k in actor.obs_keys], action_ids, ema=ema,
                                     prev_key=keys["last_action"] if ema < 1.0 else None, query=wrapper)  # fmt: skip
 

@@ -258,7 +258,7 @@ def transforms(cfg, base_env) -> list:
     """Innermost first: the force command (its wrench and observation), then the frozen upper
     policy filling the arm joints 15..28 of the action."""
     from locomanip.rl import checkpoint as ckpt_io
-    from locomanip.rl.policy import check_obs_dims, load_actor, orientation_encoding
+    from locomanip.rl.policy import check_obs_dims, load_actor
     from locomanip.transforms import FrozenPolicyAction
 
     st = cfg.stage
@@ -270,11 +270,9 @@ def transforms(cfg, base_env) -> list:
         raise ValueError(f"stage.upper_policy={st.upper_policy!r} reads {unknown}; the lower stage provides {sorted(UPPER_KEYS)}")
     check_obs_dims(actor, base_env.observation_spec, UPPER_KEYS)
     gain = base_env.task.curriculum("upper_gain")
-    query = None
-    if st.upper_query == "per_arm":
-        from locomanip.rl.per_arm import PerArmQuery
+    from locomanip.rl.per_arm import query_wrapper
 
-        query = PerArmQuery(actor.net, actor.obs_keys, actor.obs_dims, orientation_encoding(upper_ckpt))
+    query = query_wrapper(st.upper_query, actor, upper_ckpt)
     out.append(FrozenPolicyAction(actor.net, [UPPER_KEYS[k] for k in actor.obs_keys], list(range(15, 29)),
                                   gain=lambda: gain.value, ema=st.upper_action_ema, prev_key="upper_last_action",
                                   query=query))  # fmt: skip
