@@ -1,5 +1,5 @@
 # @package _global_
-# pretrained:upper_precise: the resolved config of its source run runs/upper/precise (iteration 4859, 59,731,968 env steps),
+# pretrained:upper_precise: the resolved config of its source run runs/upper/precise4859 (iteration 5099, 62,681,088 env steps),
 # written by scripts/shipped_experiments.py. Train with: python -m locomanip.train stage=upper experiment=upper_precise
 stage:
   name: upper
@@ -45,6 +45,7 @@ stage:
       params:
         std: 0.04
       func: null
+  frozen_sha256: {}
   goal_period_s: 5.0
   goal_move_s:
   - 0.0
@@ -91,6 +92,8 @@ stage:
     max_elbow_angle_rad: 1.5707963267948966
     collision_free: true
     max_tries: 200
+    mirror: true
+    pair_spread_rad: null
   randomization:
     enabled: true
     static_friction:
@@ -112,6 +115,17 @@ stage:
     - 0.0
     - 35.0
     hand_force_duration_s: 0.5
+    action_delay_ms:
+    - 0.0
+    - 0.0
+    hand_load_prob: 0.0
+    hand_load_kg:
+    - 0.0
+    - 4.0
+    hand_load_onset_s:
+    - 1.0
+    - 10.0
+    start_only: false
 env:
   num_envs: 512
   num_threads: 1
@@ -156,6 +170,6 @@ algo:
   torch_threads: 1
 ablation: none
 seed: 0
-iterations: 8000
+iterations: 9000
 save_every: 20
 milestone_every: 100

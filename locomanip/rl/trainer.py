@@ -29,6 +29,14 @@ CHECKPOINT_FORMAT = 2  # 2: plain tensors and containers (weights_only=True)
 EPISODE_WINDOW = 100  # metrics average over the last 100 finished episodes, like rsl_rl
 
 
+def checkpoints_due(iteration: int, save_every: int, milestone_every: int, last: bool = False) -> tuple[bool, bool]:
+    """Whether ``iteration`` (0-based) writes ``last.pt`` and whether it writes the milestone
+    ``iter_<iteration + 1>.pt``. A milestone is always written with a ``last.pt``, so
+    ``milestone_every`` need not be a multiple of ``save_every`` (it was silently skipped then)."""
+    milestone = milestone_every > 0 and (iteration + 1) % milestone_every == 0
+    return milestone or last or (iteration + 1) % save_every == 0, milestone
+
+
 def apply_smoke(cfg: Config) -> Config:
     """Shrink any stage to a few envs, short episodes and a few iterations (seconds here)."""
     cfg = copy.deepcopy(cfg)
@@ -396,7 +404,7 @@ class Trainer:
             return
         ckpt_dir = self.run_dir / "checkpoints"
         ckpt_io.save_atomic(state, ckpt_dir / "last.pt")
-        if self.cfg.milestone_every > 0 and (iteration + 1) % self.cfg.milestone_every == 0:
+        if checkpoints_due(iteration, self.cfg.save_every, self.cfg.milestone_every)[1]:
             ckpt_io.save_atomic(state, ckpt_dir / f"iter_{iteration + 1:06d}.pt")
 
     # --- metrics ------------------------------------------------------------------------
@@ -519,7 +527,7 @@ class Trainer:
                 wb.log(row, step=it)
                 progress.update(it, row["env_steps_per_s"], row.get("reward_mean"))
                 last = it == self.total - 1
-                if (it + 1) % cfg.save_every == 0 or last:
+                if checkpoints_due(it, cfg.save_every, cfg.milestone_every, last)[0]:
                     self.save(it)
                 if dist.is_main and cfg.logger.rerun.enabled and cfg.logger.rerun.eval_every > 0 and not last and (
                     (it + 1) % cfg.logger.rerun.eval_every == 0

@@ -62,3 +62,22 @@ def test_a_corrupt_last_checkpoint_falls_back_to_the_newest_milestone(tmp_path):
     assert ckpt["iteration"] == 1 and ckpt["path"].endswith("iter_000002.pt")
     msg = str(caught[-1].message)
     assert "last.pt" in msg and "iter_000002.pt" in msg
+
+
+def test_milestones_are_written_when_milestone_every_is_not_a_multiple_of_save_every(tmp_path, monkeypatch):
+    """save_every=4, milestone_every=3 over 6 iterations: iter_000003 and iter_000006 (a milestone
+    used to be written only on an iteration that also saved last.pt, so iter_000003 was lost)."""
+    from locomanip.rl import trainer
+
+    smoke = trainer.apply_smoke
+
+    def smoke_saving_every_4(cfg):
+        cfg = smoke(cfg)
+        cfg.save_every = 4  # apply_smoke saves every iteration; a training saves less often
+        return cfg
+
+    monkeypatch.setattr(trainer, "apply_smoke", smoke_saving_every_4)
+    run = train(smoke_cfg(tmp_path, "iterations=6", "milestone_every=3"))
+    assert {p.name for p in (run / "checkpoints").glob("iter_*.pt")} == {"iter_000003.pt", "iter_000006.pt"}
+    assert ckpt_io.load(str(run / "checkpoints" / "iter_000003.pt"))["iteration"] == 2
+    assert trainer.checkpoints_due(3, 4, 3) == (True, False)  # iteration 4 of 6: last.pt only

@@ -10,7 +10,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 
-SHIPPED = ("runs/upper/smooth_mild", "runs/upper/precise", "runs/lower/walk_fine6019_ang2", "runs/lower/squat_posture",
+SHIPPED = ("runs/upper/smooth_mild", "runs/upper/precise4859", "runs/lower/walk_fine6019_ang2", "runs/lower/squat_posture",
            "runs/delta/mix1369")  # fmt: skip
 MILESTONES = {"runs/upper/recipe/checkpoints/iter_000800.pt"}  # Table IV's optimal sigma, seed 0
 
