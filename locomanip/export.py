@@ -155,10 +155,19 @@ def read_metadata(onnx_path: str | Path) -> dict:
     return json.loads(props["locomanip"])
 
 
+def frozen_chain(ref: str) -> dict[str, str]:
+    """``{"lower": ..., "upper": ...}``: the frozen policies the delta checkpoint ``ref`` was
+    trained over, each pinned to the content sha256 its run recorded (a newer
+    ``pretrained:upper`` is another policy as far as the delta is concerned)."""
+    stage = OmegaConf.create(ckpt_io.load(ref)["config_yaml"]).stage
+    return {k: ckpt_io.frozen_ref(stage, f"{k}_policy") for k in ("lower", "upper")}
+
+
 @dataclass
 class ExportArgs:
     checkpoint: str | None = None  # a run folder, a .pt file or pretrained:<name>
     out: str = "exported"
+    chain: bool = True  # a delta: also its own frozen lower and upper policies (lower.onnx, upper.onnx)
 
 
 def main(argv: list[str] | None = None) -> tuple[Path, Path]:
@@ -170,6 +179,10 @@ def main(argv: list[str] | None = None) -> tuple[Path, Path]:
     onnx_path, json_path = export(args.checkpoint, args.out)
     meta = json.loads(json_path.read_text())
     print(f"exported {meta['stage']} ({meta['observation_dim']} -> {meta['action_dim']}) to {onnx_path} and {json_path}")
+    if args.chain and meta["stage"] == "delta":
+        for role, ref in frozen_chain(args.checkpoint).items():
+            path, _ = export(ref, args.out)
+            print(f"exported the delta's {role} policy {ref} to {path}")
     return onnx_path, json_path
 
 

@@ -517,6 +517,8 @@ def sc_variant(scenario: str, args: dict) -> str:
     return "floating"
 
 
+
+
 def main(args: dict) -> Path:
     from locomanip.deploy.controller import Controller
     from locomanip.log.rerun_log import RerunTrace
@@ -540,12 +542,12 @@ def main(args: dict) -> Path:
     if scenario in CART_SCENARIOS and delta is None:
         raise ValueError(f"sim2sim: scenario={scenario} needs delta=<ref> (the hands hold the cart's bar in "
                          "the world frame, as in the training-side scenario)")  # fmt: skip
-    if delta is not None and "lower" not in args and not str(delta).endswith(".onnx"):
-        from omegaconf import OmegaConf
+    if delta is not None and not str(delta).endswith(".onnx"):
+        # the delta's chain is the upper and lower policies it was trained over, pinned by the
+        # hashes its run recorded (a newer pretrained:upper is another policy for the delta)
+        from locomanip.export import frozen_chain
 
-        from locomanip.rl import checkpoint as ckpt_io
-
-        args = {**args, "lower": OmegaConf.create(ckpt_io.load(delta)["config_yaml"]).stage.lower_policy}
+        args = {**frozen_chain(delta), **args}
     lower, upper = args.get("lower", "pretrained:lower"), args.get("upper", "pretrained:upper")
     duration_s = float(args.get("duration_s", 20.0))
     out = output_dir(args.get("out"), "runs/sim2sim", scenario + "_{stamp}")

@@ -418,3 +418,32 @@ def test_sim2sim_squat_runs_the_chain_on_a_posture_policy(exported_squat, tmp_pa
         assert k in r and k in r["training_side"]
     # the tiny policy stands through it in the controller (it falls on the training side at 4.8 s)
     assert not r["fell"] and r["torso_drop_m"] > 0.05
+
+
+def test_sim2sim_with_a_delta_runs_the_upper_and_lower_it_was_trained_over(monkeypatch, tmp_path):
+    """``deploy sim2sim delta=<ref>`` without upper= or lower= exports the frozen policies the
+    delta's run pinned, not whatever ``pretrained:upper`` is now (a newer upper policy is another
+    policy for the delta); ``export checkpoint=<delta>`` writes the same three files."""
+    from locomanip import export as export_mod
+    from locomanip.deploy import sim2sim
+
+    class Exported(Exception):
+        pass
+
+    seen = []
+
+    def record(ref, out):
+        seen.append(str(ref))
+        if len(seen) == 3:
+            raise Exported
+        return ref
+
+    monkeypatch.setattr(export_mod, "as_onnx", record)
+    with pytest.raises(Exported):
+        sim2sim.main({"scenario": "walk", "delta": "pretrained:delta", "out": str(tmp_path / "s2s")})
+    chain = export_mod.frozen_chain("pretrained:delta")
+    assert seen == [chain["lower"], chain["upper"], "pretrained:delta"]
+    assert chain["upper"].startswith("pretrained:upper@") and chain["lower"].startswith("pretrained:lower@")
+    monkeypatch.undo()
+    export_mod.main(["checkpoint=pretrained:delta", f"out={tmp_path / 'exp'}"])
+    assert {p.name for p in (tmp_path / "exp").glob("*.onnx")} == {"delta.onnx", "upper.onnx", "lower.onnx"}
