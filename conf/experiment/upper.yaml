@@ -1,5 +1,5 @@
 # @package _global_
-# pretrained:upper: the resolved config of its source run runs/upper/smooth_mild (iteration 3699, 45,477,888 env steps),
+# pretrained:upper: the resolved config of its source run runs/upper/smooth3699 (iteration 3999, 49,164,288 env steps),
 # written by scripts/shipped_experiments.py. Train with: python -m locomanip.train stage=upper experiment=upper
 stage:
   name: upper
@@ -16,6 +16,7 @@ stage:
   - last_action
   - hand_goal_torso
   iterations: 3000
+  obs_std_floor: {}
   rewards:
     heuristic_joint:
       weight: 1.0
@@ -39,7 +40,11 @@ stage:
       weight: -0.0001
       params: {}
       func: null
+  frozen_sha256: {}
   goal_period_s: 5.0
+  goal_move_s:
+  - 0.0
+  - 0.0
   orientation_encoding: rot6d
   curriculum:
     phase:
@@ -82,6 +87,8 @@ stage:
     max_elbow_angle_rad: 1.5707963267948966
     collision_free: true
     max_tries: 200
+    mirror: true
+    pair_spread_rad: null
   randomization:
     enabled: true
     static_friction:
@@ -103,9 +110,20 @@ stage:
     - 0.0
     - 35.0
     hand_force_duration_s: 0.5
+    action_delay_ms:
+    - 0.0
+    - 0.0
+    hand_load_prob: 0.0
+    hand_load_kg:
+    - 0.0
+    - 4.0
+    hand_load_onset_s:
+    - 1.0
+    - 10.0
+    start_only: false
 env:
   num_envs: 512
-  num_threads: 2
+  num_threads: 1
   decimation: 4
   action_clip: 10.0
   nan_actions: reset
@@ -132,6 +150,7 @@ algo:
   lr_min: 1.0e-05
   lr_max: 0.01
   init_std: 1.0
+  max_std: null
   actor_hidden:
   - 256
   - 128
@@ -143,9 +162,9 @@ algo:
   activation: elu
   normalize_obs: true
   obs_norm_warm_start: rollout
-  torch_threads: 2
+  torch_threads: 1
 ablation: none
 seed: 0
-iterations: 3900
+iterations: 9000
 save_every: 20
 milestone_every: 100

@@ -296,13 +296,39 @@ def _milestones(ckpt_dir: Path) -> list[Path]:
     return sorted(found, key=lambda p: int(p.stem.split("_")[1]), reverse=True)
 
 
+# Policies shipped before runs recorded their frozen policies' hashes name ``pretrained:upper``
+# unpinned, so a newer upper file would silently run under them. Keyed by their content sha256:
+# the pin of the upper policy they were trained beside and benchmarked with (smooth_mild@3699).
+LEGACY_FROZEN_PINS = {
+    "2cc46ec94aa5800d663f3ff262d06359302f3ffd15f67cad0ad9525a7ef4e71a":  # pretrained:lower (6279)
+        {"pretrained:upper": "aa1cbfa1f8fa86d5b7ea848cf03c632bee17b16a834c06547cf7c5be99766887"},
+    "f88e332ba2ca1f00771e7bf39d1aa693aa5f21a3242f333af82131b9750c0fb2":  # pretrained:lower_squat (899)
+        {"pretrained:upper": "aa1cbfa1f8fa86d5b7ea848cf03c632bee17b16a834c06547cf7c5be99766887"},
+}  # fmt: skip
+
+
+def _with_legacy_pins(ckpt: dict) -> dict:
+    """``ckpt`` with ``LEGACY_FROZEN_PINS`` added to its stage's ``frozen_sha256`` (a pin the run
+    recorded itself is kept); after the file's own hash was checked, so the file is unchanged."""
+    pins = LEGACY_FROZEN_PINS.get(ckpt.get(HASH_KEY) or "")
+    if not pins or "config_yaml" not in ckpt:
+        return ckpt
+    from omegaconf import OmegaConf
+
+    cfg = OmegaConf.create(ckpt["config_yaml"])
+    recorded = dict(cfg.stage.get("frozen_sha256") or {})
+    cfg.stage.frozen_sha256 = {**pins, **recorded}
+    ckpt["config_yaml"] = OmegaConf.to_yaml(cfg)
+    return ckpt
+
+
 def load(ref: str) -> dict:
     """Open a checkpoint. A run's ``last.pt`` that cannot be read (a disk filled mid-copy, a
     truncated download) falls back to the newest readable milestone, with a warning that
     names both files."""
     path = resolve(ref)
     try:
-        return _read(path)
+        return _with_legacy_pins(_read(path))
     except CheckpointError as exc:
         if path.name not in ("last.pt", RESUMABLE_GZ) or not exc.fallback:
             raise

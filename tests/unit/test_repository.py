@@ -10,7 +10,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 
-SHIPPED = ("runs/upper/smooth_mild", "runs/upper/precise4859", "runs/lower/walk_fine6019_ang2", "runs/lower/squat_posture",
+SHIPPED = ("runs/upper/smooth3699", "runs/upper/precise4859", "runs/lower/walk_fine6019_ang2", "runs/lower/squat_posture",
            "runs/delta/mix1369")  # fmt: skip
 MILESTONES = {"runs/upper/recipe/checkpoints/iter_000800.pt"}  # Table IV's optimal sigma, seed 0
 
@@ -75,3 +75,18 @@ def test_shipped_lineages_resume_and_the_shipped_files_are_stripped():
     for path in sorted((REPO / "locomanip" / "pretrained").glob("*.pt")):
         ckpt = torch.load(path, map_location="cpu", weights_only=False)
         assert set(ckpt["ppo"]) == {"actor", "critic"} and "env" not in ckpt, path.name
+
+
+def test_the_lower_policies_run_beside_the_upper_policy_they_were_benchmarked_with():
+    """pretrained:lower and lower_squat were shipped before runs pinned their frozen policies;
+    their unpinned ``pretrained:upper`` resolves to the upper they were trained beside
+    (``LEGACY_FROZEN_PINS``), not to a newer shipped upper file."""
+    from omegaconf import OmegaConf
+
+    from locomanip.rl import checkpoint as ckpt_io
+
+    assert not ckpt_io.policy_sha256(ckpt_io.PRETRAINED_DIR / "upper.pt").startswith("aa1cbfa1")  # a newer upper ships
+    for name in ("lower", "lower_squat"):
+        stage = OmegaConf.create(ckpt_io.load(f"pretrained:{name}")["config_yaml"]).stage
+        ref = ckpt_io.frozen_ref(stage, "upper_policy")
+        assert ckpt_io.policy_sha256(ckpt_io.resolve(ref)).startswith("aa1cbfa1"), (name, ref)
