@@ -18,7 +18,7 @@ pytestmark = pytest.mark.smoke  # trains tiny policies
 pytest.importorskip("onnxruntime")
 
 from locomanip.deploy import Commands, Controller, RobotState
-from locomanip.export import export
+from locomanip.export import export, frozen_chain
 from locomanip.transforms.force_command import find_force_command
 from tests.helpers import smoke_cfg
 
@@ -224,7 +224,9 @@ def exported_delta_fb(tmp_path_factory):
     # squat_share=0: experiment=delta's squat policy (pretrained:lower_squat) does not share this smoke lower's inputs
     run = train(smoke_cfg(tmp / "delta_run", "experiment=delta", "iterations=2", f"stage.lower_policy={lower}",
                           "stage.squat_share=0", stage="delta"))  # fmt: skip
-    for ref in (str(run), lower, "pretrained:upper"):
+    # experiment=delta pins the upper it names (pretrained:upper@aa1cbfa1), which a newer
+    # pretrained:upper file is not: export the delta's own chain
+    for ref in (str(run), lower, frozen_chain(str(run))["upper"]):
         export(ref, tmp / "exp")
     return run, lower, tmp / "exp"
 
@@ -375,7 +377,7 @@ def test_sim2sim_runs_the_delta_chain(exported_delta, tmp_path):
     run, lower, _ = exported_delta
     out = sim2sim({"scenario": "walk", "delta": str(run), "duration_s": "1", "out": str(tmp_path / "s2s")})
     r = json.loads((out / "sim2sim.json").read_text())
-    assert r["delta"] == str(run) and r["lower"] == lower
+    assert r["delta"] == str(run) and r["lower"] == frozen_chain(str(run))["lower"] and r["lower"].startswith(lower)
     assert (out / "exported" / "delta.onnx").exists()
     for k in ("duration_s", "fell", "lin_vel_error_mps", "hand_height_oscillation_m"):
         assert k in r and k in r["training_side"]
