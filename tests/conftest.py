@@ -37,12 +37,14 @@ def whole_body_env(backend):
 
 @pytest.fixture(scope="session")
 def exported_pretrained(tmp_path_factory):
-    """The shipped upper, lower and delta policies exported to ONNX once per test session (the
-    folder holds upper.onnx, lower.onnx, delta.onnx and their JSON)."""
+    """The shipped delta and the upper and lower policies it was trained over (its pinned
+    chain, what ``export checkpoint=pretrained:delta`` writes) exported to ONNX once per test
+    session (the folder holds upper.onnx, lower.onnx, delta.onnx and their JSON)."""
     pytest.importorskip("onnxruntime")
-    from locomanip.export import export
+    from locomanip.export import export, frozen_chain
 
     out = tmp_path_factory.mktemp("pretrained_onnx")
-    for ref in ("pretrained:upper", "pretrained:lower", "pretrained:delta"):
+    chain = frozen_chain("pretrained:delta")
+    for ref in (chain["upper"], chain["lower"], "pretrained:delta"):
         export(ref, out)
     return out

@@ -82,7 +82,9 @@ def test_the_deployed_per_arm_query_is_the_trained_one(exported_pretrained):
     from locomanip.deploy.policy import OnnxPolicy
 
     onnx = OnnxPolicy(exported_pretrained / "upper.onnx")
-    actor = load_actor("pretrained:upper")
+    from locomanip.export import frozen_chain
+
+    actor = load_actor(frozen_chain("pretrained:delta")["upper"])  # the exported chain's upper
     wrap = PerArmQuery(actor.net, actor.obs_keys, actor.obs_dims)
     gen = torch.Generator().manual_seed(1)
     q_l, q_r, v_l, v_r, a_l, a_r = (torch.randn(1, 7, generator=gen) * 0.3 for _ in range(6))
