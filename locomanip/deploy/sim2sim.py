@@ -517,8 +517,6 @@ def sc_variant(scenario: str, args: dict) -> str:
     return "floating"
 
 
-
-
 def main(args: dict) -> Path:
     from locomanip.deploy.controller import Controller
     from locomanip.log.rerun_log import RerunTrace

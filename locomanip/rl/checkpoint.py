@@ -299,14 +299,15 @@ def _milestones(ckpt_dir: Path) -> list[Path]:
 # Policies shipped before runs recorded their frozen policies' hashes name ``pretrained:upper``
 # unpinned, so a newer upper file would silently run under them. Keyed by their content sha256:
 # the pins of the policies they were trained beside and measured with (the upper: smooth_mild@3699).
+_UPPER_3699 = "aa1cbfa1f8fa86d5b7ea848cf03c632bee17b16a834c06547cf7c5be99766887"  # pretrained:upper@aa1cbfa1 (smooth_mild@3699)
+_LOWER_6279 = "2cc46ec94aa5800d663f3ff262d06359302f3ffd15f67cad0ad9525a7ef4e71a"  # pretrained:lower (walk_fine6019_ang2@6279)
 LEGACY_FROZEN_PINS = {
-    "2cc46ec94aa5800d663f3ff262d06359302f3ffd15f67cad0ad9525a7ef4e71a":  # pretrained:lower (6279)
-        {"pretrained:upper": "aa1cbfa1f8fa86d5b7ea848cf03c632bee17b16a834c06547cf7c5be99766887"},
+    _LOWER_6279:  # pretrained:lower (6279)
+        {"pretrained:upper": _UPPER_3699},
     "f88e332ba2ca1f00771e7bf39d1aa693aa5f21a3242f333af82131b9750c0fb2":  # pretrained:lower_squat (899)
-        {"pretrained:upper": "aa1cbfa1f8fa86d5b7ea848cf03c632bee17b16a834c06547cf7c5be99766887"},
+        {"pretrained:upper": _UPPER_3699},
     "886c8a74db5457793efd382bc342f0940ffc3790bf74a7581f5d6c9b27828c23":  # pretrained:delta@886c8a74 (979)
-        {"pretrained:upper": "aa1cbfa1f8fa86d5b7ea848cf03c632bee17b16a834c06547cf7c5be99766887",
-         "pretrained:lower": "2cc46ec94aa5800d663f3ff262d06359302f3ffd15f67cad0ad9525a7ef4e71a"},
+        {"pretrained:upper": _UPPER_3699, "pretrained:lower": _LOWER_6279},
 }  # fmt: skip
 
 
