@@ -14,8 +14,9 @@ measures, units, paper values, gates and tiers are in ``conf/benchmark/measures.
 protocol (seeds, what they change, how checkpoints are chosen) is in ``docs/benchmark.md``.
 Test seeds are 1..N, validation seeds 1001..1000+N: a checkpoint is chosen on validation seeds.
 ``reuse=<benchmark.json>`` takes a (group, seed) from an earlier benchmark of the same tier and
-split whose policies for that group have the same sha256s (so a new delta re-runs only the delta's
-groups); every reused group is named in ``reused`` of the result.
+split whose policies for that group have the same sha256s, and run over the same frozen policies
+(so a new delta re-runs only the delta's groups, and a new upper also re-runs every group whose
+lower or delta runs over it); every reused group is named in ``reused`` of the result.
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from locomanip.benchmark import stats
 from locomanip.benchmark.groups import DEFAULT_LETTERS, GROUPS, ROLES, Context
 from locomanip.config.domain import choice
 from locomanip.log.run_dir import output_dir
+from locomanip.rl.checkpoint import FROZEN_KEYS
 
 MEASURES_FILE = Path(__file__).resolve().parents[2] / "conf" / "benchmark" / "measures.yaml"
 TIERS = ("smoke", "quick", "full")
@@ -109,7 +111,7 @@ def reusable(prior: dict, group: str, seed: int, shas: dict, tier: str, split: s
         return None
     if group == "letters" and tuple(prior.get("letters", DEFAULT_LETTERS)) != letters:
         return None
-    if {r: prior["policies"].get(r, {}).get("sha256") for r in shas} != shas:
+    if group_key(prior["policies"], [r for r in shas if "/" not in r]) != shas:
         return None
     i = prior["seeds"].index(seed)
     names = [m for m in wanted if spec["measures"][m]["group"] == group]
@@ -119,9 +121,41 @@ def reusable(prior: dict, group: str, seed: int, shas: dict, tier: str, split: s
     return vals
 
 
+def group_key(policies: dict, roles) -> dict[str, str | None]:
+    """What a (group, seed) record's values depend on: the sha256 of each of the group's roles,
+    and the content sha256 of every frozen policy those roles run over (``<role>/<field>``, e.g.
+    ``lower/upper_policy``), so a record measured over another frozen upper is never reused. A
+    benchmark.json written before the frozen policies were recorded gives None for them, so its
+    lower and delta records are run again (its upper records, over no frozen policy, match)."""
+    key: dict[str, str | None] = {}
+    for r in roles:
+        rec = policies.get(r, {})
+        key[r] = rec.get("sha256")
+        frozen = rec.get("frozen")
+        for field in FROZEN_KEYS:  # None where the role runs over none (an upper policy)
+            key[f"{r}/{field}"] = None if frozen is None else frozen.get(field)
+    return key
+
+
+def frozen_of(ref: str) -> dict[str, str]:
+    """The content sha256 of each frozen policy the checkpoint ``ref`` runs over, resolved as
+    its stage resolves them (the pins its run recorded, and the legacy pins)."""
+    from omegaconf import OmegaConf
+
+    from locomanip.rl import checkpoint as ckpt_io
+
+    stage = OmegaConf.create(ckpt_io.load(ref)["config_yaml"]).stage
+    out = {}
+    for field in ckpt_io.FROZEN_KEYS:
+        frozen = ckpt_io.frozen_ref(stage, field)
+        if frozen:
+            out[field] = ckpt_io.policy_sha256(ckpt_io.resolve(frozen))
+    return out
+
+
 def check_policies(a: BenchmarkArgs, roles: set[str]) -> dict[str, dict]:
-    """Each role's reference, resolved path and file sha256; a policy of the wrong stage fails
-    in one line naming its key."""
+    """Each role's reference, resolved path, file sha256 and the content sha256 of the frozen
+    policies it runs over; a policy of the wrong stage fails in one line naming its key."""
     from locomanip.rl import checkpoint as ckpt_io
 
     out = {}
@@ -132,7 +166,8 @@ def check_policies(a: BenchmarkArgs, roles: set[str]) -> dict[str, dict]:
         shown = path.resolve()
         root = MEASURES_FILE.parents[2]
         shown = shown.relative_to(root) if shown.is_relative_to(root) else shown  # the repo's own files, relative
-        out[role] = {"ref": ref, "path": str(shown), "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
+        out[role] = {"ref": ref, "path": str(shown), "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
+                     "frozen": frozen_of(ref)}  # fmt: skip
     return out
 
 
@@ -158,7 +193,7 @@ def run(a: BenchmarkArgs) -> dict:
     jobs = [(g, s) for g in groups for s in seeds]
     for g, s in tqdm(jobs, desc="benchmark", unit="run", file=sys.stderr):
         path = raw_dir / f"{g}_s{s}.json"
-        shas = {r: policies[r]["sha256"] for r in ROLES[g]}
+        shas = group_key(policies, ROLES[g])
         rec = json.loads(path.read_text()) if path.is_file() else None
         stale = rec is None or rec.get("sha256") != shas or rec.get("tier") != a.tier
         old = reusable(prior, g, s, shas, a.tier, a.split, ctx.letters, spec, measures) if stale and prior else None

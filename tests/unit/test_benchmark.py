@@ -118,3 +118,40 @@ def test_markdown_report_marks_pass_and_fail():
     md = markdown({"tier": "quick", "split": "test", "seeds": [1, 2, 3], "measures": {"a_m": row, "b_m": bad},
                    "policies": {"delta": {"ref": "pretrained:delta", "path": "x.pt", "sha256": "ab" * 32}}})
     assert "| `a_m` | cm | 1.1 |" in md and "pass" in md and "FAIL" in md and "1 of 2 gates pass" in md
+
+
+def test_reuse_needs_the_same_frozen_policies_under_the_role():
+    """A lower row measured over one frozen upper is not reused for the same lower file run over
+    another upper (the frozen upper moves the arms the lower balances against); nor is a row of
+    a benchmark.json that recorded no frozen policies, while an upper row (over none) still is."""
+    from locomanip.benchmark import run
+
+    spec = load_spec()
+    names = [m for m, row in spec["measures"].items() if row["group"] == "lower"]
+
+    def prior(frozen):
+        rec = {"sha256": "a" * 64} if frozen is None else {"sha256": "a" * 64, "frozen": frozen}
+        return {"tier": "full", "split": "test", "seeds": [1], "policies": {"lower": rec, "upper": {"sha256": "b" * 64}},
+                "measures": {m: {"values": [0.1]} for m in names} | {"upper_position_error_m": {"values": [0.04]}}}
+
+    now = {"lower": {"sha256": "a" * 64, "frozen": {"upper_policy": "u" * 64}}, "upper": {"sha256": "b" * 64, "frozen": {}}}
+    key = run.group_key(now, ["lower"])
+    assert key == {"lower": "a" * 64, "lower/upper_policy": "u" * 64, "lower/lower_policy": None, "lower/squat_policy": None}
+    args = ("lower", 1, key, "full", "test", run.DEFAULT_LETTERS, spec, names)
+    assert run.reusable(prior({"upper_policy": "u" * 64}), *args) == {m: 0.1 for m in names}
+    assert run.reusable(prior({"upper_policy": "v" * 64}), *args) is None  # another frozen upper
+    assert run.reusable(prior(None), *args) is None  # frozen policies not recorded
+    up = ("upper", 1, run.group_key(now, ["upper"]), "full", "test", run.DEFAULT_LETTERS, spec, ["upper_position_error_m"])
+    assert run.reusable(prior(None), *up) == {"upper_position_error_m": 0.04}
+
+
+def test_a_benchmark_records_the_frozen_policies_each_role_runs_over():
+    """The shipped lower runs over the upper it was trained beside (its legacy pin), the shipped
+    delta over its run's pinned upper, lower and squat policies: those are in the reuse key."""
+    from locomanip.benchmark import run
+    from locomanip.rl import checkpoint as ckpt_io
+
+    lower = run.frozen_of("pretrained:lower")
+    assert lower == {"upper_policy": ckpt_io.policy_sha256(ckpt_io.resolve("pretrained:upper@aa1cbfa1"))}
+    assert set(run.frozen_of("pretrained:delta")) == {"upper_policy", "lower_policy", "squat_policy"}
+    assert run.frozen_of("pretrained:upper") == {}
