@@ -1,5 +1,5 @@
 # @package _global_
-# pretrained:delta: the resolved config of its source run runs/delta/mix1369 (iteration 1668, 41,041,920 env steps),
+# pretrained:delta: the resolved config of its source run runs/delta/perarm1880 (iteration 2499, 61,464,576 env steps),
 # written by scripts/shipped_experiments.py. Train with: python -m locomanip.train stage=delta experiment=delta
 stage:
   name: delta
@@ -74,6 +74,7 @@ stage:
   lower_policy: pretrained:lower
   squat_policy: pretrained:lower_squat
   squat_share: 0.25
+  upper_query: per_arm
   goal_period_s: 5.0
   target:
     height_m:
@@ -221,6 +222,6 @@ algo:
   torch_threads: 1
 ablation: none
 seed: 0
-iterations: 1669
+iterations: 3000
 save_every: 10
-milestone_every: 500
+milestone_every: 50

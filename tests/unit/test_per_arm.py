@@ -115,7 +115,7 @@ def test_the_controller_asks_the_upper_policy_as_the_delta_was_trained(exported_
 
     up, lo = exported_pretrained / "upper.onnx", exported_pretrained / "lower.onnx"
     assert OnnxPolicy(lo).meta["query_of"] == {"upper": "joint"}
-    assert OnnxPolicy(exported_pretrained / "delta.onnx").meta["query_of"] == {"upper": "joint"}
+    assert OnnxPolicy(exported_pretrained / "delta.onnx").meta["query_of"] == {"upper": "per_arm"}  # the shipped delta's
     per_arm = Controller(lower=lo, upper=up, delta=delta_with("per_arm"))
     joint = Controller(lower=lo, upper=up, delta=delta_with("joint"))
     assert isinstance(per_arm._ask(per_arm.upper), PerArmPolicy) and joint._ask(joint.upper) is joint.upper

@@ -11,7 +11,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[2]
 
 SHIPPED = ("runs/upper/smooth3699", "runs/upper/precise4859", "runs/lower/walk_fine6019_ang2", "runs/lower/squat_posture",
-           "runs/delta/mix1369")  # fmt: skip
+           "runs/delta/perarm1880")  # fmt: skip
 MILESTONES = {"runs/upper/recipe/checkpoints/iter_000800.pt"}  # Table IV's optimal sigma, seed 0
 
 pytestmark = pytest.mark.skipif(not (REPO / ".git").exists(), reason="needs the git checkout")
