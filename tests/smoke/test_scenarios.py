@@ -183,3 +183,28 @@ def test_the_squat_defaults_resolve_in_a_fresh_interpreter():
     code = "from locomanip.scenarios import squat; print(squat.default_squat_lower('pretrained:delta'))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip().splitlines()[-1] == "pretrained:lower_squat"
+
+
+def test_the_walk_over_another_lower_reproduces_the_benchmarks_walk_without_one(tmp_path):
+    """``scripts/cart_over_lower.py kinds=walk`` with no ``lower=`` runs the benchmark's own walk
+    chain: its yaw drift, speed and worst hand at a seed are the walk scenario's with-delta arm
+    (what ``benchmark`` reports), so a candidate lower policy is compared on the same walk."""
+    import importlib.util
+    from pathlib import Path
+
+    from locomanip.scenarios import make, training
+
+    script_path = Path(__file__).resolve().parents[2] / "scripts" / "cart_over_lower.py"
+    spec = importlib.util.spec_from_file_location("cart_over_lower", script_path)
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    with pytest.raises(SystemExit, match=r"kinds=walk,run: \['run'\] unknown"):
+        script.main(["delta=pretrained:delta", "kinds=walk,run"])
+    got = script.main(["delta=pretrained:delta", "kinds=walk", "seeds=1001", "tier=smoke", f"out={tmp_path / 'w.json'}"])
+    want = training.run(make("walk", delta="pretrained:delta", duration_s=4.0, seed=1001))[0]["with_delta"]
+    walk = got["kinds"]["walk"]
+    assert walk["yaw_drift_radps"]["values"] == [pytest.approx(want["yaw_drift_radps"], abs=1e-9)]
+    assert walk["path_speed_mps"]["values"] == [pytest.approx(want["path_speed_mps"], abs=1e-9)]
+    assert walk["hand_height_oscillation_worst_m"]["values"] == [pytest.approx(want["hand_height_oscillation_worst_m"], abs=1e-9)]
+    assert walk["fell"]["values"] == [float(want["fell"])]
+    assert json.loads((tmp_path / "w.json").read_text())["kinds"]["walk"]["fell"]["values"] == [float(want["fell"])]
