@@ -194,7 +194,10 @@ class Controller:
         for stage, q in self.query_of.items():
             if q not in QUERIES:
                 raise ValueError(f"Controller: query_of[{stage!r}] = {q!r} in the metadata; allowed {list(QUERIES)}")
-            if q == "per_arm" and stage in self.by_stage:
+            if q == "per_arm" and stage not in self.by_stage:  # else the arms would run the one query silently
+                raise ValueError(f"Controller: query_of[{stage!r}] = 'per_arm' in the metadata, but no policy of the chain "
+                                 f"has stage {stage!r}; stages: {sorted(self.by_stage)}")  # fmt: skip
+            if q == "per_arm":
                 self._asked[stage] = PerArmPolicy(self.by_stage[stage])
         n = len(self.joint_names)
         self.kp, self.kd, self.effort_limit = np.zeros(n), np.zeros(n), np.zeros(n)

@@ -56,6 +56,11 @@ def test_a_policy_of_an_unknown_stage_runs_where_its_metadata_puts_it(exported):
                          (("upper", "arms"), ("lower", "legs"), ("delta", "hold")))  # fmt: skip
     goals.meta["chain"] = goals.meta["chain"] | {"requires": ["arms", "legs"]}
     legs.meta["action_ema_of"] = {"arms": legs.meta["action_ema_of"]["upper"]}
+    query = goals.meta["query_of"]["upper"]  # the shipped delta asks the upper policy per arm
+    with pytest.raises(ValueError, match=r"query_of\['upper'\] = 'per_arm' in the metadata, but no policy of the chain has stage 'upper'"):
+        Controller(policies=[legs, goals, arms])  # its word names the old stage: refused, not ignored
+    goals.meta["query_of"] = {"arms": query}
+    legs.meta["query_of"] = {"arms": legs.meta["query_of"]["upper"]}
     renamed = Controller(policies=[legs, goals, arms])  # any order in, the declared order out
     assert [p.stage for p in renamed.chain] == ["hold", "arms", "legs"]
     assert renamed.joint_names == list(g1.JOINT_NAMES) == plain.joint_names
