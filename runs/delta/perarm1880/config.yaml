@@ -236,7 +236,7 @@ ablation: none
 seed: 0
 iterations: 3000
 save_every: 10
-milestone_every: 100
+milestone_every: 50
 resume: runs/delta/perarm1880
 init_from: null
 checkpoint: null

@@ -348,7 +348,7 @@ ablation: none
 seed: 0
 iterations: 15000
 save_every: 20
-milestone_every: 200
+milestone_every: 50
 resume: runs/lower/fine2x6279
 init_from: null
 checkpoint: null
