@@ -159,8 +159,8 @@ def frozen_chain(ref: str) -> dict[str, str]:
     """``{"lower": ..., "upper": ...}``: the frozen policies the delta checkpoint ``ref`` was
     trained over, each pinned to the content sha256 its run recorded (a newer
     ``pretrained:upper`` is another policy as far as the delta is concerned)."""
-    stage = OmegaConf.create(ckpt_io.load(ref)["config_yaml"]).stage
-    return {k: ckpt_io.frozen_ref(stage, f"{k}_policy") for k in ("lower", "upper")}
+    refs = ckpt_io.frozen_refs(ckpt_io.load(ref))
+    return {k: refs.get(f"{k}_policy") for k in ("lower", "upper")}
 
 
 @dataclass

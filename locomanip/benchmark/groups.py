@@ -196,19 +196,16 @@ def squat(ctx: Context, seed: int) -> dict:
 def sim2sim_walk(ctx: Context, seed: int) -> dict:
     """``deploy sim2sim scenario=walk`` with the delta -> upper -> lower chain exported to ONNX
     (the delta's own frozen policies), at 2 ms x 10; the seed draws the start and the pushes."""
-    from omegaconf import OmegaConf
-
     from locomanip.deploy.controller import Controller
     from locomanip.deploy.sim2sim import run_deploy
-    from locomanip.export import as_onnx
-    from locomanip.rl import checkpoint as ckpt_io
+    from locomanip.export import as_onnx, frozen_chain
 
     if "onnx" not in ctx.cache:
         delta = ctx.policies["delta"]
-        stage = OmegaConf.create(ckpt_io.load(delta)["config_yaml"]).stage
+        chain = frozen_chain(delta)
         d = ctx.scratch / "exported"
-        ctx.cache["onnx"] = {"delta": as_onnx(delta, d), "lower": as_onnx(ckpt_io.frozen_ref(stage, "lower_policy"), d),
-                             "upper": as_onnx(ckpt_io.frozen_ref(stage, "upper_policy"), d)}  # fmt: skip
+        ctx.cache["onnx"] = {"delta": as_onnx(delta, d), "lower": as_onnx(chain["lower"], d),
+                             "upper": as_onnx(chain["upper"], d)}  # fmt: skip
     p = ctx.cache["onnx"]
     controller = Controller(lower=p["lower"], upper=p["upper"], delta=p["delta"])
     s, _ = run_deploy(controller, "walk", ctx.tier["sim2sim_s"], seed=seed)

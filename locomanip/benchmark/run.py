@@ -111,7 +111,7 @@ def reusable(prior: dict, group: str, seed: int, shas: dict, tier: str, split: s
         return None
     if group == "letters" and tuple(prior.get("letters", DEFAULT_LETTERS)) != letters:
         return None
-    if group_key(prior["policies"], [r for r in shas if "/" not in r]) != shas:
+    if group_key(prior["policies"], ROLES[group]) != shas:
         return None
     i = prior["seeds"].index(seed)
     names = [m for m in wanted if spec["measures"][m]["group"] == group]
@@ -137,20 +137,12 @@ def group_key(policies: dict, roles) -> dict[str, str | None]:
     return key
 
 
-def frozen_of(ref: str) -> dict[str, str]:
-    """The content sha256 of each frozen policy the checkpoint ``ref`` runs over, resolved as
-    its stage resolves them (the pins its run recorded, and the legacy pins)."""
-    from omegaconf import OmegaConf
-
+def frozen_of(ckpt: dict) -> dict[str, str]:
+    """The content sha256 of each frozen policy the loaded checkpoint ``ckpt`` runs over, resolved
+    as its stage resolves them (the pins its run recorded, and the legacy pins)."""
     from locomanip.rl import checkpoint as ckpt_io
 
-    stage = OmegaConf.create(ckpt_io.load(ref)["config_yaml"]).stage
-    out = {}
-    for field in ckpt_io.FROZEN_KEYS:
-        frozen = ckpt_io.frozen_ref(stage, field)
-        if frozen:
-            out[field] = ckpt_io.policy_sha256(ckpt_io.resolve(frozen))
-    return out
+    return {field: ckpt_io.policy_sha256(ckpt_io.resolve(ref)) for field, ref in ckpt_io.frozen_refs(ckpt).items()}
 
 
 def check_policies(a: BenchmarkArgs, roles: set[str]) -> dict[str, dict]:
@@ -161,13 +153,13 @@ def check_policies(a: BenchmarkArgs, roles: set[str]) -> dict[str, dict]:
     out = {}
     for role in sorted(roles):
         ref = getattr(a, role)
-        ckpt_io.require_stage(ref, STAGE_OF_ROLE[role], role)
+        ckpt = ckpt_io.require_stage(ref, STAGE_OF_ROLE[role], role)
         path = ckpt_io.resolve(ref)
         shown = path.resolve()
         root = MEASURES_FILE.parents[2]
         shown = shown.relative_to(root) if shown.is_relative_to(root) else shown  # the repo's own files, relative
         out[role] = {"ref": ref, "path": str(shown), "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
-                     "frozen": frozen_of(ref)}  # fmt: skip
+                     "frozen": frozen_of(ckpt)}  # fmt: skip
     return out
 
 

@@ -149,6 +149,15 @@ def frozen_ref(stage_cfg, key: str) -> str | None:
     return _pinned(str(ref), dict(_field(stage_cfg, "frozen_sha256") or {})) if ref else ref
 
 
+def frozen_refs(ckpt: dict) -> dict[str, str]:
+    """Each frozen policy the checkpoint ``ckpt`` (as ``load`` returns it) runs over, by its stage
+    field (``FROZEN_KEYS``), pinned as ``frozen_ref`` pins it; fields that name none are left out."""
+    from omegaconf import OmegaConf
+
+    stage = OmegaConf.create(ckpt["config_yaml"]).stage
+    return {key: ref for key in FROZEN_KEYS if (ref := frozen_ref(stage, key))}
+
+
 def _field(cfg, key: str):
     """``cfg.key`` of a dataclass, or ``cfg[key]`` of a dict / DictConfig (None if absent)."""
     return cfg.get(key) if hasattr(cfg, "get") else getattr(cfg, key, None)

@@ -151,7 +151,7 @@ def test_a_benchmark_records_the_frozen_policies_each_role_runs_over():
     from locomanip.benchmark import run
     from locomanip.rl import checkpoint as ckpt_io
 
-    lower = run.frozen_of("pretrained:lower")
+    lower = run.frozen_of(ckpt_io.load("pretrained:lower"))
     assert lower == {"upper_policy": ckpt_io.policy_sha256(ckpt_io.resolve("pretrained:upper@aa1cbfa1"))}
-    assert set(run.frozen_of("pretrained:delta")) == {"upper_policy", "lower_policy", "squat_policy"}
-    assert run.frozen_of("pretrained:upper") == {}
+    assert set(run.frozen_of(ckpt_io.load("pretrained:delta"))) == {"upper_policy", "lower_policy", "squat_policy"}
+    assert run.frozen_of(ckpt_io.load("pretrained:upper")) == {}

@@ -81,12 +81,9 @@ def test_the_lower_policies_run_beside_the_upper_policy_they_were_benchmarked_wi
     """pretrained:lower and lower_squat were shipped before runs pinned their frozen policies;
     their unpinned ``pretrained:upper`` resolves to the upper they were trained beside
     (``LEGACY_FROZEN_PINS``), not to a newer shipped upper file."""
-    from omegaconf import OmegaConf
-
     from locomanip.rl import checkpoint as ckpt_io
 
     assert not ckpt_io.policy_sha256(ckpt_io.PRETRAINED_DIR / "upper.pt").startswith("aa1cbfa1")  # a newer upper ships
     for name in ("lower", "lower_squat"):
-        stage = OmegaConf.create(ckpt_io.load(f"pretrained:{name}")["config_yaml"]).stage
-        ref = ckpt_io.frozen_ref(stage, "upper_policy")
+        ref = ckpt_io.frozen_refs(ckpt_io.load(f"pretrained:{name}"))["upper_policy"]
         assert ckpt_io.policy_sha256(ckpt_io.resolve(ref)).startswith("aa1cbfa1"), (name, ref)
