@@ -22,6 +22,11 @@ from locomanip.robot.model import build_model
 from locomanip.sim.mjbatch_sim import MjBatchSim
 
 NAN_ACTION_MODES = ("raise", "reset")
+# derived data a step reads before its physics, saved beside the integration state: the
+# sensors come from the last substep's mj_step, one substep behind qpos/qvel, and a restore's
+# mj_forward would recompute them at the current qpos instead (the delta stage's goal frame
+# reads the torso pose at action time, so its resumed runs drifted from the uninterrupted one)
+DERIVED_STATE = ("sensordata",)
 
 
 class NonFiniteActionError(ValueError):
@@ -275,6 +280,7 @@ class G1Env(EnvBase):
         """Everything needed to continue the env exactly (checkpoint/resume)."""
         return {
             "sim_state": self.sim.get_state(),
+            "derived": {k: self.sim.field(k).clone() for k in DERIVED_STATE},
             "rng": self.rng.get_state(),
             "action": self.action.clone(),
             "last_action": self.last_action.clone(),
@@ -294,6 +300,8 @@ class G1Env(EnvBase):
         if state["model_params"]:
             self.sim.set_const()
         self.sim.set_state(np.asarray(state["sim_state"]))
+        for k, v in state.get("derived", {}).items():  # (older checkpoints: forward's values)
+            self.sim.field(k).copy_(torch.as_tensor(v, dtype=self.sim.field(k).dtype))
         self.rng.set_state(state["rng"])
         self.action.copy_(state["action"])
         self.last_action.copy_(state["last_action"])

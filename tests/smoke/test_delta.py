@@ -282,3 +282,20 @@ def test_hand_vertical_velocity_term_is_the_palms_world_z_rate(delta_env):
     assert (rate - mean_v).square().mean().sqrt() < 0.3 * rate.square().mean().sqrt()
     v = base.state.hand_lin_vel_w()[..., 2]
     torch.testing.assert_close(REWARDS["hand_vel_z_l2"](base), v.square().sum(-1))
+
+
+def test_a_delta_run_resumed_midway_equals_the_uninterrupted_run(tmp_path):
+    """2 + 2 iterations give the numbers of 4 with the shipped recipe (hand load, squat share,
+    per-arm query). The goal frame reads the torso's sensor pose at action time; the restore
+    recomputed it at the saved qpos, one substep ahead of what the running env had, so every
+    resumed delta run drifted from its uninterrupted twin (the env now saves the sensors)."""
+    from locomanip.factory import train
+    from tests.helpers import metrics_without_timing, smoke_cfg
+
+    ov = ["experiment=delta", "stage.lower_policy=pretrained:lower", "stage.upper_query=per_arm", "env.num_envs=8"]
+    full = train(smoke_cfg(tmp_path / "full", *ov, "iterations=4", stage="delta"))
+    part = train(smoke_cfg(tmp_path / "part", *ov, "iterations=2", stage="delta"))
+    resumed = train(smoke_cfg(tmp_path / "part", *ov, "iterations=4", f"resume={part}", stage="delta"))
+    a, b = metrics_without_timing(resumed), metrics_without_timing(full)
+    assert [r["iteration"] for r in a] == [0, 1, 2, 3]
+    assert a == b
