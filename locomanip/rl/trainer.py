@@ -24,6 +24,7 @@ from locomanip.rl import checkpoint as ckpt_io
 from locomanip.rl import distributed as ddp
 from locomanip.rl.ppo import PPO
 from locomanip.sim.device import check_device
+from locomanip.transforms.frozen_policy import load_transform_state, transform_state
 
 CHECKPOINT_FORMAT = 2  # 2: plain tensors and containers (weights_only=True)
 EPISODE_WINDOW = 100  # metrics average over the last 100 finished episodes, like rsl_rl
@@ -236,7 +237,7 @@ class Trainer:
                 td = env.reset()
                 td["action"] = torch.zeros(n, self.ppo.num_actions)
                 _, td = env.step_and_maybe_reset(td)
-                states.append(self._rank_part({"env": {**env.get_env_state(), "transforms": env.transform.state_dict()},
+                states.append(self._rank_part({"env": {**env.get_env_state(), "transforms": transform_state(env.transform)},
                                                "rng": None, "ppo": {"gen": None, "td": td}}))  # fmt: skip
                 env.close()
             _set_rng_state(rng)
@@ -298,7 +299,7 @@ class Trainer:
             "config_yaml": _config_yaml(self.cfg),
             "run_dir": self.cfg.run_dir,
             "ppo": self.ppo.state_dict(),
-            "env": {**self.env.get_env_state(), "transforms": self.env.transform.state_dict()},
+            "env": {**self.env.get_env_state(), "transforms": transform_state(self.env.transform)},
             "window": {k: list(v) for k, v in self.window.items()},
             "rng": _rng_state(),
             "wandb_id": self.wandb_id,
@@ -353,7 +354,7 @@ class Trainer:
         self.resume_changes = self._apply_changed_rewards(ckpt)
         self.config_changes = config_changes(OmegaConf.create(ckpt["config_yaml"]),
                                              OmegaConf.create(_config_yaml(self.cfg)))  # fmt: skip
-        self.env.transform.load_state_dict(ckpt["env"].get("transforms", {}))
+        load_transform_state(self.env.transform, ckpt["env"].get("transforms", {}))
         self.window = {k: deque(v, maxlen=EPISODE_WINDOW) for k, v in ckpt["window"].items()}
         _set_rng_state(ckpt["rng"])
         self.env_steps = ckpt["env_steps"]

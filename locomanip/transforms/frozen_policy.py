@@ -132,3 +132,32 @@ class FrozenPolicySplit(FrozenPolicyAction):
             out = out.clone()
             out[..., :k, :] = self.other.frozen_action(tensordict)[..., :k, :].to(out.dtype)
         return out
+
+
+def frozen_weight_keys(transform) -> set[str]:
+    """The ``state_dict`` keys of the frozen actors' weights inside ``transform`` (a ``Compose``
+    or a single transform): what the env was built with from the pinned policy files, which a
+    checkpoint of the env must neither keep nor restore (``transform_state``)."""
+    keys: set[str] = set()
+    for name, module in transform.named_modules():
+        if isinstance(module, FrozenPolicyAction):
+            prefix = f"{name}.actor." if name else "actor."
+            keys |= {prefix + k for k in module.actor.state_dict()}
+    return keys
+
+
+def transform_state(transform) -> dict:
+    """The transforms' state a checkpoint keeps: every buffer (the force curriculum, its
+    generator) except the frozen actors' weights. Those come from the files the run's config
+    names and pins, so a branch that names another frozen policy runs that one."""
+    frozen = frozen_weight_keys(transform)
+    return {k: v for k, v in transform.state_dict().items() if k not in frozen}
+
+
+def load_transform_state(transform, saved: dict) -> None:
+    """Restore ``transform_state``'s output; the frozen weights a checkpoint from before it
+    carries are ignored (the env's own, from the pinned files, stay)."""
+    frozen = frozen_weight_keys(transform)
+    state = transform.state_dict()
+    state.update({k: v for k, v in saved.items() if k not in frozen})
+    transform.load_state_dict(state)

@@ -299,3 +299,26 @@ def test_a_delta_run_resumed_midway_equals_the_uninterrupted_run(tmp_path):
     a, b = metrics_without_timing(resumed), metrics_without_timing(full)
     assert [r["iteration"] for r in a] == [0, 1, 2, 3]
     assert a == b
+
+
+def test_a_branch_that_names_another_frozen_lower_policy_runs_that_one(tmp_path):
+    """``resume=<delta run> stage.lower_policy=<other>``: the resumed env's frozen lower actor
+    holds the other file's weights. The checkpoint kept the frozen actors' weights in the env's
+    transform state and the restore loaded them over the new file's, so such a branch trained
+    on beside the old lower while its config and pins named the new one."""
+    from locomanip.factory import make_training_env, train
+    from locomanip.rl.policy import load_actor
+    from locomanip.rl.trainer import Trainer
+    from locomanip.transforms.frozen_policy import FrozenPolicyAction
+    from tests.helpers import smoke_cfg
+
+    run = train(smoke_cfg(tmp_path / "run", "env.num_envs=4", "iterations=1", stage="delta"))  # over the smoke lower
+    branch = smoke_cfg(tmp_path / "branch", "env.num_envs=4", "iterations=2", f"resume={run}",
+                       "stage.lower_policy=pretrained:lower", stage="delta")  # fmt: skip
+    trainer = Trainer(branch, make_training_env)
+    frozen = [t for t in trainer.env.transform.transforms if isinstance(t, FrozenPolicyAction)]
+    lower = next(t for t in frozen if "lower_joint_pos_rel" in t.obs_keys)
+    want = load_actor("pretrained:lower").net.state_dict()
+    have = lower.actor.state_dict()
+    assert all(torch.equal(have[k], want[k]) for k in want)
+    assert not any(".actor." in k for k in torch.load(run / "checkpoints" / "last.pt", weights_only=False)["env"]["transforms"])
