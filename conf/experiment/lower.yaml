@@ -1,5 +1,5 @@
 # @package _global_
-# pretrained:lower: the resolved config of its source run runs/lower/walk_fine6019_ang2 (iteration 6279, 154,361,856 env steps),
+# pretrained:lower: the resolved config of its source run runs/lower/fine2x6279 (iteration 7139, 175,497,216 env steps),
 # written by scripts/shipped_experiments.py. Train with: python -m locomanip.train stage=lower experiment=lower
 stage:
   name: lower
@@ -161,20 +161,23 @@ stage:
         std_rad: 0.5
       func: null
     track_lin_fine:
-      weight: 1.0
+      weight: 2.0
       params:
         std: 0.2
       func: track_lin_vel_xy
     track_ang_fine:
-      weight: 0.5
+      weight: 1.5
       params:
         std: 0.3
       func: track_ang_vel_z
+  frozen_sha256:
+    pretrained:upper: aa1cbfa1f8fa86d5b7ea848cf03c632bee17b16a834c06547cf7c5be99766887
   upper_action_scale: 0.5
   upper_policy: pretrained:upper
   goal_period_s: 5.0
   upper_ramp_iterations: 300
   upper_action_ema: 0.3
+  upper_query: joint
   only_positive_rewards: false
   disturbance_ramp_iterations: 400
   gait:
@@ -188,6 +191,13 @@ stage:
     - 0.68
     - 0.78
     period_s: 10.0
+    rate_mps: 0.0
+    posture: false
+    nominal_m: 0.78
+    stance_rad:
+    - 0.0
+    - 0.0
+    - 0.0
   workspace:
     x:
     - 0.05
@@ -202,6 +212,8 @@ stage:
     max_elbow_angle_rad: 1.5707963267948966
     collision_free: true
     max_tries: 200
+    mirror: true
+    pair_spread_rad: null
   velocity:
     lin_vel_x:
     - -0.6
@@ -225,6 +237,13 @@ stage:
     mix_prob: 0.2
     zero_prob: 0.3
     sign_obs: with_force
+    load_mass_kg:
+    - 0.0
+    - 0.0
+    load_resistance_scale:
+    - 1.0
+    - 1.0
+    load_filter_s: 0.1
   randomization:
     enabled: true
     static_friction:
@@ -246,6 +265,17 @@ stage:
     - 0.0
     - 35.0
     hand_force_duration_s: 0.5
+    action_delay_ms:
+    - 0.0
+    - 0.0
+    hand_load_prob: 0.0
+    hand_load_kg:
+    - 0.0
+    - 4.0
+    hand_load_onset_s:
+    - 1.0
+    - 10.0
+    start_only: false
     torso_mass_offset_kg:
     - -5.0
     - 5.0
@@ -306,4 +336,4 @@ ablation: none
 seed: 0
 iterations: 15000
 save_every: 20
-milestone_every: 200
+milestone_every: 50
