@@ -29,8 +29,9 @@ class FrozenPolicyAction(Transform):
 
     ``query``: an optional module that asks ``actor`` in its own way (``rl.per_arm.PerArmQuery``,
     which holds ``actor`` as its ``net``); it is run in place of ``actor``. It is held outside
-    the module tree, so the env's state_dict has the same ``actor.*`` keys whatever the query,
-    and a run that changes ``stage.upper_query`` resumes from a checkpoint made without it.
+    the module tree, so the env's state_dict has the same ``actor.*`` keys whatever the query.
+    A checkpoint keeps none of them (``transform_state``): the weights come from the pinned file,
+    so a run resumes with another query or another frozen policy.
     """
 
     def __init__(self, actor: torch.nn.Module, obs_keys: list[str], action_ids: list[int], gain=None,

@@ -40,9 +40,10 @@ def test_per_arm_query_moves_the_offset_hand_alone_where_the_single_query_moves_
 
 
 def test_a_delta_run_resumes_with_the_other_upper_query(tmp_path):
-    """The frozen upper policy's weights are in the env's state either way (``actor.*``), so a
-    run made with the single query resumes with ``upper_query=per_arm`` (it failed on the
-    wrapper's extra key prefix), and the resumed env asks the upper policy per arm."""
+    """A run made with the single query resumes with ``upper_query=per_arm`` (it failed on the
+    wrapper's extra key prefix while checkpoints held the frozen weights; a checkpoint of an older
+    run still holds them under ``actor.*``, and the restore ignores them), and the resumed env
+    asks the upper policy per arm."""
     from locomanip.factory import train
     from locomanip.rl import checkpoint as ckpt_io
     from tests.helpers import smoke_cfg
