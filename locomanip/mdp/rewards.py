@@ -63,10 +63,20 @@ def hand_position_exp(env, std: float = 0.04, command: str = "hand_goal") -> tor
     return torch.exp(-(pos_err / std) ** 2).sum(-1)
 
 
+def hand_orientation_exp(env, std: float = 0.1, command: str = "hand_goal") -> torch.Tensor:
+    """Ours (``experiment=upper_pose_exp``): sum_i exp(-(angle(eta_i conj(eta*_i)) / std)^2)
+    over both hands, torso frame, ``std`` in rad. The position kernel alone moved the held-out
+    orientation error from 0.12 to 0.18 rad (``upper_precise``): the pose term's L1 pull on
+    the angle is weak next to a kernel at its steepest. This is the same kernel on the angle,
+    so that the last 0.1 rad pays as much as the last few centimetres."""
+    _, ori_err = env.task.command(command).tracking_errors()
+    return torch.exp(-(ori_err / std) ** 2).sum(-1)
+
+
 REWARDS = {
     "alive": alive, "upright": upright, "action_rate": action_rate, "joint_vel": joint_vel_l2,
     "collision": self_collision, "heuristic_joint": heuristic_joint, "heuristic_pose": heuristic_pose,
-    "hand_position_exp": hand_position_exp,
+    "hand_position_exp": hand_position_exp, "hand_orientation_exp": hand_orientation_exp,
 }  # fmt: skip
 
 

@@ -11,7 +11,7 @@ from locomanip.config.schema import ScheduleStage, WorkspaceConfig
 from locomanip.factory import compose
 from locomanip.mdp.goals import GoalSampler, GoalSamplingError, mirror_pose
 from locomanip.mdp.math import quat_error_angle
-from locomanip.mdp.rewards import hand_position_exp, heuristic_joint, heuristic_pose
+from locomanip.mdp.rewards import hand_orientation_exp, hand_position_exp, heuristic_joint, heuristic_pose
 from locomanip.mdp.schedule import PlateauSchedule
 from locomanip.robot import g1
 from locomanip.robot.model import build_model
@@ -137,6 +137,22 @@ def test_hand_position_kernel_against_a_hand_computation():
     assert (dist > 0.01).all() and (dist < 0.2).all()  # the kernel is neither flat nor saturated here
     expected = np.exp(-((dist / 0.04) ** 2)).sum(-1)
     torch.testing.assert_close(hand_position_exp(env, std=0.04).double(), torch.as_tensor(expected), rtol=1e-4, atol=1e-5)
+
+
+def test_hand_orientation_kernel_against_a_hand_computation():
+    """upper_pose_exp's term: sum over hands of exp(-(angle / std)^2), the palms' angles to
+    their goals recomputed here from MuJoCo's site frames in the torso frame."""
+    env = _env_at_goal()
+    torch.testing.assert_close(hand_orientation_exp(env, std=0.1), torch.full((4,), 2.0), atol=1e-4, rtol=0)
+    qpos = env.sim.field("qpos")
+    qpos[:, torch.as_tensor(env.info.qpos_adr)] += 0.03
+    env.sim.forward()
+    goal = env.task.command("hand_goal").quat.double().numpy()
+    _, quat, _ = _mujoco_palm_poses(env.sim.field("qpos")[:, torch.as_tensor(env.info.qpos_adr)].numpy())
+    angle = 2 * np.arccos(np.clip(np.abs((quat * goal).sum(-1)), 0.0, 1.0))  # [4, 2]
+    assert (angle > 0.02).all() and (angle < 0.3).all()  # the kernel is neither flat nor saturated here
+    expected = np.exp(-((angle / 0.1) ** 2)).sum(-1)
+    torch.testing.assert_close(hand_orientation_exp(env, std=0.1).double(), torch.as_tensor(expected), rtol=1e-3, atol=1e-4)
 
 
 STAGES = [ScheduleStage(1, 0, 2), ScheduleStage(1, -0.2, 1), ScheduleStage(1, -2, 0.8)]
