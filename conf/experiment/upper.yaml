@@ -1,5 +1,5 @@
 # @package _global_
-# pretrained:upper: the resolved config of its source run runs/upper/smooth3699 (iteration 3999, 49,164,288 env steps),
+# pretrained:upper: the resolved config of its source run runs/upper/poseexp3999 (iteration 5599, 68,825,088 env steps),
 # written by scripts/shipped_experiments.py. Train with: python -m locomanip.train stage=upper experiment=upper
 stage:
   name: upper
@@ -39,6 +39,16 @@ stage:
     joint_vel:
       weight: -0.0001
       params: {}
+      func: null
+    hand_position_exp:
+      weight: 1.0
+      params:
+        std: 0.04
+      func: null
+    hand_orientation_exp:
+      weight: 1.0
+      params:
+        std: 0.1
       func: null
   frozen_sha256: {}
   goal_period_s: 5.0
@@ -150,7 +160,7 @@ algo:
   lr_min: 1.0e-05
   lr_max: 0.01
   init_std: 1.0
-  max_std: null
+  max_std: 0.1
   actor_hidden:
   - 256
   - 128
