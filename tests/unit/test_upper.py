@@ -123,17 +123,23 @@ def test_joint_reward_follows_the_paper_formula():
     torch.testing.assert_close(term.fn(env, **term.params), torch.full((4,), expected), rtol=1e-5, atol=1e-6)
 
 
+def _palms_moved_off_the_goal(dq: float):
+    """An env at its goals, then every arm joint moved by ``dq`` [rad]: the env and MuJoCo's own
+    palm positions and quaternions (torso frame) at the moved joints."""
+    env = _env_at_goal()
+    qpos = env.sim.field("qpos")
+    qpos[:, torch.as_tensor(env.info.qpos_adr)] += dq
+    env.sim.forward()
+    pos, quat, _ = _mujoco_palm_poses(env.sim.field("qpos")[:, torch.as_tensor(env.info.qpos_adr)].numpy())
+    return env, pos, quat
+
+
 def test_hand_position_kernel_against_a_hand_computation():
     """upper_precise's term: sum over hands of exp(-(|d* - d| / std)^2), the palms' distances
     recomputed here from MuJoCo's site positions in the torso frame."""
-    env = _env_at_goal()
-    torch.testing.assert_close(hand_position_exp(env, std=0.04), torch.full((4,), 2.0), atol=1e-4, rtol=0)
-    qpos = env.sim.field("qpos")
-    qpos[:, torch.as_tensor(env.info.qpos_adr)] += 0.1
-    env.sim.forward()
-    goal = env.task.command("hand_goal").pos.double().numpy()
-    pos, _, _ = _mujoco_palm_poses(env.sim.field("qpos")[:, torch.as_tensor(env.info.qpos_adr)].numpy())
-    dist = np.linalg.norm(pos - goal, axis=-1)  # [4, 2]
+    torch.testing.assert_close(hand_position_exp(_env_at_goal(), std=0.04), torch.full((4,), 2.0), atol=1e-4, rtol=0)
+    env, pos, _ = _palms_moved_off_the_goal(0.1)
+    dist = np.linalg.norm(pos - env.task.command("hand_goal").pos.double().numpy(), axis=-1)  # [4, 2]
     assert (dist > 0.01).all() and (dist < 0.2).all()  # the kernel is neither flat nor saturated here
     expected = np.exp(-((dist / 0.04) ** 2)).sum(-1)
     torch.testing.assert_close(hand_position_exp(env, std=0.04).double(), torch.as_tensor(expected), rtol=1e-4, atol=1e-5)
@@ -142,13 +148,9 @@ def test_hand_position_kernel_against_a_hand_computation():
 def test_hand_orientation_kernel_against_a_hand_computation():
     """upper_pose_exp's term: sum over hands of exp(-(angle / std)^2), the palms' angles to
     their goals recomputed here from MuJoCo's site frames in the torso frame."""
-    env = _env_at_goal()
-    torch.testing.assert_close(hand_orientation_exp(env, std=0.1), torch.full((4,), 2.0), atol=1e-4, rtol=0)
-    qpos = env.sim.field("qpos")
-    qpos[:, torch.as_tensor(env.info.qpos_adr)] += 0.03
-    env.sim.forward()
+    torch.testing.assert_close(hand_orientation_exp(_env_at_goal(), std=0.1), torch.full((4,), 2.0), atol=1e-4, rtol=0)
+    env, _, quat = _palms_moved_off_the_goal(0.03)
     goal = env.task.command("hand_goal").quat.double().numpy()
-    _, quat, _ = _mujoco_palm_poses(env.sim.field("qpos")[:, torch.as_tensor(env.info.qpos_adr)].numpy())
     angle = 2 * np.arccos(np.clip(np.abs((quat * goal).sum(-1)), 0.0, 1.0))  # [4, 2]
     assert (angle > 0.02).all() and (angle < 0.3).all()  # the kernel is neither flat nor saturated here
     expected = np.exp(-((angle / 0.1) ** 2)).sum(-1)
