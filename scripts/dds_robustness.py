@@ -2,7 +2,7 @@
 
     python scripts/dds_robustness.py [out=docs/data/deploy/dds_robustness.json] [duration_s=20]
 
-The shipped upper -> lower chain, exported to ONNX, walks at 0.7 m/s (the walk scenario's
+The shipped lower and the upper it was trained beside (its pin), exported to ONNX, walks at 0.7 m/s (the walk scenario's
 schedule) for ``duration_s`` against the MuJoCo bridge over loopback DDS (``sim2sim.run_dds``),
 once per setting: added command latency in ms with no loss, message loss (each LowState and
 LowCmd lost with that probability) with no added latency, sensor noise, and the simulator's
@@ -55,6 +55,14 @@ def in_process_latency(paths: dict, latency_ms: float, duration_s: float) -> dic
     return {"latency_ms": 2.0 * late, "fell": fell_at is not None, "fell_at_s": fell_at}
 
 
+def chain_refs(lower: str = "pretrained:lower") -> dict[str, str]:
+    """The lower policy and the upper it was trained beside (the lower's pin), not whatever
+    ``pretrained:upper`` is now: a newer shipped upper is another policy to this lower."""
+    from locomanip.rl import checkpoint as ckpt_io
+
+    return {"upper": ckpt_io.frozen_refs(ckpt_io.load(lower))["upper_policy"], "lower": lower}
+
+
 def main(argv: list[str]) -> None:
     from locomanip.deploy.sim2sim import run_dds
     from locomanip.export import export
@@ -63,7 +71,8 @@ def main(argv: list[str]) -> None:
     out = Path(args.get("out", "docs/data/deploy/dds_robustness.json"))
     duration_s = float(args.get("duration_s", 20))
     tmp = Path(tempfile.mkdtemp(prefix="dds_robust_"))
-    paths = {"upper": str(export("pretrained:upper", tmp / "exp")[0]), "lower": str(export("pretrained:lower", tmp / "exp")[0])}
+    refs = chain_refs()
+    paths = {role: str(export(ref, tmp / "exp")[0]) for role, ref in refs.items()}
     settings = [({"latency_ms": v}, "estimate") for v in LATENCY_MS] + [({"drop": p}, "estimate") for p in DROP]
     settings += [({"noise": "true"}, "estimate"), ({}, "sim")]
     rows = []
@@ -87,7 +96,7 @@ def main(argv: list[str]) -> None:
         print(json.dumps(row), flush=True)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps({"command": "python scripts/dds_robustness.py " + " ".join(argv), "duration_s": duration_s,
-                               "scenario": "walk", "chain": "pretrained:upper -> pretrained:lower (ONNX)",
+                               "scenario": "walk", "chain": f"{refs['upper']} -> {refs['lower']} (ONNX)",
                                "host": f"{platform.machine()}, {platform.processor() or 'cpu'}, python {platform.python_version()}",
                                "rows": rows, "in_process_latency": in_process}, indent=2))  # fmt: skip
     print(f"wrote {out}")
