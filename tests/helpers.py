@@ -3,6 +3,19 @@ from pathlib import Path
 from locomanip.factory import compose, to_typed
 from locomanip.log.metrics import read_metrics
 
+REPO = Path(__file__).resolve().parents[1]
+
+
+def load_script(name: str):
+    """``scripts/<name>.py`` imported as a module (the scripts are not a package)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(name, REPO / "scripts" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
 TIMING_KEYS = {"env_steps_per_s", "collect_env_steps_per_s", "collect_s", "update_s"}
 
 

@@ -189,15 +189,10 @@ def test_the_walk_over_another_lower_reproduces_the_benchmarks_walk_without_one(
     """``scripts/cart_over_lower.py kinds=walk`` with no ``lower=`` runs the benchmark's own walk
     chain: its yaw drift, speed and worst hand at a seed are the walk scenario's with-delta arm
     (what ``benchmark`` reports), so a candidate lower policy is compared on the same walk."""
-    import importlib.util
-    from pathlib import Path
-
     from locomanip.scenarios import make, training
+    from tests.helpers import load_script
 
-    script_path = Path(__file__).resolve().parents[2] / "scripts" / "cart_over_lower.py"
-    spec = importlib.util.spec_from_file_location("cart_over_lower", script_path)
-    script = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(script)
+    script = load_script("cart_over_lower")
     with pytest.raises(SystemExit, match=r"kinds=walk,run: \['run'\] unknown"):
         script.main(["delta=pretrained:delta", "kinds=walk,run"])
     got = script.main(["delta=pretrained:delta", "kinds=walk", "seeds=1001", "tier=smoke", f"out={tmp_path / 'w.json'}"])

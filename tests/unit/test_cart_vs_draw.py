@@ -1,22 +1,16 @@
 """``scripts/cart_vs_draw.py``: a cart measure per seed beside the cart each seed draws."""
 
-import importlib.util
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from locomanip.robot.cart import draw
-
-SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "cart_vs_draw.py"
+from tests.helpers import load_script
 
 
 def _script():
-    spec = importlib.util.spec_from_file_location("cart_vs_draw", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("cart_vs_draw")
 
 
 def test_each_seed_is_listed_with_its_draw_and_the_correlations_are_numpys(tmp_path, capsys):
