@@ -64,7 +64,7 @@ def hand_position_exp(env, std: float = 0.04, command: str = "hand_goal") -> tor
 
 
 def hand_orientation_exp(env, std: float = 0.1, command: str = "hand_goal") -> torch.Tensor:
-    """Ours (``experiment=upper_pose_exp``): sum_i exp(-(angle(eta_i conj(eta*_i)) / std)^2)
+    """Ours (``experiment=upper``, since 2026-12-24): sum_i exp(-(angle(eta_i conj(eta*_i)) / std)^2)
     over both hands, torso frame, ``std`` in rad. The position kernel alone moved the held-out
     orientation error from 0.12 to 0.18 rad (``upper_precise``): the pose term's L1 pull on
     the angle is weak next to a kernel at its steepest. This is the same kernel on the angle,

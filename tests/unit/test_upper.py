@@ -146,7 +146,7 @@ def test_hand_position_kernel_against_a_hand_computation():
 
 
 def test_hand_orientation_kernel_against_a_hand_computation():
-    """upper_pose_exp's term: sum over hands of exp(-(angle / std)^2), the palms' angles to
+    """The shipped upper's orientation term: sum over hands of exp(-(angle / std)^2), the palms' angles to
     their goals recomputed here from MuJoCo's site frames in the torso frame."""
     torch.testing.assert_close(hand_orientation_exp(_env_at_goal(), std=0.1), torch.full((4,), 2.0), atol=1e-4, rtol=0)
     env, _, quat = _palms_moved_off_the_goal(0.03)
