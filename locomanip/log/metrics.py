@@ -87,6 +87,11 @@ def read_lineage(run_dir: str | Path) -> list[dict]:
     if not parent:
         return rows
     folder, _, at = str(parent).rpartition("@")
+    if Path(folder).is_file():
+        raise FileNotFoundError(
+            f"{run_dir}: parent {parent} is a checkpoint file, not a run folder; the history before "
+            f"iteration {at} is not recorded here"
+        )
     if not Path(folder).is_dir():
         raise FileNotFoundError(f"{run_dir}: parent run {folder!r} (parent: {parent}) is not there")
     first = rows[0]["iteration"] if rows else int(at) + 1

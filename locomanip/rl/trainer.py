@@ -95,7 +95,12 @@ def _set_rng_state(state: dict) -> None:
 
 def _parent_of(cfg: Config, resume: dict) -> str | None:
     """``<run>@<iteration>`` when ``resume=`` names another run's folder than this run's own
-    (a branch); a run continued in its own folder keeps the parent its checkpoint recorded."""
+    (a branch); a run continued in its own folder keeps the parent its checkpoint recorded.
+    A checkpoint file outside any ``<run>/checkpoints/`` folder (an exported or archived
+    ``.pt``) is its own parent: ``<file>@<iteration>``, not the folder two levels up."""
+    given = Path(cfg.resume)
+    if given.suffix == ".pt" and given.parent.name != "checkpoints":
+        return f"{portable(given)}@{resume['iteration']}"
     source = checkpoint_run_folder(cfg.resume)
     if source.resolve() != Path(cfg.run_dir).resolve():
         return f"{portable(source)}@{resume['iteration']}"

@@ -68,3 +68,35 @@ def test_run_folders_are_recorded_relative_to_the_working_directory(tmp_path, mo
     assert portable(tmp_path / "runs" / "upper" / "a") == "runs/upper/a"
     assert portable("/elsewhere/x") == "/elsewhere/x"
     assert checkpoint_run_folder("runs/upper/a/checkpoints/iter_000100.pt") == checkpoint_run_folder("runs/upper/a")
+
+
+def test_a_branch_from_a_loose_checkpoint_file_names_the_file_as_its_parent(tmp_path, monkeypatch):
+    """``resume=<exported .pt> run_dir=<new>`` recorded ``parent: <the folder two levels up>@N``
+    (``/@N`` for a file near the root), a run that never existed; the file is the parent."""
+    import json
+    from types import SimpleNamespace
+
+    import pytest
+
+    from locomanip.log.metrics import read_lineage
+    from locomanip.rl.trainer import _parent_of
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "archive").mkdir()
+    loose = tmp_path / "archive" / "upper@1234abcd.pt"
+    loose.write_bytes(b"")
+    resume = {"iteration": 5599, "config_yaml": "parent: runs/upper/older@3999\n"}
+    cfg = SimpleNamespace(resume=str(loose), run_dir=str(tmp_path / "runs" / "upper" / "new"))
+    assert _parent_of(cfg, resume) == "archive/upper@1234abcd.pt@5599"
+
+    # a checkpoint inside a run folder still names that run
+    (tmp_path / "runs" / "upper" / "a" / "checkpoints").mkdir(parents=True)
+    cfg.resume = "runs/upper/a/checkpoints/iter_000100.pt"
+    assert _parent_of(cfg, resume) == "runs/upper/a@5599"
+
+    run = tmp_path / "runs" / "upper" / "new"
+    run.mkdir(parents=True)
+    (run / "config.yaml").write_text("parent: archive/upper@1234abcd.pt@5599\n")
+    (run / "metrics.jsonl").write_text(json.dumps({"iteration": 5600}) + "\n")
+    with pytest.raises(FileNotFoundError, match="is a checkpoint file, not a run folder"):
+        read_lineage(run)
