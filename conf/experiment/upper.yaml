@@ -1,5 +1,5 @@
 # @package _global_
-# pretrained:upper: the resolved config of its source run runs/upper/poseexp3999 (iteration 5599, 68,825,088 env steps),
+# pretrained:upper: the resolved config of its source run runs/upper/lr3e5_5959 (iteration 6599, 81,113,088 env steps),
 # written by scripts/shipped_experiments.py. Train with: python -m locomanip.train stage=upper experiment=upper
 stage:
   name: upper
@@ -43,12 +43,12 @@ stage:
     hand_position_exp:
       weight: 1.0
       params:
-        std: 0.04
+        std: 0.03
       func: null
     hand_orientation_exp:
       weight: 1.0
       params:
-        std: 0.1
+        std: 0.075
       func: null
   frozen_sha256: {}
   goal_period_s: 5.0
@@ -154,7 +154,7 @@ algo:
   lr_schedule: decay
   lr_decay_start: 1100
   lr_decay_iterations: 2000
-  lr_final: 0.0001
+  lr_final: 3.0e-05
   entropy_final: 0.0
   desired_kl: 0.01
   lr_min: 1.0e-05

@@ -10,7 +10,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 
-SHIPPED = ("runs/upper/poseexp3999", "runs/upper/precise4859", "runs/lower/fine2x6279", "runs/lower/squat_posture",
+SHIPPED = ("runs/upper/lr3e5_5959", "runs/upper/precise4859", "runs/lower/fine2x6279", "runs/lower/squat_posture",
            "runs/delta/perarm1880")  # fmt: skip
 MILESTONES = {"runs/upper/recipe/checkpoints/iter_000800.pt"}  # Table IV's optimal sigma, seed 0
 
