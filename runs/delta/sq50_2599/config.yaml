@@ -236,8 +236,8 @@ ablation: none
 seed: 0
 iterations: 3000
 save_every: 10
-milestone_every: 25
-resume: runs/delta/f2x2499/checkpoints/iter_002600.pt
+milestone_every: 50
+resume: runs/delta/sq50_2599
 init_from: null
 checkpoint: null
 eval:
