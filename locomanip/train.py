@@ -32,15 +32,23 @@ def _unset(v) -> bool:
 
 
 def _run_dir_for(resume, run_dir, default: str) -> str:
-    """A resumed run continues in its own folder, ``run_dir=`` is used as given, anything
-    else gets Hydra's new one (so Hydra writes no stray folder of its own). Under torchrun,
-    ranks other than 0 give Hydra a temporary folder: rank 0 names the run's."""
+    """``run_dir=`` is used as given (a branch, ``resume=<parent> run_dir=<new>``, keeps Hydra's
+    files out of its parent's folder), a resumed run continues in its own folder, anything else
+    gets Hydra's new one (so Hydra writes no stray folder of its own). A checkpoint that
+    belongs to no run folder cannot be continued in place: that asks for ``run_dir=``. Under
+    torchrun, ranks other than 0 give Hydra a temporary folder: rank 0 names the run's."""
     if _rank() > 0:
         return _rank_scratch()
+    if not _unset(run_dir):
+        return str(run_dir)
     if _unset(resume):
-        return default if _unset(run_dir) else str(run_dir)
-    p = Path(str(resume))  # a folder, or runs/<stage>/<run>/checkpoints/last.pt
-    return str(checkpoint_run_folder(p.resolve()) if p.is_file() else p)
+        return default
+    folder = checkpoint_run_folder(str(resume))
+    if folder is None:
+        raise ValueError(f"resume={resume!r} is not a run folder or a file in a run's checkpoints/ folder, so there "
+                         "is no run to continue in place; to start a new run from it give its folder too: "
+                         "run_dir=runs/<stage>/<name>")  # fmt: skip
+    return str(folder)
 
 
 def _rank() -> int:

@@ -126,8 +126,14 @@ def portable(path: str | Path, base: str | Path | None = None) -> str:
         return str(p)
 
 
-def checkpoint_run_folder(checkpoint: str | Path) -> Path:
+def checkpoint_run_folder(checkpoint: str | Path) -> Path | None:
     """The run folder a ``resume=`` argument names: the folder itself, or the folder a
-    ``<run>/checkpoints/<file>.pt`` lies in."""
+    ``<run>/checkpoints/<file>`` lies in. None for anything else (an exported or archived
+    ``.pt``, a ``pretrained:`` name, a path that does not exist): it belongs to no run, so a
+    run continued from it needs a folder of its own (``run_dir=``)."""
     p = Path(checkpoint)
-    return p.parent.parent if p.is_file() or p.suffix == ".pt" else p
+    if p.is_dir():
+        return p
+    if p.parent.name == "checkpoints" and (p.is_file() or p.suffix in (".pt", ".gz")):
+        return p.parent.parent
+    return None

@@ -96,12 +96,11 @@ def _set_rng_state(state: dict) -> None:
 def _parent_of(cfg: Config, resume: dict) -> str | None:
     """``<run>@<iteration>`` when ``resume=`` names another run's folder than this run's own
     (a branch); a run continued in its own folder keeps the parent its checkpoint recorded.
-    A checkpoint file outside any ``<run>/checkpoints/`` folder (an exported or archived
-    ``.pt``) is its own parent: ``<file>@<iteration>``, not the folder two levels up."""
-    given = Path(cfg.resume)
-    if given.suffix == ".pt" and given.parent.name != "checkpoints":
-        return f"{portable(given)}@{resume['iteration']}"
+    A checkpoint outside any ``<run>/checkpoints/`` folder (an exported or archived ``.pt``, a
+    ``pretrained:`` name) is its own parent: ``<file>@<iteration>``."""
     source = checkpoint_run_folder(cfg.resume)
+    if source is None:
+        return f"{portable(resume.get('path') or cfg.resume)}@{resume['iteration']}"
     if source.resolve() != Path(cfg.run_dir).resolve():
         return f"{portable(source)}@{resume['iteration']}"
     return OmegaConf.create(resume["config_yaml"]).get("parent")

@@ -100,3 +100,44 @@ def test_a_branch_from_a_loose_checkpoint_file_names_the_file_as_its_parent(tmp_
     (run / "metrics.jsonl").write_text(json.dumps({"iteration": 5600}) + "\n")
     with pytest.raises(FileNotFoundError, match="is a checkpoint file, not a run folder"):
         read_lineage(run)
+
+
+def test_a_checkpoint_outside_a_run_folder_needs_a_folder_of_its_own(tmp_path, monkeypatch):
+    """``resume=locomanip/pretrained/upper.pt`` without ``run_dir=`` continued "in place" in the
+    folder two levels up (``locomanip/``), writing checkpoints and metrics into the package; and
+    ``resume=pretrained:upper`` made a folder named ``pretrained:upper``. Both now stop before
+    any work and ask for ``run_dir=``."""
+    import pytest
+
+    from locomanip.log.run_dir import checkpoint_run_folder
+    from locomanip.train import _run_dir_for
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "pkg" / "pretrained").mkdir(parents=True)
+    loose = tmp_path / "pkg" / "pretrained" / "upper.pt"
+    loose.write_bytes(b"")
+    run = tmp_path / "runs" / "upper" / "a"
+    (run / "checkpoints").mkdir(parents=True)
+    (run / "checkpoints" / "last.pt.gz").write_bytes(b"")
+    assert checkpoint_run_folder(loose) is None
+    assert checkpoint_run_folder("pretrained:upper") is None
+    assert checkpoint_run_folder(run / "checkpoints" / "last.pt.gz") == run
+    assert checkpoint_run_folder(run / "checkpoints" / "last.pt") == run  # resolved to last.pt.gz on load
+    assert checkpoint_run_folder(run) == run
+    for ref in (str(loose), "pretrained:upper", "runs/upper/typo"):
+        with pytest.raises(ValueError, match=r"run_dir=runs/<stage>/<name>") as err:
+            _run_dir_for(ref, None, "runs/upper/default")
+        assert repr(ref) in str(err.value)
+    assert _run_dir_for(str(loose), "runs/upper/new", "runs/upper/default") == "runs/upper/new"
+    assert _run_dir_for(str(run), None, "runs/upper/default") == str(run)
+    assert _run_dir_for(None, None, "runs/upper/default") == "runs/upper/default"
+
+
+def test_a_branch_puts_hydras_files_in_its_own_folder_not_its_parents(tmp_path, monkeypatch):
+    """``resume=<parent> run_dir=<new>`` gave Hydra the parent's folder, so each branch rewrote
+    the parent's ``.hydra/`` with the branch's overrides."""
+    from locomanip.train import _run_dir_for
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "runs" / "upper" / "parent" / "checkpoints").mkdir(parents=True)
+    assert _run_dir_for("runs/upper/parent", "runs/upper/branch", "runs/upper/default") == "runs/upper/branch"
