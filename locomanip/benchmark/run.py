@@ -187,7 +187,9 @@ def run(a: BenchmarkArgs) -> dict:
         path = raw_dir / f"{g}_s{s}.json"
         shas = group_key(policies, ROLES[g])
         rec = json.loads(path.read_text()) if path.is_file() else None
-        stale = rec is None or rec.get("sha256") != shas or rec.get("tier") != a.tier
+        # a record written before one of the group's measures existed is run again, not read as missing
+        stale = (rec is None or rec.get("sha256") != shas or rec.get("tier") != a.tier
+                 or any(m not in rec["values"] for m in measures if spec["measures"][m]["group"] == g))
         old = reusable(prior, g, s, shas, a.tier, a.split, ctx.letters, spec, measures) if stale and prior else None
         if old is not None:
             n = len(prior["seeds"])

@@ -74,3 +74,28 @@ def test_reuse_takes_only_the_records_whose_policies_match(tmp_path, monkeypatch
     assert calls == [1]
     assert run.reusable(prior, "upper", 3, {"upper": prior["policies"]["upper"]["sha256"]}, "smoke", "test",
                         run.DEFAULT_LETTERS, run.load_spec(), ["upper_position_error_m"]) is None  # a seed the earlier run lacks
+
+
+def test_a_record_written_before_a_measure_existed_is_run_again(tmp_path, monkeypatch):
+    """A raw record in ``out=`` without one of its group's measures (written before the measure
+    was added) was taken as finished, and the new row came out with that seed missing."""
+    from locomanip.benchmark import groups
+
+    calls = []
+
+    def fake(ctx, seed):
+        calls.append(seed)
+        return {"upper_position_error_m": 0.02, "upper_action_rate": 0.1 * seed, "upper_orientation_error_rad": 0.1,
+                "upper_position_error_worst_hand_m": 0.02}  # fmt: skip
+
+    monkeypatch.setitem(groups.GROUPS, "upper", fake)
+    args = ["tier=smoke", "seeds=[1,2]", "measures=[upper_position_error_m,upper_action_rate]", f"out={tmp_path}"]
+    main(args)
+    assert calls == [1, 2]
+    rec = json.loads((tmp_path / "raw" / "upper_s2.json").read_text())
+    del rec["values"]["upper_action_rate"]  # as an older version wrote it
+    (tmp_path / "raw" / "upper_s2.json").write_text(json.dumps(rec))
+    again = main(args)
+    assert calls == [1, 2, 2]  # only the record that lacks it
+    assert again["measures"]["upper_action_rate"]["n_missing"] == 0
+    assert again["measures"]["upper_action_rate"]["values"] == pytest.approx([0.1, 0.2])
