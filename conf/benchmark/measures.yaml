@@ -58,7 +58,10 @@ measures:
   letters_time_aligned_worst_m: {group: letters, unit: m, paper: null, gate: null, policy: upper_precise}
   # squat: h* lowers 10 cm, the hands hold 0.9 m
   squat_torso_drop_m:          {group: squat, unit: m, paper: 0.10, gate: {op: ">=", value: 0.09}, policy: delta}
-  squat_hand_height_error_m:   {group: squat, unit: m, paper: null, gate: {op: "<=", value: 0.010}, policy: delta}
+  # the worse hand's mean |z - 0.9 m| (the gate's), and |mean of the two hands' z - 0.9 m| (reported:
+  # one hand high and one low cancel in it)
+  squat_hand_height_error_worst_m: {group: squat, unit: m, paper: null, gate: {op: "<=", value: 0.010}, policy: delta}
+  squat_hand_height_error_m:   {group: squat, unit: m, paper: null, gate: null, policy: delta}
   squat_prior_only_torso_drop_m: {group: squat, unit: m, paper: null, gate: null, policy: lower}
   squat_trained_lower_torso_drop_m: {group: squat, unit: m, paper: null, gate: null, policy: lower_squat}
   # sim2sim: the ONNX chain at 2 ms x 10, the walk

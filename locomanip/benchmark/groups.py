@@ -189,6 +189,7 @@ def squat(ctx: Context, seed: int) -> dict:
     prior = training.lower_squat_alone(ctx.policies["lower"], d, squat_height_m, posture_stance=PRIOR_STANCE_RAD, seed=seed)
     trained = training.lower_squat_alone(ctx.policies["lower_squat"], d, squat_height_m, seed=seed)
     return {"squat_torso_drop_m": n["torso_drop_m"], "squat_hand_height_error_m": n["hand_height_error_m"],
+            "squat_hand_height_error_worst_m": n["hand_height_error_worst_m"],
             "squat_prior_only_torso_drop_m": prior["torso_drop_m"],
             "squat_trained_lower_torso_drop_m": trained["torso_drop_m"]}  # fmt: skip
 

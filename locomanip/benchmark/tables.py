@@ -26,7 +26,7 @@ POLICY_ROWS = {
     "lower": ("lower_f0_lin_vel_error_mps_dr", "lower_f0_fall_rate_dr", "lower_f40_lin_vel_error_mps_dr"),
     "lower_squat": ("squat_trained_lower_torso_drop_m",),
     "delta": ("walk_oscillation_worst_m", "walk_reduction_worst_vs_torso_frame", "cart_push_displacement_10s_m",
-              "squat_hand_height_error_m"),
+              "squat_hand_height_error_worst_m"),
 }  # fmt: skip
 
 

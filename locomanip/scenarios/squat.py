@@ -36,12 +36,17 @@ def squat_torso_drop_m(t, torso_z) -> float:
 def squat_numbers(t, torso_z, hand_z, hand_angle=None) -> dict:
     """The squat's measures from its traces (time [T] s, torso height [T] m, both hands' world
     height [T, 2] m, their roll/pitch error [T] rad): the torso's drop, and from 1 s after h*
-    stops the mean |mean hand height - HAND_HEIGHT_M| and roll/pitch error."""
+    stops the mean |z - HAND_HEIGHT_M| of each hand, of the worse hand (the gate's: a tilted
+    pair, one hand high and one low, holds its mean height and misses the pose) and of the
+    two hands' mean height, and the roll/pitch error."""
     t, hand_z = np.asarray(t), np.asarray(hand_z)
     low = t >= SQUAT_AT_S + SQUAT_OVER_S + 1.0
     nan = float("nan")
+    per_hand = np.abs(hand_z[low] - HAND_HEIGHT_M).mean(0) if low.any() else np.full(2, nan)
     out = {"torso_drop_m": squat_torso_drop_m(t, torso_z),
-           "hand_height_error_m": float(np.abs(hand_z[low].mean(1) - HAND_HEIGHT_M).mean()) if low.any() else nan}
+           "hand_height_error_m": float(np.abs(hand_z[low].mean(1) - HAND_HEIGHT_M).mean()) if low.any() else nan,
+           "hand_height_error_left_m": float(per_hand[0]), "hand_height_error_right_m": float(per_hand[1]),
+           "hand_height_error_worst_m": float(per_hand.max())}
     if hand_angle is not None:
         out["hand_orientation_error_rad"] = float(np.asarray(hand_angle)[low].mean()) if low.any() else nan
     return out

@@ -52,7 +52,7 @@ def test_every_required_measure_is_in_the_measures_file_with_a_known_group():
     walk_reduction_worst_vs_zero walk_reduction_worst_vs_torso_frame walk_yaw_drift_radps walk_speed_mps
     payload_hand_drop_worst_m cart_push_displacement_10s_m cart_pull_displacement_10s_m cart_push_fall_rate
     cart_pull_fall_rate cart_vertical_support_n cart_hand_force_n letters_rms_worst_m squat_torso_drop_m
-    squat_hand_height_error_m squat_prior_only_torso_drop_m sim2sim_walk_fall_rate""".split()
+    squat_hand_height_error_m squat_hand_height_error_worst_m squat_prior_only_torso_drop_m sim2sim_walk_fall_rate""".split()
     assert set(required) <= set(spec["measures"])
     assert {"smoke", "quick", "full"} <= set(spec["tiers"]) and spec["tiers"]["full"]["seeds"] == 10
     assert spec["tiers"]["quick"]["seeds"] >= 3

@@ -53,3 +53,25 @@ def test_hand_drops_by_hand_computation():
     assert drops[0] == pytest.approx(0.05) and drops[1] == pytest.approx(-0.01)
     # a run that ended (fell) before the last window: no number, not a flattering one
     assert np.isnan(M.hand_drops(t[:400], z[:400], 4.0, 12.0)).all()
+
+
+def test_squat_hand_error_is_per_hand_and_a_tilted_pair_does_not_cancel():
+    """The squat's hand error was |mean of the two hands' z - 0.9 m|: a pair held 1 cm high on
+    the left and 1 cm low on the right read 0 cm. The gate's measure is the worse hand's."""
+    from locomanip.scenarios.squat import HAND_HEIGHT_M, SQUAT_AT_S, SQUAT_OVER_S, squat_numbers
+
+    t = np.arange(1, 501) * 0.02  # 10 s: the hold window starts 1 s after h* stops (7 s)
+    low = t >= SQUAT_AT_S + SQUAT_OVER_S + 1.0
+    left = np.full_like(t, HAND_HEIGHT_M + 0.01)
+    right = np.full_like(t, HAND_HEIGHT_M - 0.01)
+    right[low & (t < 8.0)] = HAND_HEIGHT_M - 0.03  # 1 s of 3 cm low inside the 3 s window
+    torso = np.where(t < SQUAT_AT_S, 0.78, 0.68)
+    out = squat_numbers(t, torso, np.stack([left, right], -1))
+    n_low, n_3cm = low.sum(), (low & (t < 8.0)).sum()
+    right_err = (0.03 * n_3cm + 0.01 * (n_low - n_3cm)) / n_low
+    assert out["hand_height_error_left_m"] == pytest.approx(0.01)
+    assert out["hand_height_error_right_m"] == pytest.approx(right_err)
+    assert out["hand_height_error_worst_m"] == pytest.approx(right_err)
+    mean_err = (0.01 * n_3cm) / n_low  # the pair's mean height is off only while the right hand is 3 cm low
+    assert out["hand_height_error_m"] == pytest.approx(mean_err)
+    assert out["torso_drop_m"] == pytest.approx(0.10)
