@@ -302,12 +302,13 @@ def _metrics(lin, ang, fell, steps_hz) -> dict:
 
 
 @torch.no_grad()
-def evaluate(cfg, ckpt: dict, run_dir, factory) -> dict:
+def evaluate(cfg, ckpt: dict, run_dir, factory, forces: tuple[float, ...] = FORCES) -> dict:
     """``python -m locomanip.eval stage=lower``: the command grid v*_x in {0, 0.5, 1.0} m/s x
     w*_z in {0, +1, -1} rad/s x f* in {0, 20, 40} N (pushing: the reaction acts backwards along
     the heading), ``eval.episodes_per_cell`` episodes of ``eval.episode_s`` per cell on the
     nominal model, deterministic policy. Per episode: the mean over its steps before any fall
-    of ||(v*_x, 0) - v_xy|| (base frame) and |w*_z - w_z|, and whether it fell."""
+    of ||(v*_x, 0) - v_xy|| (base frame) and |w*_z - w_z|, and whether it fell. ``forces``
+    picks a subset of the f* column (a diagnostic that needs only f* = 0)."""
     from locomanip.log.rerun_log import RerunTrace
     from locomanip.log.robot3d import log_run, record_env
     from locomanip.mdp.math import quat_rotate_inv
@@ -336,7 +337,7 @@ def evaluate(cfg, ckpt: dict, run_dir, factory) -> dict:
     trace = RerunTrace(run_dir / "eval.rrd", recording="eval-lower")
     frames: dict = {"t": []}
     t_offset = 0
-    for force in FORCES:
+    for force in forces:
         env = factory.make_training_env(cfg, seed=ev.seed)
         base = env.base_env
         variant = base.task.variant
