@@ -13,7 +13,6 @@ import os
 import shutil
 import tempfile
 from contextlib import nullcontext
-from pathlib import Path
 
 import hydra
 from hydra.core.hydra_config import HydraConfig

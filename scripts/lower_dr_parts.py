@@ -88,12 +88,12 @@ def table(result: dict) -> str:
         for s in result["rows"][row]["per_seed"]:
             for c in s["cells"]:
                 cells.setdefault((c["vx"], c["wz"]), {}).setdefault(row, []).append(c)
-    for (vx, wz), by in cells.items():
-        def avg(row, key):
-            return sum(c[key] for c in by[row]) / len(by[row])
+    def avg(by, row, key):
+        return sum(c[key] for c in by[row]) / len(by[row])
 
-        lines.append(f"| {vx:g}, {wz:+g} | {avg('nominal', 'lin_vel_error_mps'):.3f} | {avg('all', 'lin_vel_error_mps'):.3f} | "
-                     f"{avg('nominal', 'ang_vel_error_radps'):.3f} | {avg('all', 'ang_vel_error_radps'):.3f} |")  # fmt: skip
+    for (vx, wz), by in cells.items():
+        lines.append(f"| {vx:g}, {wz:+g} | {avg(by, 'nominal', 'lin_vel_error_mps'):.3f} | {avg(by, 'all', 'lin_vel_error_mps'):.3f} | "
+                     f"{avg(by, 'nominal', 'ang_vel_error_radps'):.3f} | {avg(by, 'all', 'ang_vel_error_radps'):.3f} |")  # fmt: skip
     return "\n".join(lines)
 
 
