@@ -43,6 +43,9 @@ def _run_dir_for(resume, run_dir, default: str) -> str:
     if _unset(resume):
         return default
     folder = checkpoint_run_folder(str(resume))
+    if folder is None and not str(resume).startswith("pretrained:") and not os.path.exists(str(resume)):
+        raise ValueError(f"resume={resume!r} does not exist; give a run folder (runs/<stage>/<name>), a checkpoint "
+                         "file, or pretrained:<name> with run_dir=runs/<stage>/<name>")  # fmt: skip
     if folder is None:
         raise ValueError(f"resume={resume!r} is not a run folder or a file in a run's checkpoints/ folder, so there "
                          "is no run to continue in place; to start a new run from it give its folder too: "

@@ -124,10 +124,12 @@ def test_a_checkpoint_outside_a_run_folder_needs_a_folder_of_its_own(tmp_path, m
     assert checkpoint_run_folder(run / "checkpoints" / "last.pt.gz") == run
     assert checkpoint_run_folder(run / "checkpoints" / "last.pt") == run  # resolved to last.pt.gz on load
     assert checkpoint_run_folder(run) == run
-    for ref in (str(loose), "pretrained:upper", "runs/upper/typo"):
-        with pytest.raises(ValueError, match=r"run_dir=runs/<stage>/<name>") as err:
+    for ref in (str(loose), "pretrained:upper"):
+        with pytest.raises(ValueError, match=r"no run to continue in place.*run_dir=runs/<stage>/<name>") as err:
             _run_dir_for(ref, None, "runs/upper/default")
         assert repr(ref) in str(err.value)
+    with pytest.raises(ValueError, match=r"resume='runs/upper/typo' does not exist"):
+        _run_dir_for("runs/upper/typo", None, "runs/upper/default")
     assert _run_dir_for(str(loose), "runs/upper/new", "runs/upper/default") == "runs/upper/new"
     assert _run_dir_for(str(run), None, "runs/upper/default") == str(run)
     assert _run_dir_for(None, None, "runs/upper/default") == "runs/upper/default"
