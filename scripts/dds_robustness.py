@@ -1,6 +1,6 @@
 """How much added latency and message loss the walk survives over DDS (docs/deploy.md).
 
-    python scripts/dds_robustness.py [out=docs/data/deploy/dds_robustness.json] [duration_s=20]
+    python scripts/dds_robustness.py [out=docs/data/deploy/dds_robustness.json] [duration_s=20] [parts=dds,in_process]
 
 The shipped lower and the upper it was trained beside (its pin), exported to ONNX, walks at 0.7 m/s (the walk scenario's
 schedule) for ``duration_s`` against the MuJoCo bridge over loopback DDS (``sim2sim.run_dds``),
@@ -10,7 +10,9 @@ torso pose instead of the estimate. Each row: fell, lin-velocity error, worst ha
 oscillation, the bridge's late steps and the loop's own latency (state published -> command
 acting, added latency included). A second table holds the same walk in process (sim2sim's
 2 ms x 10 robot, no DDS) with each new command acting a fixed number of 2 ms substeps late:
-the latency the chain itself tolerates, without the transport's own.
+the latency the chain itself tolerates, without the transport's own. ``parts=in_process`` runs
+that table alone: it is simulated time only, so unlike the DDS rows it does not need an idle
+machine.
 """
 
 from __future__ import annotations
@@ -68,6 +70,12 @@ def main(argv: list[str]) -> None:
     from locomanip.export import export
 
     args = dict(a.split("=", 1) for a in argv)
+    unknown = set(args) - {"out", "duration_s", "parts"}
+    if unknown:
+        raise SystemExit(f"unknown option(s) {sorted(unknown)}; allowed: out=, duration_s=, parts=")
+    parts = set(args.get("parts", "dds,in_process").split(","))
+    if not parts or parts - {"dds", "in_process"}:
+        raise SystemExit(f"parts={args['parts']!r}: allowed are dds and in_process, comma-separated")
     out = Path(args.get("out", "docs/data/deploy/dds_robustness.json"))
     duration_s = float(args.get("duration_s", 20))
     tmp = Path(tempfile.mkdtemp(prefix="dds_robust_"))
@@ -75,6 +83,7 @@ def main(argv: list[str]) -> None:
     paths = {role: str(export(ref, tmp / "exp")[0]) for role, ref in refs.items()}
     settings = [({"latency_ms": v}, "estimate") for v in LATENCY_MS] + [({"drop": p}, "estimate") for p in DROP]
     settings += [({"noise": "true"}, "estimate"), ({}, "sim")]
+    settings = settings if "dds" in parts else []
     rows = []
     for k, (opts, torso) in enumerate(settings):
         run_out = tmp / f"run{k}"
@@ -90,7 +99,7 @@ def main(argv: list[str]) -> None:
         rows.append(row)
         print(json.dumps(row), flush=True)
     in_process = []
-    for lat in IN_PROCESS_LATENCY_MS:
+    for lat in IN_PROCESS_LATENCY_MS if "in_process" in parts else ():
         row = in_process_latency(paths, lat, duration_s)
         in_process.append(row)
         print(json.dumps(row), flush=True)
