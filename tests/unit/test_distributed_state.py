@@ -114,7 +114,10 @@ def test_a_multi_task_slurm_job_exports_the_ranks_torchrun_would(monkeypatch):
     """hydra/launcher=slurm_ddp: submitit starts nodes x tasks_per_node tasks; each must find its
     rank, the world and the head node in the variables torch.distributed reads."""
     for k in ("RANK", "WORLD_SIZE", "LOCAL_RANK", "LOCAL_WORLD_SIZE", "MASTER_ADDR", "MASTER_PORT"):
-        monkeypatch.delenv(k, raising=False)
+        # set, then delete: monkeypatch then removes what slurm_to_torch_env exports when the test
+        # ends (a plain delenv of an absent key records nothing, and RANK=3 leaked into later tests)
+        monkeypatch.setenv(k, "")
+        monkeypatch.delenv(k)
     slurm = {"SUBMITIT_EXECUTOR": "slurm", "SLURM_JOB_ID": "42", "SLURM_NTASKS": "4", "SLURM_PROCID": "3",
              "SLURM_LOCALID": "1", "SLURM_JOB_NUM_NODES": "2", "SLURM_JOB_NODELIST": "gpu[07-08]", "SLURM_NODEID": "1"}  # fmt: skip
     for k, v in slurm.items():
