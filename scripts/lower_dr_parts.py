@@ -42,12 +42,9 @@ def configure(cfg, row: str) -> None:
 
 
 def run(checkpoint: str, seeds: list[int], episodes: int) -> dict:
-    import copy
-
     from locomanip import factory
-    from locomanip.factory import compose, to_typed
+    from locomanip.benchmark.groups import lower_eval_config
     from locomanip.rl import checkpoint as ckpt_io
-    from locomanip.rl.checkpoint import config_from_checkpoint
     from locomanip.stages.lower import evaluate
 
     ckpt = ckpt_io.load(checkpoint)
@@ -58,10 +55,8 @@ def run(checkpoint: str, seeds: list[int], episodes: int) -> dict:
     for row in ROWS:
         per_seed = []
         for seed in seeds:
-            base = to_typed(compose(["stage=lower", f"eval.episodes_per_cell={episodes}", "eval.episode_s=20.0",
-                                     f"eval.seed={seed}", "eval.randomization=true", "env.num_threads=1"]))  # fmt: skip
-            cfg = copy.deepcopy(config_from_checkpoint(ckpt, base))
-            configure(cfg, row)
+            cfg = lower_eval_config(ckpt, episodes, 20.0, seed, randomized=True, overrides=("env.num_threads=1",))
+            configure(cfg, row)  # sets start_only itself for the nominal row
             r = evaluate(cfg, ckpt, scratch, factory, forces=(0.0,))
             per_seed.append({"seed": seed, **r["by_force_n"]["0"],
                              "cells": [{k: c[k] for k in ("vx", "wz", "lin_vel_error_mps", "ang_vel_error_radps", "fall_rate")}

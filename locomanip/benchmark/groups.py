@@ -63,19 +63,30 @@ def upper(ctx: Context, seed: int) -> dict:
             "upper_position_error_worst_hand_m": max(r["left"]["position_error_m"], r["right"]["position_error_m"])}  # fmt: skip
 
 
+def lower_eval_config(ckpt: dict, episodes_per_cell: int, episode_s: float, seed: int, randomized: bool,
+                      overrides: tuple[str, ...] = ()):
+    """The lower groups' eval config for the loaded ``ckpt``: its own stage, the command grid
+    with ``episodes_per_cell`` episodes of ``episode_s``, Table III drawn from ``seed``
+    (``randomized``) or only the start (the nominal rows); ``overrides`` go on the command's
+    config (e.g. ``env.num_threads=1``). ``scripts/lower_dr_parts.py`` starts from it too."""
+    from locomanip.factory import compose, to_typed
+    from locomanip.rl.checkpoint import config_from_checkpoint
+
+    base = to_typed(compose(["stage=lower", f"eval.episodes_per_cell={episodes_per_cell}", f"eval.episode_s={episode_s}",
+                             f"eval.seed={seed}", "eval.randomization=true", *overrides]))  # fmt: skip
+    cfg = config_from_checkpoint(ckpt, base)
+    cfg.stage.randomization.start_only = not randomized
+    return cfg
+
+
 def _lower(ctx: Context, seed: int, randomized: bool) -> dict:
     from locomanip import factory
-    from locomanip.factory import compose, to_typed
     from locomanip.rl import checkpoint as ckpt_io
-    from locomanip.rl.checkpoint import config_from_checkpoint
     from locomanip.stages.lower import evaluate
 
     ckpt = ckpt_io.load(ctx.policies["lower"])
     t = ctx.tier
-    base = to_typed(compose(["stage=lower", f"eval.episodes_per_cell={t['lower_episodes_per_cell']}",
-                             f"eval.episode_s={t['lower_episode_s']}", f"eval.seed={seed}", "eval.randomization=true"]))  # fmt: skip
-    cfg = config_from_checkpoint(ckpt, base)
-    cfg.stage.randomization.start_only = not randomized
+    cfg = lower_eval_config(ckpt, t["lower_episodes_per_cell"], t["lower_episode_s"], seed, randomized)
     r = evaluate(cfg, ckpt, _tmp(ctx, "lower"), factory)
     suffix = "_dr" if randomized else ""
     out = {}
