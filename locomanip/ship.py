@@ -24,6 +24,15 @@ def strip(ckpt: dict) -> dict:
     return out
 
 
+def weights_sha256(ckpt: dict) -> str:
+    """sha256 of what evaluating the loaded checkpoint ``ckpt`` reads (``strip`` without the
+    path it came from): the same for a run's ``last.pt`` and the file shipped from it, whose
+    file sha256s differ, so the benchmark reuses the run's rows for the shipped file."""
+    kept = strip(ckpt)
+    kept.pop("source_checkpoint")
+    return ckpt_io.content_sha256(kept)
+
+
 MANIFEST = ckpt_io.PRETRAINED_DIR / "manifest.json"
 REPO = ckpt_io.PRETRAINED_DIR.parents[1]
 

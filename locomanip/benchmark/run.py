@@ -14,7 +14,8 @@ measures, units, paper values, gates and tiers are in ``conf/benchmark/measures.
 protocol (seeds, what they change, how checkpoints are chosen) is in ``docs/benchmark.md``.
 Test seeds are 1..N, validation seeds 1001..1000+N: a checkpoint is chosen on validation seeds.
 ``reuse=<benchmark.json>`` takes a (group, seed) from an earlier benchmark of the same tier and
-split whose policies for that group have the same sha256s, and run over the same frozen policies
+split whose policies for that group have the same file or weights sha256s (a shipped file reuses
+the rows of the run checkpoint it was stripped from), and run over the same frozen policies
 (so a new delta re-runs only the delta's groups, and a new upper also re-runs every group whose
 lower or delta runs over it); every reused group is named in ``reused`` of the result.
 """
@@ -111,7 +112,7 @@ def reusable(prior: dict, group: str, seed: int, shas: dict, tier: str, split: s
         return None
     if group == "letters" and tuple(prior.get("letters", DEFAULT_LETTERS)) != letters:
         return None
-    if group_key(prior["policies"], ROLES[group]) != shas:
+    if not same_policies(group_key(prior["policies"], ROLES[group]), shas):
         return None
     i = prior["seeds"].index(seed)
     names = [m for m in wanted if spec["measures"][m]["group"] == group]
@@ -123,18 +124,35 @@ def reusable(prior: dict, group: str, seed: int, shas: dict, tier: str, split: s
 
 def group_key(policies: dict, roles) -> dict[str, str | None]:
     """What a (group, seed) record's values depend on: the sha256 of each of the group's roles,
-    and the content sha256 of every frozen policy those roles run over (``<role>/<field>``, e.g.
-    ``lower/upper_policy``), so a record measured over another frozen upper is never reused. A
-    benchmark.json written before the frozen policies were recorded gives None for them, so its
-    lower and delta records are run again (its upper records, over no frozen policy, match)."""
+    the sha256 of what its evaluation reads (``<role>/weights``, ``ship.weights_sha256``; None
+    in a benchmark.json written before it was recorded), and the content sha256 of every frozen
+    policy those roles run over (``<role>/<field>``, e.g. ``lower/upper_policy``), so a record
+    measured over another frozen upper is never reused. A benchmark.json written before the
+    frozen policies were recorded gives None for them, so its lower and delta records are run
+    again (its upper records, over no frozen policy, match)."""
     key: dict[str, str | None] = {}
     for r in roles:
         rec = policies.get(r, {})
         key[r] = rec.get("sha256")
+        key[f"{r}/weights"] = rec.get("weights_sha256")
         frozen = rec.get("frozen")
         for field in FROZEN_KEYS:  # None where the role runs over none (an upper policy)
             key[f"{r}/{field}"] = None if frozen is None else frozen.get(field)
     return key
+
+
+def same_policies(prior: dict, now: dict) -> bool:
+    """Whether an earlier record's ``group_key`` ``prior`` was measured on the policies of
+    ``now``: each role the same file or the same weights (a shipped file and the run checkpoint it
+    was stripped from), and every frozen policy the same."""
+    for k, v in now.items():
+        if k.endswith("/weights") or prior.get(k) == v:
+            continue
+        weights = now.get(f"{k}/weights")
+        if f"{k}/weights" in now and weights is not None and prior.get(f"{k}/weights") == weights:
+            continue
+        return False
+    return True
 
 
 def frozen_of(ckpt: dict) -> dict[str, str]:
@@ -149,6 +167,7 @@ def check_policies(a: BenchmarkArgs, roles: set[str]) -> dict[str, dict]:
     """Each role's reference, resolved path, file sha256 and the content sha256 of the frozen
     policies it runs over; a policy of the wrong stage fails in one line naming its key."""
     from locomanip.rl import checkpoint as ckpt_io
+    from locomanip.ship import weights_sha256
 
     out = {}
     for role in sorted(roles):
@@ -159,7 +178,7 @@ def check_policies(a: BenchmarkArgs, roles: set[str]) -> dict[str, dict]:
         root = MEASURES_FILE.parents[2]
         shown = shown.relative_to(root) if shown.is_relative_to(root) else shown  # the repo's own files, relative
         out[role] = {"ref": ref, "path": str(shown), "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
-                     "frozen": frozen_of(ckpt)}  # fmt: skip
+                     "weights_sha256": weights_sha256(ckpt), "frozen": frozen_of(ckpt)}  # fmt: skip
     return out
 
 

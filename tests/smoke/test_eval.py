@@ -1,5 +1,6 @@
 import json
 import math
+from pathlib import Path
 
 import pytest
 import torch
@@ -79,6 +80,25 @@ def test_shipped_checkpoint_is_small_and_evaluates_the_same(upper_run, tmp_path)
     full = eval_mod.main(args + [f"checkpoint={upper_run}", f"run_dir={tmp_path / 'f'}"])
     small = eval_mod.main(args + [f"checkpoint={tmp_path / 'upper.pt'}", f"run_dir={tmp_path / 's'}"])
     assert full["position_error_m"] == small["position_error_m"]
+
+
+def test_a_shipped_file_has_the_weights_sha256_of_the_checkpoint_it_was_stripped_from(upper_run, tmp_path):
+    """The benchmark reuses a run checkpoint's rows for the file shipped from it by this key
+    (their file sha256s differ); other weights give another key."""
+    import hashlib
+
+    from locomanip.ship import weights_sha256
+
+    ckpt = ckpt_io.load(str(upper_run))
+    ckpt_io.save_atomic(strip(ckpt), tmp_path / "upper.pt")
+    shipped = ckpt_io.load(str(tmp_path / "upper.pt"))
+    files = (Path(ckpt["path"]), tmp_path / "upper.pt")
+    assert len({hashlib.sha256(f.read_bytes()).digest() for f in files}) == 2
+    assert weights_sha256(shipped) == weights_sha256(ckpt)
+    actor = ckpt["ppo"]["actor"]
+    name = next(k for k, v in actor.items() if isinstance(v, torch.Tensor) and v.is_floating_point())
+    actor[name] = actor[name] + 1e-3
+    assert weights_sha256(ckpt) != weights_sha256(shipped)
 
 
 def test_eval_rejects_wrong_stage_checkpoint(tmp_path):

@@ -136,13 +136,43 @@ def test_reuse_needs_the_same_frozen_policies_under_the_role():
 
     now = {"lower": {"sha256": "a" * 64, "frozen": {"upper_policy": "u" * 64}}, "upper": {"sha256": "b" * 64, "frozen": {}}}
     key = run.group_key(now, ["lower"])
-    assert key == {"lower": "a" * 64, "lower/upper_policy": "u" * 64, "lower/lower_policy": None, "lower/squat_policy": None}
+    assert key == {"lower": "a" * 64, "lower/weights": None, "lower/upper_policy": "u" * 64, "lower/lower_policy": None,
+                   "lower/squat_policy": None}
     args = ("lower", 1, key, "full", "test", run.DEFAULT_LETTERS, spec, names)
     assert run.reusable(prior({"upper_policy": "u" * 64}), *args) == {m: 0.1 for m in names}
     assert run.reusable(prior({"upper_policy": "v" * 64}), *args) is None  # another frozen upper
     assert run.reusable(prior(None), *args) is None  # frozen policies not recorded
     up = ("upper", 1, run.group_key(now, ["upper"]), "full", "test", run.DEFAULT_LETTERS, spec, ["upper_position_error_m"])
     assert run.reusable(prior(None), *up) == {"upper_position_error_m": 0.04}
+
+
+def test_a_shipped_file_reuses_the_rows_of_the_checkpoint_it_was_stripped_from():
+    """Shipping a delta re-ran every delta group (16-35 min) though the file holds the weights
+    the rows were measured on: reuse matched the file's sha256 only. It also matches by the
+    weights' sha256; a row of other weights, or over another frozen policy, is still run again."""
+    from locomanip.benchmark import run
+
+    spec = load_spec()
+    names = [m for m, row in spec["measures"].items() if row["group"] == "squat"]
+    frozen = {"upper_policy": "u" * 64, "lower_policy": "l" * 64, "squat_policy": "s" * 64}
+
+    def policies(file_sha, weights, upper="u" * 64):
+        rec = {"sha256": file_sha, "frozen": frozen | {"upper_policy": upper}}
+        return {"delta": rec if weights is None else rec | {"weights_sha256": weights}}
+
+    def prior(pol):
+        return {"tier": "full", "split": "test", "seeds": [1], "policies": pol, "measures": {m: {"values": [0.01]} for m in names}}
+
+    def reuse(earlier, now):
+        return run.reusable(prior(earlier), "squat", 1, run.group_key(now, ["delta"]), "full", "test", run.DEFAULT_LETTERS,
+                            spec, names)  # fmt: skip
+
+    shipped = policies("f" * 64, "w" * 64)
+    assert reuse(policies("c" * 64, "w" * 64), shipped) == {m: 0.01 for m in names}  # the run's checkpoint
+    assert reuse(policies("f" * 64, None), shipped) is not None  # an earlier file without weights: by its file
+    assert reuse(policies("c" * 64, None), shipped) is None
+    assert reuse(policies("c" * 64, "x" * 64), shipped) is None  # other weights
+    assert reuse(policies("c" * 64, "w" * 64), policies("f" * 64, "w" * 64, upper="v" * 64)) is None  # another upper
 
 
 def test_a_benchmark_records_the_frozen_policies_each_role_runs_over():
