@@ -349,7 +349,7 @@ seed: 0
 iterations: 15000
 save_every: 20
 milestone_every: 50
-resume: runs/lower/fine2x6279/checkpoints/iter_007600.pt
+resume: runs/lower/vx12_7599
 init_from: null
 checkpoint: null
 eval:
