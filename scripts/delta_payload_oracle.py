@@ -1,9 +1,12 @@
-"""What the goal-offset channel can do for the 4 kg payload, with privileged information: a PI
-law on each hand's true world height writes a^h_z in place of the delta policy, inside the
-``payload`` scenario's own loop and measure (``scenarios/training.run_delta_arm``: standing,
-4 kg on the left palm at 4 s, each hand's drop from the 1.5 s before the load to the last 1.5 s).
+"""What the goal-offset channel can do for the 4 kg payload (and the squat), with privileged
+information: a PI law on each hand's true world height writes a^h_z in place of the delta
+policy, inside the scenario's own loop and measure (``scenarios/training.run_delta_arm``). The
+payload: standing, 4 kg on the left palm at 4 s, each hand's drop from the 1.5 s before the
+load to the last 1.5 s. ``scenario=squat``: the squat's 10 cm pelvis drop with its default
+lower policy (``default_squat_lower``), the worse hand's mean |z - 0.9 m| from 1 s after h* stops.
 
     python scripts/delta_payload_oracle.py <delta ref> kp=0.5 ki=5 seeds=1001-1010 [upper_query=per_arm] [duration_s=12]
+    python scripts/delta_payload_oracle.py <delta ref> scenario=squat kp=0.5 ki=5 seeds=1001-1010
     python scripts/delta_payload_oracle.py <delta ref> probe=true seeds=0,1001 [upper_query=per_arm]
 
 ``probe=true`` measures the channel itself, open loop and without a payload: each hand's height
@@ -52,6 +55,10 @@ class HeightPI:
         return a
 
 
+# each scenario's worse-hand measure and default duration [s]
+MEASURE = {"payload": ("hand_height_drop_worst_m", 12.0), "squat": ("hand_height_error_worst_m", 10.0)}
+
+
 def seed_list(spec: str) -> list[int]:
     if "-" in spec:
         lo, hi = (int(x) for x in spec.split("-"))
@@ -93,12 +100,21 @@ def main(argv: list[str]) -> None:
         raise SystemExit(__doc__)
     ref = argv[0]
     kw = dict(a.split("=", 1) for a in argv[1:])
-    allowed = {"probe", "upper_query", "kp", "ki", "i_max_m", "out_max_m", "seeds", "duration_s", "out"}
+    allowed = {"probe", "upper_query", "kp", "ki", "i_max_m", "out_max_m", "seeds", "duration_s", "out", "scenario"}
     if set(kw) - allowed:
         raise SystemExit(f"unknown keys {sorted(set(kw) - allowed)}; allowed: {sorted(allowed)}")
+    name = kw.get("scenario", "payload")
+    if name not in MEASURE:
+        raise SystemExit(f"scenario={name!r}; allowed: {sorted(MEASURE)}")
+    key, default_s = MEASURE[name]
+    extra = {}
+    if name == "squat":
+        from locomanip.scenarios.squat import default_squat_lower
+
+        extra["lower"] = default_squat_lower(ref)
     kp, ki = float(kw.get("kp", 0.5)), float(kw.get("ki", 5.0))
     i_max, out_max = float(kw.get("i_max_m", 0.4)), float(kw.get("out_max_m", 0.5))
-    seeds, duration_s = seed_list(kw.get("seeds", "1001-1010")), float(kw.get("duration_s", 12.0))
+    seeds, duration_s = seed_list(kw.get("seeds", "1001-1010")), float(kw.get("duration_s", default_s))
     from locomanip.benchmark.stats import t_interval
 
     torch.set_num_threads(1)
@@ -106,19 +122,18 @@ def main(argv: list[str]) -> None:
         return probe(ref, seeds, kw.get("upper_query"), kw.get("out"))
     rows = []
     for seed in seeds:
-        sc = make("payload", delta=ref, duration_s=duration_s, seed=seed)
+        sc = make(name, delta=ref, duration_s=duration_s, seed=seed, **extra)
         row = {"seed": seed}
         for arm, use, ctrl in (("oracle", True, HeightPI(kp, ki, i_max, out_max)), ("with_delta", True, None), ("without_delta", False, None)):
             sc.start()
             r = run_delta_arm(sc, arm, use, controller=ctrl, upper_query=kw.get("upper_query") if ctrl else None)
             row[arm] = {"fell": r["fell"], **sc.measures(r["trace"])}
         rows.append(row)
-        print(f"seed {seed}: worst-hand drop oracle {row['oracle']['hand_height_drop_worst_m'] * 100:.2f} cm, "
-              f"delta {row['with_delta']['hand_height_drop_worst_m'] * 100:.2f}, "
-              f"a^h = 0 {row['without_delta']['hand_height_drop_worst_m'] * 100:.2f}", flush=True)  # fmt: skip
+        print(f"seed {seed}: {key} oracle {row['oracle'][key] * 100:.2f} cm, delta {row['with_delta'][key] * 100:.2f}, "
+              f"a^h = 0 {row['without_delta'][key] * 100:.2f}", flush=True)  # fmt: skip
     summary = {}
     for arm in ("oracle", "with_delta", "without_delta"):
-        v = np.array([r[arm]["hand_height_drop_worst_m"] for r in rows])
+        v = np.array([r[arm][key] for r in rows])
         v = v[np.isfinite(v)]  # a fall leaves no end window: counted in falls, not in the mean
         lo, hi = t_interval(v) if len(v) > 1 else (float("nan"), float("nan"))
         summary[arm] = {"mean_m": float(v.mean()) if len(v) else float("nan"), "ci95_m": [float(lo), float(hi)],
@@ -127,7 +142,8 @@ def main(argv: list[str]) -> None:
               f"falls {summary[arm]['falls']}")  # fmt: skip
     if "out" in kw:
         with open(kw["out"], "w") as f:
-            json.dump({"command": " ".join(["python scripts/delta_payload_oracle.py", *argv]), "delta": ref,
+            json.dump({"command": " ".join(["python scripts/delta_payload_oracle.py", *argv]), "delta": ref, "scenario": name,
+                       "measure": key,
                        "upper_query": kw.get("upper_query"), "kp": kp, "ki": ki, "i_max_m": i_max, "out_max_m": out_max, "seeds": seeds, "duration_s": duration_s, "rows": rows, "summary": summary},
                       f, indent=1)  # fmt: skip
 
