@@ -1,5 +1,5 @@
 # @package _global_
-# pretrained:lower: the resolved config of its source run runs/lower/fine2x6279 (iteration 7139, 175,497,216 env steps),
+# pretrained:lower: the resolved config of its source run runs/lower/fine2x6279 (iteration 7799, 191,717,376 env steps),
 # written by scripts/shipped_experiments.py. Train with: python -m locomanip.train stage=lower experiment=lower
 stage:
   name: lower

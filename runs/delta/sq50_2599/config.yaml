@@ -234,7 +234,7 @@ dist:
   timeout_s: 300.0
 ablation: none
 seed: 0
-iterations: 3400
+iterations: 4000
 save_every: 10
 milestone_every: 50
 resume: runs/delta/sq50_2599
