@@ -59,8 +59,15 @@ def test_reuse_takes_only_the_records_whose_policies_match(tmp_path, monkeypatch
                   f"reuse={tmp_path / 'a' / 'benchmark.json'}", f"out={tmp_path / 'b'}"])  # fmt: skip
     assert calls == [] and again["reused"] == {"upper": {"from": str(tmp_path / "a" / "benchmark.json"), "seeds": [1, 2]}}
     assert again["measures"]["upper_position_error_m"]["values"] == first["measures"]["upper_position_error_m"]["values"]
-    # another upper policy (here: the earlier run's sha changed) is run again, seed by seed
+    # the same weights in another file (a shipped file and its run's checkpoint) are reused
     prior["policies"]["upper"]["sha256"] = "0" * 64
+    moved = tmp_path / "moved.json"
+    moved.write_text(json.dumps(prior))
+    assert main(["tier=smoke", "seeds=[1,2]", "measures=[upper_position_error_m,upper_action_rate]",
+                 f"reuse={moved}", f"out={tmp_path / 'm'}"])["reused"] == {"upper": {"from": str(moved), "seeds": [1, 2]}}  # fmt: skip
+    assert calls == []
+    # another upper policy (here: the earlier run's file and weights changed) is run again, seed by seed
+    prior["policies"]["upper"]["weights_sha256"] = "0" * 64
     other = tmp_path / "other.json"
     other.write_text(json.dumps(prior))
     third = main(["tier=smoke", "seeds=[1,2]", "measures=[upper_position_error_m,upper_action_rate]",
