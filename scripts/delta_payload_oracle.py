@@ -106,6 +106,8 @@ def main(argv: list[str]) -> None:
     name = kw.get("scenario", "payload")
     if name not in MEASURE:
         raise SystemExit(f"scenario={name!r}; allowed: {sorted(MEASURE)}")
+    if name != "payload" and kw.get("probe", "false").lower() == "true":
+        raise SystemExit(f"probe=true measures the payload's channel; scenario={name!r} is not allowed with it")
     key, default_s = MEASURE[name]
     extra = {}
     if name == "squat":

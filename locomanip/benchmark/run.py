@@ -149,7 +149,7 @@ def same_policies(prior: dict, now: dict) -> bool:
         if k.endswith("/weights") or prior.get(k) == v:
             continue
         weights = now.get(f"{k}/weights")
-        if f"{k}/weights" in now and weights is not None and prior.get(f"{k}/weights") == weights:
+        if weights is not None and prior.get(f"{k}/weights") == weights:
             continue
         return False
     return True
