@@ -45,6 +45,9 @@ OBS_MEANING = {
     "gait_phase": ("1", "sin, cos of 2 pi phi: the gait clock, phi = (t / gait_period_s) mod 1 from the start"),
     "delta_height_error": ("m", "d*_z - d_z per hand, left then right: the target height minus the palm's height above "
                                 "the floor (torso world pose applied to the palm's forward-kinematics position)"),
+    "delta_height_error_integral": ("m s", "per hand, left then right: the sum of dt x delta_height_error over the "
+                                           "ticks since the reset (0 on the first), clipped to "
+                                           "+-height_error_integral_clip_ms"),
 }
 
 

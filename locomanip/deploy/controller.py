@@ -220,6 +220,11 @@ class Controller:
         for p in self.chain:
             self.command_ranges.update(p.meta.get("command_ranges") or {})
         self._needs_hands = any(e["key"] in obs_builder.READS_HANDS for p in self.chain for e in p.layout)
+        # a delta policy that reads its hand-height errors' integral: the controller keeps it
+        self._integral_clip_ms = None
+        g = self.goal_policy
+        if g is not None and any(e["key"] == "delta_height_error_integral" for e in g.layout):
+            self._integral_clip_ms = float(g.meta["height_error_integral_clip_ms"])
         self.reset()
 
     def _ask(self, p):
@@ -267,11 +272,26 @@ class Controller:
         self.ticks = 0  # the controller's clock (a gait phase), as training's from a reset
         self.last_status = Status()
         self.last_hand_goal_torso: tuple[np.ndarray, np.ndarray] | None = None
+        # [2] m s: the integral as of the last clean tick (0 from a reset, as training's episode)
+        self.height_error_integral = np.zeros(2, dtype=np.float32)
+
+    def integral_after(self, state: RobotState, cmd: Commands) -> np.ndarray | None:
+        """This tick's hand-height error integral (None where no policy reads it): the last
+        clean tick's plus dt x this tick's error, clipped; 0 on the first tick after a reset,
+        where training's first observation of an episode reads 0 too."""
+        c = self._integral_clip_ms
+        if c is None:
+            return None
+        if self.ticks == 0:
+            return np.zeros(2, dtype=np.float32)
+        err = obs_builder.delta_height_error(state, cmd)
+        return np.clip(self.height_error_integral + np.float32(1.0 / self.rate_hz) * err, -c, c).astype(np.float32)
 
     def observation(self, stage: str, state: RobotState, cmd: Commands, pose_offset: np.ndarray | None = None,
-                    last_action: dict | None = None) -> np.ndarray:  # fmt: skip
+                    last_action: dict | None = None, height_error_integral: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
         """``pose_offset``: ``self.pose_offset(cmd)`` when the caller has it (``step``, once a
-        tick); ``last_action``: the previous actions to read (default: the controller's)."""
+        tick); ``last_action``: the previous actions to read (default: the controller's);
+        ``height_error_integral``: ``self.integral_after(state, cmd)`` when the caller has it."""
         p = self.by_stage.get(stage)
         if p is None:
             raise ValueError(f"Controller: no {stage} policy loaded")
@@ -284,8 +304,9 @@ class Controller:
         joints = np.zeros(len(self.joint_names), dtype=np.float32)  # every joint's previous action
         for q in self.policies:
             joints[self.index[q.stage]] = last[q.stage]
+        integral = self.integral_after(state, cmd) if height_error_integral is None else height_error_integral
         return obs_builder.build(p, state, cmd, joints[self.index[stage]], self.index[stage], t,
-                                 delta_last_action=last[stage], pose_offset=own)  # fmt: skip
+                                 delta_last_action=last[stage], pose_offset=own, height_error_integral=integral)  # fmt: skip
 
     def pose_offset(self, cmd: Commands) -> np.ndarray | None:
         """Per robot joint [rad]: the lower policy's squat posture at ``cmd.height_m`` (None
@@ -339,7 +360,8 @@ class Controller:
         if problems:
             return self.damping(state, problems, clamped)
         try:
-            q_des, last_action, last_obs, goal_cmd = self._targets(state, cmd)
+            integral = self.integral_after(state, cmd)
+            q_des, last_action, last_obs, goal_cmd = self._targets(state, cmd, integral)
         except (ValueError, KeyError, FloatingPointError) as exc:
             return self.damping(state, [f"{type(exc).__name__}: {exc}"], clamped)
         bad = [f"{stage} policy output is not finite" for stage, a in last_action.items() if not np.isfinite(a).all()]
@@ -356,13 +378,16 @@ class Controller:
                 clamped.append(f"targets of joints {out.tolist()[:8]} to the range +- {margin} rad")
         # a clean tick: only now does the controller's own state move
         self.last_action, self.last_obs = last_action, last_obs
+        if integral is not None:
+            self.height_error_integral = integral
         # the hand goals the joint policies read this tick (torso frame; composed by a hand-goal policy)
         self.last_hand_goal_torso = (np.asarray(goal_cmd.hand_goal_pos_torso), np.asarray(goal_cmd.hand_goal_quat_torso))
         self.ticks += 1
         self.last_status = Status(RUN, (), tuple(clamped))
         return JointCommand(q_des, self.kp.copy(), self.kd.copy(), self.effort_limit.copy(), self.last_status)
 
-    def _targets(self, state: RobotState, cmd: Commands) -> tuple[np.ndarray, dict, dict, Commands]:
+    def _targets(self, state: RobotState, cmd: Commands, integral: np.ndarray | None = None
+                 ) -> tuple[np.ndarray, dict, dict, Commands]:  # fmt: skip
         """(q_des, the new last actions, the observations, the commands with the composed hand
         goals) of a tick, without changing ``self``."""
         q_des = self.default.copy()
@@ -370,7 +395,7 @@ class Controller:
         obs: dict[str, np.ndarray] = {}
         offset = self.pose_offset(cmd)  # h* is the user's command, before the goals are composed
         for p in self.chain:
-            o = obs[p.stage] = self.observation(p.stage, state, cmd, offset, last)
+            o = obs[p.stage] = self.observation(p.stage, state, cmd, offset, last, integral)
             if p is self.goal_policy:
                 a = np.clip(p(o), -p.action_clip, p.action_clip).astype(np.float32)
                 last[p.stage] = a

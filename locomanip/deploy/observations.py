@@ -62,6 +62,7 @@ class Inputs:
     time_s: float
     delta_last_action: np.ndarray | None
     pose_offset: np.ndarray | None
+    height_error_integral: np.ndarray | None = None  # [2] m s, kept by the Controller
 
     @property
     def encoding(self) -> str | None:
@@ -88,11 +89,17 @@ def _hand_goal_torso(x: Inputs):
                            encode(x.cmd.hand_goal_quat_torso, x.encoding)])  # fmt: skip
 
 
-def _delta_height_error(x: Inputs):
-    """d*_z - d_z per hand: the torso pose applied to the FK hand position."""
-    p_t = np.asarray(x.state.hand_pos_torso, np.float32).reshape(2, 3)
-    z_w = np.asarray(x.state.torso_pos_w, np.float32)[2] + (p_t @ quat_to_matrix(x.state.torso_quat_w).T)[:, 2]
-    return np.asarray(x.cmd.hand_target_w, np.float32).reshape(2, 3)[:, 0] - z_w
+def delta_height_error(state, cmd) -> np.ndarray:
+    """d*_z - d_z per hand [2]: the torso pose applied to the FK hand position."""
+    p_t = np.asarray(state.hand_pos_torso, np.float32).reshape(2, 3)
+    z_w = np.asarray(state.torso_pos_w, np.float32)[2] + (p_t @ quat_to_matrix(state.torso_quat_w).T)[:, 2]
+    return np.asarray(cmd.hand_target_w, np.float32).reshape(2, 3)[:, 0] - z_w
+
+
+def _height_error_integral(x: Inputs):
+    if x.height_error_integral is None:
+        raise ValueError("the input delta_height_error_integral is kept by the Controller; build() needs it passed")
+    return x.height_error_integral
 
 
 def _hand_pose_torso(x: Inputs):
@@ -117,25 +124,29 @@ OBSERVATIONS: dict[str, Callable[[Inputs], object]] = {
     "hand_goal_torso": _hand_goal_torso,
     "delta_last_action": lambda x: x.delta_last_action,
     "delta_target": lambda x: np.asarray(x.cmd.hand_target_w, np.float32).reshape(-1),
-    "delta_height_error": _delta_height_error,
+    "delta_height_error": lambda x: delta_height_error(x.state, x.cmd),
+    "delta_height_error_integral": _height_error_integral,
     "hand_pose_torso": _hand_pose_torso,
 }
 # the keys that read the robot's hand poses from its state (RobotState.hand_pos_torso / quat)
-READS_HANDS = ("hand_pose_torso", "delta_height_error")
+READS_HANDS = ("hand_pose_torso", "delta_height_error", "delta_height_error_integral")
 
 
 def build(policy, state, cmd, last_action: np.ndarray, joint_index: np.ndarray, time_s: float = 0.0,
-          delta_last_action: np.ndarray | None = None, pose_offset: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
+          delta_last_action: np.ndarray | None = None, pose_offset: np.ndarray | None = None,
+          height_error_integral: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
     """The input vector of ``policy`` (an ``OnnxPolicy``): ``state`` a ``RobotState``, ``cmd``
     the ``Commands`` (hand goals already composed with the delta policy's offsets),
     ``joint_index`` the positions of the policy's joints in ``state``'s arrays, ``time_s`` the
     controller's clock (a gait phase starts at 0 when the controller is reset). For the delta
     policy ``last_action`` is every joint's previous action (the frozen policies' outputs) and
     ``delta_last_action`` its own previous a^h. ``pose_offset``: the squat posture's offsets of
-    the policy's joints [rad] (``Controller.pose_offset``), which joint_pos_rel is measured from."""
+    the policy's joints [rad] (``Controller.pose_offset``), which joint_pos_rel is measured from.
+    ``height_error_integral``: this tick's [2] integral of the hand-height errors
+    (``Controller.height_error_integral``), for a delta policy that reads it."""
     x = Inputs(policy, state, cmd, np.asarray(state.joint_pos, dtype=np.float32)[joint_index],
                np.asarray(state.joint_vel, dtype=np.float32)[joint_index], last_action, time_s,
-               delta_last_action, pose_offset)  # fmt: skip
+               delta_last_action, pose_offset, height_error_integral)  # fmt: skip
     parts = []
     for entry in policy.layout:
         k = entry["key"]

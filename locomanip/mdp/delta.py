@@ -31,12 +31,24 @@ class DeltaTargetCommand(TermBase):
     """G^h per env and hand: d*_z ~ U(height_m), roll*, pitch* ~ U(angle_rad), resampled at
     reset and every ``period_s``; ``fixed`` pins (height, roll, pitch) for evaluation. Also keeps
     the delta policy's action a^h and its previous value (``record``, called by ``DeltaGoal``),
-    which its observations and the action terms read."""
+    which its observations and the action terms read.
+
+    ``integrate`` (ours; off in the paper's chain, on where a policy reads the
+    ``delta_height_error_integral`` input) also keeps each hand's clipped integral of
+    d*_z - d_z [m s]: +dt x the error the policy
+    observes at every step (after the step's resample, so it is the error against the target
+    the policy sees), clipped to +-``integral_clip_ms`` (no wind-up past it), 0 at reset. A policy that sees
+    only the error and its last action has to learn integral action; the squat's and the
+    payload's residual errors are steady ones (docs/results.md, "The goal channel can hold the
+    squat")."""
 
     def __init__(self, height_m=(0.85, 1.0), angle_rad=(-math.pi / 2, math.pi / 2), period_s: float = 5.0,
-                 level_prob: float = 0.0) -> None:  # fmt: skip
+                 level_prob: float = 0.0, integral_clip_ms: float = 0.1, integrate: bool = False) -> None:  # fmt: skip
         if not 0.0 <= level_prob <= 1.0:
             raise ValueError(f"stage.target.level_prob={level_prob}; allowed: 0 to 1")
+        if not integral_clip_ms > 0.0:
+            raise ValueError(f"stage.target.integral_clip_ms={integral_clip_ms}; allowed: > 0 (m s)")
+        self.integral_clip_ms, self.integrate = float(integral_clip_ms), bool(integrate)
         self.height_m, self.angle_rad, self.period_s = tuple(height_m), tuple(angle_rad), period_s
         # ours (0 = the paper): the share of targets with roll* = pitch* = 0, level hands, the
         # pose every scenario of the paper holds (walk, squat, payload, the cart's bar)
@@ -49,6 +61,8 @@ class DeltaTargetCommand(TermBase):
         self.target = torch.zeros(n, 2, 3)  # [hand, (z m, roll rad, pitch rad)]
         self.action = torch.zeros(n, 6)
         self.last_action = torch.zeros(n, 6)
+        self.height_error_int = torch.zeros(n, 2)  # [hand] m s (integral_clip_ms > 0)
+        self.step_dt_s = env.step_dt_s
         self.period_steps = max(1, round(self.period_s / env.step_dt_s))
 
     def _resample(self, ids) -> None:
@@ -70,10 +84,15 @@ class DeltaTargetCommand(TermBase):
         self._resample(env_ids)
         self.action[env_ids] = 0.0
         self.last_action[env_ids] = 0.0
+        self.height_error_int[env_ids] = 0.0
 
     def post_physics(self):
         due = (self.env.episode_step % self.period_steps == 0) & (self.env.episode_step > 0)
         self._resample(due.nonzero().flatten())
+        if self.integrate:  # off: the hands' forward kinematics are not computed for it
+            err = self.target[..., 0] - self.env.state.hand_pos_w()[..., 2]
+            c = self.integral_clip_ms
+            self.height_error_int.copy_((self.height_error_int + self.step_dt_s * err).clamp(-c, c))
 
     def record(self, delta: torch.Tensor) -> None:
         self.last_action.copy_(self.action)
@@ -85,7 +104,8 @@ class DeltaTargetCommand(TermBase):
         return quat_from_euler_xyz(self.target[..., 1], self.target[..., 2], yaw)
 
     def state_dict(self) -> dict:
-        return {"target": self.target.clone(), "action": self.action.clone(), "last_action": self.last_action.clone()}
+        return {"target": self.target.clone(), "action": self.action.clone(), "last_action": self.last_action.clone(),
+                "height_error_int": self.height_error_int.clone()}  # fmt: skip
 
     def load_state_dict(self, state: dict) -> None:
         for k, v in state.items():
@@ -112,6 +132,12 @@ def delta_height_error(env, command: str = "delta") -> torch.Tensor:
     torso-frame position from the joint encoders' forward kinematics."""
     t = env.task.command(command)
     return t.target[..., 0] - env.state.hand_pos_w()[..., 2]
+
+
+def delta_height_error_integral(env, command: str = "delta") -> torch.Tensor:
+    """[N, 2] the clipped integral of d*_z - d_z per hand since the reset [m s] (ours;
+    ``DeltaTargetCommand``'s doc; zeros where no policy of the stage reads it)."""
+    return env.task.command(command).height_error_int.clone()
 
 
 def hand_goal_ref_heading(env, goal: str = "hand_goal", command: str = "delta") -> torch.Tensor:

@@ -40,6 +40,8 @@ class DeltaTargetConfig:
     angle_rad: tuple[float, float] = pair((-math.pi / 2, math.pi / 2), ge=-math.pi, le=math.pi)  # roll*, pitch*
     period_s: float = num(5.0, gt=0.0)
     level_prob: float = num(0.0, ge=0.0, le=1.0)  # ours (0 = the paper): share of targets with roll* = pitch* = 0
+    # ours, read only with the input delta_height_error_integral: its clip [m s] (mdp/delta.py)
+    integral_clip_ms: float = num(0.1, gt=0.0)
 
 
 @dataclass
@@ -78,6 +80,9 @@ class Config(StageConfig):
     max_tilt_cos: float = num(0.5, ge=-1.0, le=1.0)
     model_variant: str = choice("floating", ("floating", "cart", "cart_slide"))  # the cart scenarios (robot/cart.py)
 
+
+# the input that makes DeltaTargetCommand keep the hands' height-error integral
+INTEGRAL_KEY = "delta_height_error_integral"
 
 # the query of the arms without the delta (a^h = 0, the torso-frame goal, eval's baseline): the
 # paper's chain whatever the delta's stage.upper_query, so every delta meets the same baseline
@@ -150,6 +155,7 @@ def build(cfg: Config):
         "last_action": (O["last_action"], {}),
         "delta_last_action": (D.delta_last_action, {}), "delta_target": (D.delta_target, {}),
         "delta_height_error": (D.delta_height_error, {}),  # ours (experiment=delta)
+        "delta_height_error_integral": (D.delta_height_error_integral, {}),  # ours (opt-in)
         # privileged (critic): root velocity and the hands' world poses (Table I)
         "base_lin_vel_b": (O["base_lin_vel_b"], {}), "hand_pose_w": (D.hand_pose_w, {}),
         # G^u_ref for DeltaGoal
@@ -175,7 +181,8 @@ def build(cfg: Config):
     commands = {
         "velocity": VelocityCommand(tuple(v.lin_vel_x), tuple(v.ang_vel_z), v.period_s, v.rest_prob),
         "hand_goal": HandGoalCommand(cfg.workspace, cfg.goal_period_s),
-        "delta": D.DeltaTargetCommand(t.height_m, t.angle_rad, t.period_s, t.level_prob),
+        "delta": D.DeltaTargetCommand(t.height_m, t.angle_rad, t.period_s, t.level_prob, t.integral_clip_ms,
+                                      integrate=INTEGRAL_KEY in (*cfg.policy_obs, *cfg.critic_obs)),
     }
     # the frozen lower policy's own extensions (gait clock, height command), as it was trained
     from locomanip.rl import checkpoint as ckpt_io
@@ -391,6 +398,8 @@ def export_metadata(stage_cfg) -> dict:
     t = stage_cfg.target
     h, a = [float(x) for x in t.height_m], [float(x) for x in t.angle_rad]
     out = {"command_ranges": {"hand_target_w": [h, a, a]},
+           # the clip of the delta_height_error_integral input (the controller keeps the integral)
+           "height_error_integral_clip_ms": float(t.get("integral_clip_ms", 0.1)),
            "action_meaning": "per hand (height m, roll rad, pitch rad) offsets of the world-frame goal, left then right;"
                              " G^u = F(G^u_ref, action_scale * action)",
            # how its stage asked the frozen upper policy (the controller asks it the same way)

@@ -322,3 +322,80 @@ def test_a_branch_that_names_another_frozen_lower_policy_runs_that_one(tmp_path)
     have = lower.actor.state_dict()
     assert all(torch.equal(have[k], want[k]) for k in want)
     assert not any(".actor." in k for k in torch.load(run / "checkpoints" / "last.pt", weights_only=False)["env"]["transforms"])
+
+
+def test_height_error_integral_sums_dt_times_the_observed_error_and_clips(delta_env):
+    """``delta_height_error_integral`` (ours, opt-in): each step adds dt x the height error
+    the policy observes on that step, against the target after that step's resample; it is 0
+    at reset and clipped at +-integral_clip_ms. Checked against a hand sum over a rollout."""
+    from locomanip.mdp.delta import (
+        DeltaTargetCommand,
+        delta_height_error,
+        delta_height_error_integral,
+    )
+
+    base = delta_env.base_env
+    cmd = base.task.command("delta")
+    saved = (cmd.integrate, cmd.integral_clip_ms)
+    cmd.integrate, cmd.integral_clip_ms = True, 0.004  # small: the clip is reached in a few steps
+    try:
+        td = delta_env.reset()
+        ids = torch.arange(base.num_envs)
+        cmd.reset(ids)
+        want = torch.zeros(base.num_envs, 2)
+        clipped = False
+        for _ in range(12):
+            td["action"] = torch.zeros(delta_env.action_spec.shape)
+            td = delta_env.step(td)["next"]
+            done = td["done"].flatten()
+            want = (want + base.step_dt_s * delta_height_error(base)).clamp(-0.004, 0.004)
+            want[done] = 0.0
+            have = delta_height_error_integral(base)
+            torch.testing.assert_close(have[~done], want[~done], atol=1e-7, rtol=0)
+            want = have.clone()  # an env reset by TorchRL's autoreset restarts at 0 in both
+            clipped |= bool((have.abs() == 0.004).any())
+        assert clipped
+        cmd.reset(ids)
+        assert (cmd.height_error_int == 0).all()
+    finally:
+        cmd.integrate, cmd.integral_clip_ms = saved
+    with pytest.raises(ValueError, match="integral_clip_ms"):
+        DeltaTargetCommand(integral_clip_ms=0.0)
+
+
+def test_widen_adds_an_input_that_leaves_the_policy_unchanged_and_trains_on(tmp_path):
+    """``python -m locomanip.rl.widen``: a trained delta gets the integral input. The widened
+    actor gives the same actions whatever the new input reads (its first-layer columns are
+    0), its critic the same values, the branch records its parent, and it resumes under
+    experiment=delta_integral and trains, its new columns moving."""
+    from locomanip.factory import train
+    from locomanip.rl import checkpoint as ckpt_io
+    from locomanip.rl.policy import load_actor
+    from locomanip.rl.widen import main as widen_main
+    from locomanip.rl.widen import widen
+    from tests.helpers import smoke_cfg
+
+    ov = ["experiment=delta", "stage.lower_policy=pretrained:lower", "env.num_envs=4"]
+    run = train(smoke_cfg(tmp_path / "run", *ov, "iterations=1", stage="delta"))
+    branch = tmp_path / "branch"
+    widen_main([str(run), f"run_dir={branch}", "key=delta_height_error_integral", "dim=2"])
+    old, new = ckpt_io.load(str(run)), ckpt_io.load(str(branch))
+    assert new["obs_dims"]["policy_keys"][-1] == "delta_height_error_integral"
+    assert new["obs_dims"]["policy"] == [*old["obs_dims"]["policy"], 2]
+    assert new["obs_dims"]["critic"] == [*old["obs_dims"]["critic"], 2]
+    a_old, a_new = load_actor(old).net, load_actor(new).net
+    x = torch.randn(16, sum(old["obs_dims"]["policy"]))
+    for extra in (torch.zeros(16, 2), 5.0 * torch.randn(16, 2)):
+        torch.testing.assert_close(a_new(torch.cat((x, extra), -1))[0], a_old(x)[0], atol=0, rtol=0)
+    assert "parent:" in new["config_yaml"] and f"@{old['iteration']}" in new["config_yaml"]
+    with pytest.raises(SystemExit, match="already has checkpoints"):
+        widen_main([str(run), f"run_dir={branch}", "key=delta_height_error_integral", "dim=2"])
+    with pytest.raises(ValueError, match="already"):
+        widen(ckpt_io.load(str(branch)), "delta_height_error_integral", 2)
+    resumed = train(smoke_cfg(branch, "experiment=delta_integral", *ov[1:], "iterations=3", f"resume={branch}",
+                              stage="delta"))  # fmt: skip
+    after = ckpt_io.load(str(resumed))
+    w = after["ppo"]["actor"]["mlp.0.weight"]
+    assert w.shape[1] == sum(new["obs_dims"]["policy"])
+    assert w[:, -2:].abs().sum() > 0  # the new input is being learnt
+    assert after["iteration"] == 2

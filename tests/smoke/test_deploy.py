@@ -213,8 +213,9 @@ GAIT_LOWER_OBS = ["joint_pos_rel", "joint_vel", "base_ang_vel_b", "projected_gra
 
 @pytest.fixture(scope="module")
 def exported_delta_fb(tmp_path_factory):
-    """experiment=delta (the gait clock and the hand-height errors as inputs) over a
-    smoke lower policy with the gait clock, all three exported."""
+    """experiment=delta_integral (the gait clock, the hand-height errors and their integral
+    as inputs; experiment=delta and one more) over a smoke lower policy with the gait clock,
+    all three exported."""
     from locomanip.factory import train
 
     tmp = tmp_path_factory.mktemp("deploy_delta_fb")
@@ -222,7 +223,7 @@ def exported_delta_fb(tmp_path_factory):
     lower = str(train(smoke_cfg(tmp / "lower", "stage.gait.enabled=true", f"stage.policy_obs=[{o}]",
                                 f"stage.critic_obs=[{o}]", stage="lower")))  # fmt: skip
     # squat_share=0: experiment=delta's squat policy (pretrained:lower_squat) does not share this smoke lower's inputs
-    run = train(smoke_cfg(tmp / "delta_run", "experiment=delta", "iterations=2", f"stage.lower_policy={lower}",
+    run = train(smoke_cfg(tmp / "delta_run", "experiment=delta_integral", "iterations=2", f"stage.lower_policy={lower}",
                           "stage.squat_share=0", stage="delta"))  # fmt: skip
     # experiment=delta pins the upper it names (pretrained:upper@aa1cbfa1), which a newer
     # pretrained:upper file is not: export the delta's own chain
@@ -247,9 +248,9 @@ def test_delta_chain_golden_trace_matches_training(which, request):
     ctrl = Controller(lower=exp / "lower.onnx", upper=exp / "upper.onnx", delta=exp / "delta.onnx")
     ctrl.swap("delta", _Amplified(ctrl.delta, 3.0))  # as the env's actions below: large offsets, so F matters
     cfg = to_typed(compose(["stage=delta", "env.num_envs=4", f"stage.lower_policy={lower}",
-                            *(["experiment=delta", "stage.squat_share=0"] if fb else [])]))  # fmt: skip
+                            *(["experiment=delta_integral", "stage.squat_share=0"] if fb else [])]))  # fmt: skip
     if fb:
-        assert {"gait_phase", "delta_height_error"} <= set(cfg.stage.policy_obs)
+        assert {"gait_phase", "delta_height_error", "delta_height_error_integral"} <= set(cfg.stage.policy_obs)
     cfg.stage.velocity.period_s = 0.5
     env = make_training_env(cfg, seed=3)
     base = env.base_env
@@ -257,6 +258,7 @@ def test_delta_chain_golden_trace_matches_training(which, request):
     delta = load_actor(str(run))
     td = env.reset()
     checked = 0
+    before = torch.zeros(env.num_envs, 2)  # the integral one step back: the controller's last clean tick
     for step in range(40):
         # the controller's tick from the state the env is about to act in
         ticks = []
@@ -273,12 +275,14 @@ def test_delta_chain_golden_trace_matches_training(which, request):
             cmd.hand_target_w = dc.target[i].numpy()
             ctrl.last_action = {"lower": base.action[i, :15].numpy().copy(), "upper": base.action[i, 15:].numpy().copy(),
                                 "delta": dc.action[i].numpy().copy()}  # fmt: skip
+            ctrl.height_error_integral = before[i].numpy().copy()
             # fb: the float32 clock's sin / cos differ from training's by up to ~2e-6 past 40 steps
             np.testing.assert_allclose(ctrl.observation("delta", state, cmd), td["policy_obs"][i].numpy(),
                                        atol=5e-6 if fb else 2e-6, rtol=0)  # fmt: skip
             ticks.append(ctrl.step(state, cmd).q_des)
         with torch.no_grad():
             td["action"] = delta.net(td["policy_obs"])[0] * 3.0
+        before = base.task.command("delta").height_error_int.clone()
         td = env.step(td)["next"]
         for i in range(env.num_envs):
             if td["done"][i]:
@@ -289,6 +293,8 @@ def test_delta_chain_golden_trace_matches_training(which, request):
             np.testing.assert_allclose(ticks[i], want, atol=5e-5)
             checked += 1
     assert checked > 100
+    if fb:  # the integral input was compared at values that tell a wrong sum from a right one
+        assert before.abs().max() > 1e-3
 
 
 def test_delta_controller_needs_the_torso_pose(exported_delta):
