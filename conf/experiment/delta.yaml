@@ -1,5 +1,5 @@
 # @package _global_
-# pretrained:delta: the resolved config of its source run runs/delta/perarm1880 (iteration 2499, 61,464,576 env steps),
+# pretrained:delta: the resolved config of its source run runs/delta/int7799_3339 (iteration 3599, 88,498,176 env steps),
 # written by scripts/shipped_experiments.py. Train with: python -m locomanip.train stage=delta experiment=delta
 stage:
   name: delta
@@ -15,6 +15,7 @@ stage:
   - delta_target
   - gait_phase
   - delta_height_error
+  - delta_height_error_integral
   critic_obs:
   - joint_pos_rel
   - joint_vel
@@ -27,8 +28,10 @@ stage:
   - delta_height_error
   - base_lin_vel_b
   - hand_pose_w
+  - delta_height_error_integral
   iterations: 3000
-  obs_std_floor: {}
+  obs_std_floor:
+    delta_height_error_integral: 0.02
   rewards:
     termination:
       weight: -200.0
@@ -68,12 +71,12 @@ stage:
       func: hand_vel_z_l2
   frozen_sha256:
     pretrained:upper: aa1cbfa1f8fa86d5b7ea848cf03c632bee17b16a834c06547cf7c5be99766887
-    pretrained:lower: 2cc46ec94aa5800d663f3ff262d06359302f3ffd15f67cad0ad9525a7ef4e71a
+    pretrained:lower@c673d7f3: c673d7f3ded5eea72c041d64b54547c81f4c0ed0e6e6e1044fd249a78ef0c654
     pretrained:lower_squat: f88e332ba2ca1f00771e7bf39d1aa693aa5f21a3242f333af82131b9750c0fb2
   upper_policy: pretrained:upper
-  lower_policy: pretrained:lower
+  lower_policy: pretrained:lower@c673d7f3
   squat_policy: pretrained:lower_squat
-  squat_share: 0.25
+  squat_share: 0.5
   upper_query: per_arm
   goal_period_s: 5.0
   target:
@@ -85,6 +88,7 @@ stage:
     - 1.5707963267948966
     period_s: 5.0
     level_prob: 0.0
+    integral_clip_ms: 0.1
   workspace:
     x:
     - 0.05
@@ -222,6 +226,6 @@ algo:
   torch_threads: 1
 ablation: none
 seed: 0
-iterations: 3000
+iterations: 4500
 save_every: 10
 milestone_every: 50

@@ -1,5 +1,6 @@
 # @package _global_
-# The shipped delta recipe (experiment=delta) with one more input of ours: each hand's clipped
+# The delta recipe with one more input of ours (pretrained:delta has it since 2026-12-24, so
+# experiment=delta now lists it too and this file restates it): each hand's clipped
 # integral of its height error, delta_height_error_integral [m s] (mdp/delta.py,
 # DeltaTargetCommand), which the controller keeps on the robot. The residual squat and payload
 # errors are steady ones that the error input alone has not removed (docs/results.md, "The goal
