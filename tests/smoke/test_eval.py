@@ -112,16 +112,19 @@ def test_eval_rejects_wrong_stage_checkpoint(tmp_path):
 
 
 def test_pretrained_delta_is_shipped_with_its_feedback_inputs_on_the_shipped_base_policies():
-    """The shipped delta policy (issue 11): runs/delta/fine_fb_vz30_std at iteration 979, whose
-    walk, cart_push and cart_pull numbers are docs/results.md's; it reads the gait clock and the
-    hands' height errors, and was trained on the shipped upper and lower policies."""
+    """The shipped delta policy (the manifest names its run and iteration): it reads the gait
+    clock, the hands' height errors and their integral, and its frozen upper and lower policies
+    are shipped ones, the lower pinned to the file ``pretrained:lower`` holds now (a delta runs
+    over the lower it was trained over; a later lower ship leaves that pin on an archived file)."""
     from omegaconf import OmegaConf
 
     ckpt = ckpt_io.load("pretrained:delta")
     assert ckpt["stage"] == "delta"  # its iteration and env steps: the manifest's test (test_provenance.py)
-    assert {"gait_phase", "delta_height_error"} <= set(ckpt["obs_dims"]["policy_keys"]) and ckpt["act_dim"] == 6
+    keys = set(ckpt["obs_dims"]["policy_keys"])
+    assert {"gait_phase", "delta_height_error", "delta_height_error_integral"} <= keys and ckpt["act_dim"] == 6
     st = OmegaConf.create(ckpt["config_yaml"]).stage
-    assert st.upper_policy == "pretrained:upper" and st.lower_policy == "pretrained:lower"
+    assert st.upper_policy == "pretrained:upper" and st.lower_policy.split("@")[0] == "pretrained:lower"
+    assert ckpt_io.resolve(st.lower_policy) == ckpt_io.resolve("pretrained:lower")
     assert "optimizer" not in ckpt["ppo"] and set(ckpt["ppo"]) == {"actor", "critic"}
 
 
