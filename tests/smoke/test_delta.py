@@ -376,7 +376,13 @@ def test_widen_adds_an_input_that_leaves_the_policy_unchanged_and_trains_on(tmp_
     from tests.helpers import smoke_cfg
 
     ov = ["experiment=delta", "stage.lower_policy=pretrained:lower", "env.num_envs=4"]
-    run = train(smoke_cfg(tmp_path / "run", *ov, "iterations=1", stage="delta"))
+    # experiment=delta without the integral input (the shipped delta has it since 2026-12-24)
+    pol = [k for k in to_typed(compose(["stage=delta", "experiment=delta"])).stage.policy_obs if k != "delta_height_error_integral"]
+    cri = [k for k in to_typed(compose(["stage=delta", "experiment=delta"])).stage.critic_obs if k != "delta_height_error_integral"]
+    without = [f"stage.policy_obs=[{','.join(pol)}]", f"stage.critic_obs=[{','.join(cri)}]",
+               "~stage.obs_std_floor.delta_height_error_integral"]  # fmt: skip
+    run = train(smoke_cfg(tmp_path / "run", *ov, *without, "iterations=1", stage="delta"))
+    assert "delta_height_error_integral" not in ckpt_io.load(str(run))["obs_dims"]["policy_keys"]
     branch = tmp_path / "branch"
     widen_main([str(run), f"run_dir={branch}", "key=delta_height_error_integral", "dim=2"])
     old, new = ckpt_io.load(str(run)), ckpt_io.load(str(branch))
