@@ -155,9 +155,11 @@ def test_the_estimator_gives_what_the_simulator_knows(exported):
         robot.apply(ctrl.step(st, cmd))
     assert max(quat_err) < 1e-6 and max(hand_err) < 1e-5
     z = np.asarray(z_err[100:])  # after the start
-    # the soles' spread: 1.44 mm on this walk, 1.93 mm from the lower ankle; single impacts
-    # press a sole into the floor by up to ~1 cm for a step, so no bound on the maximum
-    assert abs(z.mean()) < 0.002 and z.std() < 0.0017, (z.mean(), z.std(), z.max())
+    # the soles' spread depends on the gait of the lower policy the shipped delta's chain pins:
+    # 1.44 mm under pretrained:lower@2cc46ec9 (1.93 mm from the lower ankle), 1.75 mm (mean
+    # 1.45 mm) under @c673d7f3; single impacts press a sole into the floor by up to ~1 cm for a
+    # step, so no bound on the maximum
+    assert abs(z.mean()) < 0.002 and z.std() < 0.002, (z.mean(), z.std(), z.max())
 
 
 def test_a_cart_schedule_on_the_robot_commands_the_drive():
