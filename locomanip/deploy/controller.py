@@ -223,7 +223,7 @@ class Controller:
         # a delta policy that reads its hand-height errors' integral: the controller keeps it
         self._integral_clip_ms = None
         g = self.goal_policy
-        if g is not None and any(e["key"] == "delta_height_error_integral" for e in g.layout):
+        if g is not None and any(e["key"] == obs_builder.INTEGRAL_KEY for e in g.layout):
             self._integral_clip_ms = float(g.meta["height_error_integral_clip_ms"])
         self.reset()
 

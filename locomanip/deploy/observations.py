@@ -96,9 +96,13 @@ def delta_height_error(state, cmd) -> np.ndarray:
     return np.asarray(cmd.hand_target_w, np.float32).reshape(2, 3)[:, 0] - z_w
 
 
+# the input whose value the Controller keeps between ticks (the delta stage's INTEGRAL_KEY)
+INTEGRAL_KEY = "delta_height_error_integral"
+
+
 def _height_error_integral(x: Inputs):
     if x.height_error_integral is None:
-        raise ValueError("the input delta_height_error_integral is kept by the Controller; build() needs it passed")
+        raise ValueError(f"the input {INTEGRAL_KEY} is kept by the Controller; build() needs it passed")
     return x.height_error_integral
 
 
@@ -125,11 +129,11 @@ OBSERVATIONS: dict[str, Callable[[Inputs], object]] = {
     "delta_last_action": lambda x: x.delta_last_action,
     "delta_target": lambda x: np.asarray(x.cmd.hand_target_w, np.float32).reshape(-1),
     "delta_height_error": lambda x: delta_height_error(x.state, x.cmd),
-    "delta_height_error_integral": _height_error_integral,
+    INTEGRAL_KEY: _height_error_integral,
     "hand_pose_torso": _hand_pose_torso,
 }
 # the keys that read the robot's hand poses from its state (RobotState.hand_pos_torso / quat)
-READS_HANDS = ("hand_pose_torso", "delta_height_error", "delta_height_error_integral")
+READS_HANDS = ("hand_pose_torso", "delta_height_error", INTEGRAL_KEY)
 
 
 def build(policy, state, cmd, last_action: np.ndarray, joint_index: np.ndarray, time_s: float = 0.0,

@@ -35,12 +35,11 @@ class DeltaTargetCommand(TermBase):
 
     ``integrate`` (ours; off in the paper's chain, on where a policy reads the
     ``delta_height_error_integral`` input) also keeps each hand's clipped integral of
-    d*_z - d_z [m s]: +dt x the error the policy
-    observes at every step (after the step's resample, so it is the error against the target
-    the policy sees), clipped to +-``integral_clip_ms`` (no wind-up past it), 0 at reset. A policy that sees
-    only the error and its last action has to learn integral action; the squat's and the
-    payload's residual errors are steady ones (docs/results.md, "The goal channel can hold the
-    squat")."""
+    d*_z - d_z [m s]: +dt x the error the policy observes at every step (after the step's
+    resample, so it is the error against the target the policy sees), clipped to
+    +-``integral_clip_ms`` (no wind-up past it), 0 at reset. A policy that sees only the error
+    and its last action has to learn integral action; the squat's and the payload's residual
+    errors are steady ones (docs/results.md, "The goal channel can hold the squat")."""
 
     def __init__(self, height_m=(0.85, 1.0), angle_rad=(-math.pi / 2, math.pi / 2), period_s: float = 5.0,
                  level_prob: float = 0.0, integral_clip_ms: float = 0.1, integrate: bool = False) -> None:  # fmt: skip
@@ -90,9 +89,13 @@ class DeltaTargetCommand(TermBase):
         due = (self.env.episode_step % self.period_steps == 0) & (self.env.episode_step > 0)
         self._resample(due.nonzero().flatten())
         if self.integrate:  # off: the hands' forward kinematics are not computed for it
-            err = self.target[..., 0] - self.env.state.hand_pos_w()[..., 2]
             c = self.integral_clip_ms
-            self.height_error_int.copy_((self.height_error_int + self.step_dt_s * err).clamp(-c, c))
+            self.height_error_int.copy_((self.height_error_int + self.step_dt_s * self.height_error_m()).clamp(-c, c))
+
+    def height_error_m(self) -> torch.Tensor:
+        """[N, 2] d*_z - d_z per hand [m], world frame: the ``delta_height_error`` input and
+        what the integral sums."""
+        return self.target[..., 0] - self.env.state.hand_pos_w()[..., 2]
 
     def record(self, delta: torch.Tensor) -> None:
         self.last_action.copy_(self.action)
@@ -130,8 +133,7 @@ def delta_height_error(env, command: str = "delta") -> torch.Tensor:
     feedback the paper's s_t lacks. Deployable where the delta chain already runs: the hand's
     world height is the torso's world pose (the state estimate F needs) applied to the hand's
     torso-frame position from the joint encoders' forward kinematics."""
-    t = env.task.command(command)
-    return t.target[..., 0] - env.state.hand_pos_w()[..., 2]
+    return env.task.command(command).height_error_m()
 
 
 def delta_height_error_integral(env, command: str = "delta") -> torch.Tensor:

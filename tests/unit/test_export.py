@@ -65,3 +65,14 @@ def test_every_policy_observation_a_stage_or_experiment_can_name_has_a_deploy_re
     missing = {k: where for k, where in keys.items() if k not in OBSERVATIONS}
     assert not missing, missing
     assert {"joint_pos_rel", "hand_goal_torso", "velocity_command", "delta_target"} <= set(keys)
+
+
+def test_the_integral_input_has_one_name_in_training_and_on_the_robot():
+    """The controller keeps the delta's height-error integral only where the policy's layout
+    names deploy's INTEGRAL_KEY, and training keeps it only where the obs lists name the stage's:
+    a rename on one side alone would feed the robot's policy a zero it never saw in training."""
+    from locomanip.deploy.observations import INTEGRAL_KEY as robot_key
+    from locomanip.mdp.delta import delta_height_error_integral
+    from locomanip.stages.delta import INTEGRAL_KEY as training_key
+
+    assert robot_key == training_key == delta_height_error_integral.__name__
