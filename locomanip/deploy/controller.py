@@ -221,10 +221,13 @@ class Controller:
             self.command_ranges.update(p.meta.get("command_ranges") or {})
         self._needs_hands = any(e["key"] in obs_builder.READS_HANDS for p in self.chain for e in p.layout)
         # a delta policy that reads its hand-height errors' integral: the controller keeps it
-        self._integral_clip_ms = None
+        self._integral_clip_ms, self._integral_window_m = None, None
         g = self.goal_policy
         if g is not None and any(e["key"] == obs_builder.INTEGRAL_KEY for e in g.layout):
             self._integral_clip_ms = float(g.meta["height_error_integral_clip_ms"])
+            # training's conditional integration (None: every error; older exports lack the key)
+            w = g.meta.get("height_error_integral_window_m")
+            self._integral_window_m = None if w is None else float(w)
         self.reset()
 
     def _ask(self, p):
@@ -277,14 +280,17 @@ class Controller:
 
     def integral_after(self, state: RobotState, cmd: Commands) -> np.ndarray | None:
         """This tick's hand-height error integral (None where no policy reads it): the last
-        clean tick's plus dt x this tick's error, clipped; 0 on the first tick after a reset,
-        where training's first observation of an episode reads 0 too."""
+        clean tick's plus dt x this tick's error (only within the export's
+        ``height_error_integral_window_m`` where it has one), clipped; 0 on the first tick after
+        a reset, where training's first observation of an episode reads 0 too."""
         c = self._integral_clip_ms
         if c is None:
             return None
         if self.ticks == 0:
             return np.zeros(2, dtype=np.float32)
         err = obs_builder.delta_height_error(state, cmd)
+        if self._integral_window_m is not None:
+            err = np.where(np.abs(err) <= self._integral_window_m, err, np.float32(0.0))
         return np.clip(self.height_error_integral + np.float32(1.0 / self.rate_hz) * err, -c, c).astype(np.float32)
 
     def observation(self, stage: str, state: RobotState, cmd: Commands, pose_offset: np.ndarray | None = None,

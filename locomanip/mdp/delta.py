@@ -39,15 +39,22 @@ class DeltaTargetCommand(TermBase):
     resample, so it is the error against the target the policy sees), clipped to
     +-``integral_clip_ms`` (no wind-up past it), 0 at reset. A policy that sees only the error
     and its last action has to learn integral action; the squat's and the payload's residual
-    errors are steady ones (docs/results.md, "The goal channel can hold the squat")."""
+    errors are steady ones (docs/results.md, "The goal channel can hold the squat").
+    ``integral_window_m`` (ours; None: off) adds only the errors within +-it (conditional
+    integration): the start's transient, 10-20 cm for the first second, otherwise fills the
+    integral to its clip before the hands first reach their target."""
 
     def __init__(self, height_m=(0.85, 1.0), angle_rad=(-math.pi / 2, math.pi / 2), period_s: float = 5.0,
-                 level_prob: float = 0.0, integral_clip_ms: float = 0.1, integrate: bool = False) -> None:  # fmt: skip
+                 level_prob: float = 0.0, integral_clip_ms: float = 0.1, integrate: bool = False,
+                 integral_window_m: float | None = None) -> None:  # fmt: skip
         if not 0.0 <= level_prob <= 1.0:
             raise ValueError(f"stage.target.level_prob={level_prob}; allowed: 0 to 1")
         if not integral_clip_ms > 0.0:
             raise ValueError(f"stage.target.integral_clip_ms={integral_clip_ms}; allowed: > 0 (m s)")
+        if integral_window_m is not None and not integral_window_m > 0.0:
+            raise ValueError(f"stage.target.integral_window_m={integral_window_m}; allowed: > 0 (m) or null (off)")
         self.integral_clip_ms, self.integrate = float(integral_clip_ms), bool(integrate)
+        self.integral_window_m = None if integral_window_m is None else float(integral_window_m)
         self.height_m, self.angle_rad, self.period_s = tuple(height_m), tuple(angle_rad), period_s
         # ours (0 = the paper): the share of targets with roll* = pitch* = 0, level hands, the
         # pose every scenario of the paper holds (walk, squat, payload, the cart's bar)
@@ -89,8 +96,10 @@ class DeltaTargetCommand(TermBase):
         due = (self.env.episode_step % self.period_steps == 0) & (self.env.episode_step > 0)
         self._resample(due.nonzero().flatten())
         if self.integrate:  # off: the hands' forward kinematics are not computed for it
-            c = self.integral_clip_ms
-            self.height_error_int.copy_((self.height_error_int + self.step_dt_s * self.height_error_m()).clamp(-c, c))
+            c, err = self.integral_clip_ms, self.height_error_m()
+            if self.integral_window_m is not None:
+                err = torch.where(err.abs() <= self.integral_window_m, err, torch.zeros_like(err))
+            self.height_error_int.copy_((self.height_error_int + self.step_dt_s * err).clamp(-c, c))
 
     def height_error_m(self) -> torch.Tensor:
         """[N, 2] d*_z - d_z per hand [m], world frame: the ``delta_height_error`` input and

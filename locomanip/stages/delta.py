@@ -42,6 +42,9 @@ class DeltaTargetConfig:
     level_prob: float = num(0.0, ge=0.0, le=1.0)  # ours (0 = the paper): share of targets with roll* = pitch* = 0
     # ours, read only with the input delta_height_error_integral: its clip [m s] (mdp/delta.py)
     integral_clip_ms: float = num(0.1, gt=0.0)
+    # ours: the integral adds only errors within +-this [m] (conditional integration; None: every
+    # error). The start's 10-20 cm transient otherwise winds it to the clip in the first second
+    integral_window_m: float | None = num(None, gt=0.0)
 
 
 @dataclass
@@ -182,7 +185,8 @@ def build(cfg: Config):
         "velocity": VelocityCommand(tuple(v.lin_vel_x), tuple(v.ang_vel_z), v.period_s, v.rest_prob),
         "hand_goal": HandGoalCommand(cfg.workspace, cfg.goal_period_s),
         "delta": D.DeltaTargetCommand(t.height_m, t.angle_rad, t.period_s, t.level_prob, t.integral_clip_ms,
-                                      integrate=INTEGRAL_KEY in (*cfg.policy_obs, *cfg.critic_obs)),
+                                      integrate=INTEGRAL_KEY in (*cfg.policy_obs, *cfg.critic_obs),
+                                      integral_window_m=t.integral_window_m),
     }
     # the frozen lower policy's own extensions (gait clock, height command), as it was trained
     from locomanip.rl import checkpoint as ckpt_io
@@ -400,6 +404,7 @@ def export_metadata(stage_cfg) -> dict:
     out = {"command_ranges": {"hand_target_w": [h, a, a]},
            # the clip of the delta_height_error_integral input (the controller keeps the integral)
            "height_error_integral_clip_ms": float(t.get("integral_clip_ms", 0.1)),
+           "height_error_integral_window_m": None if t.get("integral_window_m") is None else float(t.integral_window_m),
            "action_meaning": "per hand (height m, roll rad, pitch rad) offsets of the world-frame goal, left then right;"
                              " G^u = F(G^u_ref, action_scale * action)",
            # how its stage asked the frozen upper policy (the controller asks it the same way)

@@ -324,10 +324,12 @@ def test_a_branch_that_names_another_frozen_lower_policy_runs_that_one(tmp_path)
     assert not any(".actor." in k for k in torch.load(run / "checkpoints" / "last.pt", weights_only=False)["env"]["transforms"])
 
 
-def test_height_error_integral_sums_dt_times_the_observed_error_and_clips(delta_env):
+@pytest.mark.parametrize("window", [False, True])
+def test_height_error_integral_sums_dt_times_the_observed_error_and_clips(delta_env, window):
     """``delta_height_error_integral`` (ours, opt-in): each step adds dt x the height error
     the policy observes on that step, against the target after that step's resample; it is 0
-    at reset and clipped at +-integral_clip_ms. Checked against a hand sum over a rollout."""
+    at reset and clipped at +-integral_clip_ms. Checked against a hand sum over a rollout.
+    ``window``: ``integral_window_m`` set between the errors seen, so only those within it add."""
     from locomanip.mdp.delta import (
         DeltaTargetCommand,
         delta_height_error,
@@ -336,31 +338,41 @@ def test_height_error_integral_sums_dt_times_the_observed_error_and_clips(delta_
 
     base = delta_env.base_env
     cmd = base.task.command("delta")
-    saved = (cmd.integrate, cmd.integral_clip_ms)
+    saved = (cmd.integrate, cmd.integral_clip_ms, cmd.integral_window_m)
     cmd.integrate, cmd.integral_clip_ms = True, 0.004  # small: the clip is reached in a few steps
     try:
         td = delta_env.reset()
         ids = torch.arange(base.num_envs)
         cmd.reset(ids)
+        w = float(delta_height_error(base).abs().median()) if window else None
+        cmd.integral_window_m = w
         want = torch.zeros(base.num_envs, 2)
-        clipped = False
+        clipped, left_out = False, 0
         for _ in range(12):
             td["action"] = torch.zeros(delta_env.action_spec.shape)
             td = delta_env.step(td)["next"]
             done = td["done"].flatten()
-            want = (want + base.step_dt_s * delta_height_error(base)).clamp(-0.004, 0.004)
+            err = delta_height_error(base)
+            if window:
+                left_out += int((err.abs() > w).sum())
+                err = torch.where(err.abs() <= w, err, 0.0)
+            want = (want + base.step_dt_s * err).clamp(-0.004, 0.004)
             want[done] = 0.0
             have = delta_height_error_integral(base)
             torch.testing.assert_close(have[~done], want[~done], atol=1e-7, rtol=0)
             want = have.clone()  # an env reset by TorchRL's autoreset restarts at 0 in both
             clipped |= bool((have.abs() == 0.004).any())
         assert clipped
+        if window:
+            assert left_out > 0  # the window left errors out of the sum
         cmd.reset(ids)
         assert (cmd.height_error_int == 0).all()
     finally:
-        cmd.integrate, cmd.integral_clip_ms = saved
+        cmd.integrate, cmd.integral_clip_ms, cmd.integral_window_m = saved
     with pytest.raises(ValueError, match="integral_clip_ms"):
         DeltaTargetCommand(integral_clip_ms=0.0)
+    with pytest.raises(ValueError, match="integral_window_m=0.0"):
+        DeltaTargetCommand(integral_window_m=0.0)
 
 
 def test_widen_adds_an_input_that_leaves_the_policy_unchanged_and_trains_on(tmp_path):

@@ -18,6 +18,7 @@ pytestmark = pytest.mark.smoke  # trains tiny policies
 pytest.importorskip("onnxruntime")
 
 from locomanip.deploy import Commands, Controller, RobotState
+from locomanip.deploy.observations import delta_height_error
 from locomanip.export import export, frozen_chain
 from locomanip.transforms.force_command import find_force_command
 from tests.helpers import smoke_cfg
@@ -232,23 +233,44 @@ def exported_delta_fb(tmp_path_factory):
     return run, lower, tmp / "exp"
 
 
-@pytest.mark.parametrize("which", ["exported_delta", "exported_delta_fb"])
+@pytest.fixture(scope="module")
+def exported_delta_fb_window(exported_delta_fb, tmp_path_factory):
+    """``exported_delta_fb``'s lower, a delta whose integral adds only errors within 5 cm
+    (``stage.target.integral_window_m``), exported with its chain."""
+    from locomanip.factory import train
+
+    _, lower, _ = exported_delta_fb
+    tmp = tmp_path_factory.mktemp("deploy_delta_fb_window")
+    run = train(smoke_cfg(tmp / "delta_run", "experiment=delta_integral", "iterations=2", f"stage.lower_policy={lower}",
+                          "stage.squat_share=0", f"stage.target.integral_window_m={WINDOW_M}", stage="delta"))  # fmt: skip
+    for ref in (str(run), lower, frozen_chain(str(run))["upper"]):
+        export(ref, tmp / "exp")
+    return run, lower, tmp / "exp"
+
+
+WINDOW_M = 0.05
+
+
+@pytest.mark.parametrize("which", ["exported_delta", "exported_delta_fb", "exported_delta_fb_window"])
 def test_delta_chain_golden_trace_matches_training(which, request):
     """The delta -> upper -> lower chain against the delta stage's training env: the delta
     policy's observation equals training's, and the joint targets the controller sends (after
     F, the heading -> torso conversion and both frozen policies) equal the actions the env
     applied in the same state. ``exported_delta_fb``: also the gait clock and the hand-height
-    errors, which the builder makes from the torso pose and the palms' torso-frame positions."""
+    errors, which the builder makes from the torso pose and the palms' torso-frame positions;
+    ``_window``: the integral adds only errors within the window, on both sides."""
     from locomanip.factory import compose, make_training_env, to_typed
     from locomanip.mdp.math import yaw_of
     from locomanip.rl.policy import load_actor
 
     run, lower, exp = request.getfixturevalue(which)
-    fb = which == "exported_delta_fb"
+    fb, window = which.startswith("exported_delta_fb"), which.endswith("_window")
     ctrl = Controller(lower=exp / "lower.onnx", upper=exp / "upper.onnx", delta=exp / "delta.onnx")
     ctrl.swap("delta", _Amplified(ctrl.delta, 3.0))  # as the env's actions below: large offsets, so F matters
     cfg = to_typed(compose(["stage=delta", "env.num_envs=4", f"stage.lower_policy={lower}",
-                            *(["experiment=delta_integral", "stage.squat_share=0"] if fb else [])]))  # fmt: skip
+                            *(["experiment=delta_integral", "stage.squat_share=0"] if fb else []),
+                            *([f"stage.target.integral_window_m={WINDOW_M}"] if window else [])]))  # fmt: skip
+    assert ctrl._integral_window_m == (WINDOW_M if window else None)  # from the export's metadata
     if fb:
         assert {"gait_phase", "delta_height_error", "delta_height_error_integral"} <= set(cfg.stage.policy_obs)
     cfg.stage.velocity.period_s = 0.5
@@ -259,6 +281,7 @@ def test_delta_chain_golden_trace_matches_training(which, request):
     td = env.reset()
     checked = 0
     before = torch.zeros(env.num_envs, 2)  # the integral one step back: the controller's last clean tick
+    outside = inside = 0  # errors the window leaves out and takes in, where the integral is compared
     for step in range(40):
         # the controller's tick from the state the env is about to act in
         ticks = []
@@ -276,6 +299,9 @@ def test_delta_chain_golden_trace_matches_training(which, request):
             ctrl.last_action = {"lower": base.action[i, :15].numpy().copy(), "upper": base.action[i, 15:].numpy().copy(),
                                 "delta": dc.action[i].numpy().copy()}  # fmt: skip
             ctrl.height_error_integral = before[i].numpy().copy()
+            if fb and ctrl.ticks > 0:
+                e = np.abs(delta_height_error(state, cmd))
+                outside, inside = outside + int((e > WINDOW_M).sum()), inside + int((e <= WINDOW_M).sum())
             # fb: the float32 clock's sin / cos differ from training's by up to ~2e-6 past 40 steps
             np.testing.assert_allclose(ctrl.observation("delta", state, cmd), td["policy_obs"][i].numpy(),
                                        atol=5e-6 if fb else 2e-6, rtol=0)  # fmt: skip
@@ -295,6 +321,7 @@ def test_delta_chain_golden_trace_matches_training(which, request):
     assert checked > 100
     if fb:  # the integral input was compared at values that tell a wrong sum from a right one
         assert before.abs().max() > 1e-3
+        assert outside > 0 and inside > 0  # errors on both sides of the window were compared
 
 
 def test_delta_controller_needs_the_torso_pose(exported_delta):
