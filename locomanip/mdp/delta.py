@@ -102,9 +102,8 @@ class DeltaTargetCommand(TermBase):
             self.height_error_int.copy_((self.height_error_int + self.step_dt_s * err).clamp(-c, c))
 
     def height_error_m(self) -> torch.Tensor:
-        """[N, 2] d*_z - d_z per hand [m], world frame: the ``delta_height_error`` input and
-        what the integral sums."""
-        return self.target[..., 0] - self.env.state.hand_pos_w()[..., 2]
+        """[N, 2] d*_z - d_z per hand [m]: the ``delta_height_error`` input, what the integral sums."""
+        return hand_height_error_m(self.target, self.env)
 
     def record(self, delta: torch.Tensor) -> None:
         self.last_action.copy_(self.action)
@@ -142,7 +141,12 @@ def delta_height_error(env, command: str = "delta") -> torch.Tensor:
     feedback the paper's s_t lacks. Deployable where the delta chain already runs: the hand's
     world height is the torso's world pose (the state estimate F needs) applied to the hand's
     torso-frame position from the joint encoders' forward kinematics."""
-    return env.task.command(command).height_error_m()
+    return hand_height_error_m(env.task.command(command).target, env)
+
+
+def hand_height_error_m(target: torch.Tensor, env) -> torch.Tensor:
+    """[N, 2] d*_z - d_z per hand [m], world frame, of the targets ``target`` [N, 2, 3]."""
+    return target[..., 0] - env.state.hand_pos_w()[..., 2]
 
 
 def delta_height_error_integral(env, command: str = "delta") -> torch.Tensor:
