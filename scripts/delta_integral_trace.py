@@ -61,7 +61,11 @@ def trace(delta: str, scenario: str, seed: int, times: list[float]) -> dict:
     at = {}
     for ts in times:
         i = int(np.argmin(np.abs(t - ts)))
-        at[f"{ts:g}"] = {"t_s": float(t[i]), "integral_ms": rows[i][1], "height_error_m": rows[i][2]}
+        at[f"{ts:g}"] = {
+            "t_s": float(t[i]),
+            "integral_ms": rows[i][1],
+            "height_error_m": rows[i][2],
+        }
     clip = episodes[-1].base.task.command("delta").integral_clip_ms
     at_clip = float(np.mean([max(abs(v) for v in row[1]) >= 0.999 * clip for row in rows]))
     return {"seed": seed, "fell": bool(r["fell"]), "measures": sc.measures(r["trace"]), "at": at,
@@ -83,8 +87,13 @@ def main(argv: list[str]) -> dict:
     out = {"delta": delta, "scenario": scenario, "command": "python scripts/delta_integral_trace.py " + " ".join(argv),
            "seeds": [trace(delta, scenario, s, times) for s in parse_seeds(args.get("seeds", "1001-1010"))]}  # fmt: skip
     for s in out["seeds"]:
-        cells = "  ".join(f"{k}s {v['integral_ms'][0]:+.3f}/{v['integral_ms'][1]:+.3f}" for k, v in s["at"].items())
-        print(f"seed {s['seed']}: at clip {100 * s['share_of_steps_at_clip']:.0f} % of steps; integral L/R [m s] {cells}")
+        cells = "  ".join(
+            f"{k}s {v['integral_ms'][0]:+.3f}/{v['integral_ms'][1]:+.3f}"
+            for k, v in s["at"].items()
+        )
+        print(
+            f"seed {s['seed']}: at clip {100 * s['share_of_steps_at_clip']:.0f} % of steps; integral L/R [m s] {cells}"
+        )
     if "out" in args:
         Path(args["out"]).parent.mkdir(parents=True, exist_ok=True)
         Path(args["out"]).write_text(json.dumps(out, indent=1))
