@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from locomanip.mdp.delta import delta_height_error
 from locomanip.scenarios import make, training
 from locomanip.scenarios.squat import default_squat_lower
 
@@ -48,7 +49,7 @@ def trace(delta: str, scenario: str, seed: int, times: list[float]) -> dict:
     def read(t_s):
         if episodes:
             c = episodes[-1].base.task.command("delta")
-            rows.append((t_s, c.height_error_int[0].tolist(), c.height_error_m()[0].tolist()))
+            rows.append((t_s, c.height_error_int[0].tolist(), delta_height_error(episodes[-1].base)[0].tolist()))
         return commands(t_s)
 
     sc.commands = read

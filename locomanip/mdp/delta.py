@@ -96,14 +96,10 @@ class DeltaTargetCommand(TermBase):
         due = (self.env.episode_step % self.period_steps == 0) & (self.env.episode_step > 0)
         self._resample(due.nonzero().flatten())
         if self.integrate:  # off: the hands' forward kinematics are not computed for it
-            c, err = self.integral_clip_ms, self.height_error_m()
+            c, err = self.integral_clip_ms, hand_height_error_m(self.target, self.env)
             if self.integral_window_m is not None:
                 err = torch.where(err.abs() <= self.integral_window_m, err, torch.zeros_like(err))
             self.height_error_int.copy_((self.height_error_int + self.step_dt_s * err).clamp(-c, c))
-
-    def height_error_m(self) -> torch.Tensor:
-        """[N, 2] d*_z - d_z per hand [m]: the ``delta_height_error`` input, what the integral sums."""
-        return hand_height_error_m(self.target, self.env)
 
     def record(self, delta: torch.Tensor) -> None:
         self.last_action.copy_(self.action)
