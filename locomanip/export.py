@@ -60,6 +60,18 @@ class _Deterministic(torch.nn.Module):
         return self.net(obs)[0]
 
 
+def _meaning(key: str, frames: int) -> tuple[str, str]:
+    """(unit, frame / source) of an observation key; a ``<key>_history`` is its base's."""
+    from locomanip.transforms.history import history_base
+
+    base = history_base(key)
+    if base is not None and base in OBS_MEANING:
+        unit, frame = OBS_MEANING[base]
+        return unit, (f"the last obs_history_frames = {frames} ticks of {base} ({frame}), oldest first; "
+                      "after a reset every slot holds the first tick's value")  # fmt: skip
+    return OBS_MEANING.get(key, ("?", "?"))
+
+
 def _gait_period_s(stage) -> float | None:
     """The period of the gait clock a stage's policy reads, if its stage has one."""
     gait = stage.get("gait")
@@ -80,8 +92,9 @@ def metadata(ckpt: dict) -> dict:
     idx = [g1.JOINT_NAMES.index(j) for j in joints]
     dims, keys = ckpt["obs_dims"]["policy"], ckpt["obs_dims"]["policy_keys"]
     layout, start = [], 0
+    frames = int(saved.stage.get("obs_history_frames", 0) or 0)
     for k, d in zip(keys, dims):
-        unit, frame = OBS_MEANING.get(k, ("?", "?"))
+        unit, frame = _meaning(k, frames)
         layout.append({"key": k, "start": start, "stop": start + d, "unit": unit, "frame": frame})
         start += d
     return {
@@ -94,6 +107,8 @@ def metadata(ckpt: dict) -> dict:
         "rate_hz": RATE_HZ, "opset": OPSET,
         "orientation_encoding": saved.stage.get("orientation_encoding"),
         "gait_period_s": _gait_period_s(saved.stage),
+        # the ticks each <key>_history input spans (this one and the ones before; 0: none)
+        "obs_history_frames": frames,
         "squat_posture": None, "upper_action_ema": None,
         # what the force_sign input reads at f* = 0: the sign (always) or 0 (with_force)
         "force_sign_obs": (saved.stage.get("force") or {}).get("sign_obs", "always") if "force_sign" in keys else None,

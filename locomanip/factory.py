@@ -76,6 +76,9 @@ def make_training_env(cfg, *, seed: int | None = None, base: G1Env | None = None
 
     base = make_env_from_config(cfg, seed=seed) if base is None else base
     env = TransformedEnv(base, Compose(*stage_transforms(cfg, base)))
+    history = _stage_history(cfg.stage)
+    if history is not None:  # after the stage's transforms: it may keep a history of their keys
+        env.append_transform(history)
     _check_obs_keys(cfg.stage, set(env.observation_spec.keys()))
     env.append_transform(observation_groups(cfg.stage.policy_obs, cfg.stage.critic_obs))
     return env
@@ -84,6 +87,19 @@ def make_training_env(cfg, *, seed: int | None = None, base: G1Env | None = None
 # what an observation key needs when the stage does not provide it
 _OBS_NEEDS = {"gait_phase": "stage.gait.enabled=true", "height_command": "stage.height.enabled=true",
               "force_command": "stage.force.enabled=true", "force_sign": "stage.force.enabled=true"}  # fmt: skip
+
+
+def _stage_history(stage):
+    """The ``ObservationHistory`` of the stage's own ``<key>_history`` inputs, or None; a
+    history input without ``stage.obs_history_frames`` >= 2 fails here, naming both."""
+    from locomanip.transforms.history import history_keys, history_transform
+
+    keys = [*stage.policy_obs, *stage.critic_obs]
+    frames = int(getattr(stage, "obs_history_frames", 0) or 0)
+    if history_keys(keys) and frames < 2:
+        raise ValueError(f"stage.obs_history_frames={frames}: the inputs {history_keys(keys)} are histories, "
+                         "which need stage.obs_history_frames >= 2 (the steps each spans)")  # fmt: skip
+    return history_transform(frames, keys)
 
 
 def _check_obs_keys(stage, available: set) -> None:

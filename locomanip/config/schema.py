@@ -180,6 +180,9 @@ class StageConfig:
     policy_obs: list[str] = field(default_factory=list)
     critic_obs: list[str] = field(default_factory=list)
     iterations: int = num(1000, ge=0)
+    # ours: the steps a ``<key>_history`` input of policy_obs / critic_obs spans (this one and
+    # the ones before, oldest first; transforms/history.py); 0 when no input is a history
+    obs_history_frames: int = num(0, ge=0)
     # ours: observation key -> the least std its running normaliser divides by, in the key's
     # units (RunningNorm.std_floor); for inputs constant over a stretch of training
     obs_std_floor: dict[str, float] = num(ge=0.0, default_factory=dict)

@@ -277,6 +277,9 @@ class Controller:
         self.last_hand_goal_torso: tuple[np.ndarray, np.ndarray] | None = None
         # [2] m s: the integral as of the last clean tick (0 from a reset, as training's episode)
         self.height_error_integral = np.zeros(2, dtype=np.float32)
+        # per stage, each <key>_history input's [frames, d] as of the last clean tick (none from
+        # a reset: the first tick fills every slot with its own value, as training's reset does)
+        self.history: dict[str, dict[str, np.ndarray]] = {stage: {} for stage in self.by_stage}
 
     def integral_after(self, state: RobotState, cmd: Commands) -> np.ndarray | None:
         """This tick's hand-height error integral (None where no policy reads it): the last
@@ -294,10 +297,12 @@ class Controller:
         return np.clip(self.height_error_integral + np.float32(1.0 / self.rate_hz) * err, -c, c).astype(np.float32)
 
     def observation(self, stage: str, state: RobotState, cmd: Commands, pose_offset: np.ndarray | None = None,
-                    last_action: dict | None = None, height_error_integral: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
+                    last_action: dict | None = None, height_error_integral: np.ndarray | None = None,
+                    history_out: dict | None = None) -> np.ndarray:  # fmt: skip
         """``pose_offset``: ``self.pose_offset(cmd)`` when the caller has it (``step``, once a
         tick); ``last_action``: the previous actions to read (default: the controller's);
-        ``height_error_integral``: ``self.integral_after(state, cmd)`` when the caller has it."""
+        ``height_error_integral``: ``self.integral_after(state, cmd)`` when the caller has it;
+        ``history_out``: receives this tick's history frames (``self.history`` is unchanged)."""
         p = self.by_stage.get(stage)
         if p is None:
             raise ValueError(f"Controller: no {stage} policy loaded")
@@ -306,13 +311,15 @@ class Controller:
         offset = self.pose_offset(cmd) if pose_offset is None else pose_offset
         own = None if offset is None else offset[self.index[stage]].astype(np.float32)
         if p is not self.goal_policy:
-            return obs_builder.build(p, state, cmd, last[stage], self.index[stage], t, pose_offset=own)
+            return obs_builder.build(p, state, cmd, last[stage], self.index[stage], t, pose_offset=own,
+                                     history=self.history.get(stage), history_out=history_out)  # fmt: skip
         joints = np.zeros(len(self.joint_names), dtype=np.float32)  # every joint's previous action
         for q in self.policies:
             joints[self.index[q.stage]] = last[q.stage]
         integral = self.integral_after(state, cmd) if height_error_integral is None else height_error_integral
         return obs_builder.build(p, state, cmd, joints[self.index[stage]], self.index[stage], t,
-                                 delta_last_action=last[stage], pose_offset=own, height_error_integral=integral)  # fmt: skip
+                                 delta_last_action=last[stage], pose_offset=own, height_error_integral=integral,
+                                 history=self.history.get(stage), history_out=history_out)  # fmt: skip
 
     def pose_offset(self, cmd: Commands) -> np.ndarray | None:
         """Per robot joint [rad]: the lower policy's squat posture at ``cmd.height_m`` (None
@@ -367,7 +374,7 @@ class Controller:
             return self.damping(state, problems, clamped)
         try:
             integral = self.integral_after(state, cmd)
-            q_des, last_action, last_obs, goal_cmd = self._targets(state, cmd, integral)
+            q_des, last_action, last_obs, goal_cmd, history = self._targets(state, cmd, integral)
         except (ValueError, KeyError, FloatingPointError) as exc:
             return self.damping(state, [f"{type(exc).__name__}: {exc}"], clamped)
         bad = [f"{stage} policy output is not finite" for stage, a in last_action.items() if not np.isfinite(a).all()]
@@ -383,7 +390,7 @@ class Controller:
                 q_des = np.clip(q_des, lo, hi)
                 clamped.append(f"targets of joints {out.tolist()[:8]} to the range +- {margin} rad")
         # a clean tick: only now does the controller's own state move
-        self.last_action, self.last_obs = last_action, last_obs
+        self.last_action, self.last_obs, self.history = last_action, last_obs, history
         if integral is not None:
             self.height_error_integral = integral
         # the hand goals the joint policies read this tick (torso frame; composed by a hand-goal policy)
@@ -393,20 +400,21 @@ class Controller:
         return JointCommand(q_des, self.kp.copy(), self.kd.copy(), self.effort_limit.copy(), self.last_status)
 
     def _targets(self, state: RobotState, cmd: Commands, integral: np.ndarray | None = None
-                 ) -> tuple[np.ndarray, dict, dict, Commands]:  # fmt: skip
+                 ) -> tuple[np.ndarray, dict, dict, Commands, dict]:  # fmt: skip
         """(q_des, the new last actions, the observations, the commands with the composed hand
-        goals) of a tick, without changing ``self``."""
+        goals, the new history frames) of a tick, without changing ``self``."""
         q_des = self.default.copy()
         last = dict(self.last_action)
         obs: dict[str, np.ndarray] = {}
+        history: dict[str, dict[str, np.ndarray]] = {stage: {} for stage in self.by_stage}
         offset = self.pose_offset(cmd)  # h* is the user's command, before the goals are composed
         for p in self.chain:
-            o = obs[p.stage] = self.observation(p.stage, state, cmd, offset, last, integral)
+            o = obs[p.stage] = self.observation(p.stage, state, cmd, offset, last, integral, history[p.stage])
             if p is self.goal_policy:
                 a = np.clip(p(o), -p.action_clip, p.action_clip).astype(np.float32)
                 last[p.stage] = a
                 if not np.isfinite(a).all():
-                    return q_des, last, obs, cmd
+                    return q_des, last, obs, cmd, history
                 cmd = self.compose_goal(state, cmd, a)
                 continue
             a = self._ask(p)(o)
@@ -419,4 +427,4 @@ class Controller:
             q_des[i] = p.default64 + p.action_scale * a.astype(np.float64)
             if offset is not None:
                 q_des[i] += offset[i]
-        return q_des, last, obs, cmd
+        return q_des, last, obs, cmd, history

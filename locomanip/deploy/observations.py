@@ -63,6 +63,8 @@ class Inputs:
     delta_last_action: np.ndarray | None
     pose_offset: np.ndarray | None
     height_error_integral: np.ndarray | None = None  # [2] m s, kept by the Controller
+    history: dict | None = None  # <key>_history -> [frames, d] as of the previous tick, kept by the Controller
+    history_out: dict | None = None  # filled with this tick's [frames, d] of each history input
 
     @property
     def encoding(self) -> str | None:
@@ -136,9 +138,35 @@ OBSERVATIONS: dict[str, Callable[[Inputs], object]] = {
 READS_HANDS = ("hand_pose_torso", "delta_height_error", INTEGRAL_KEY)
 
 
+# a <key>_history input is <key> over the last obs_history_frames ticks (training's
+# transforms/history.py names it the same way; a test ties the two)
+HISTORY_SUFFIX = "_history"
+
+
+def history_base(key: str) -> str | None:
+    """``"joint_vel_history"`` -> ``"joint_vel"``; a key that is not a history -> None."""
+    return key[: -len(HISTORY_SUFFIX)] if key.endswith(HISTORY_SUFFIX) and len(key) > len(HISTORY_SUFFIX) else None
+
+
+def _history(x: Inputs, key: str, base: str) -> np.ndarray:
+    """A ``<base>_history`` input: the previous tick's frames shifted by one, this tick's value
+    last; every slot this tick's value where there is no previous (the first tick after a
+    reset, as training's ``ObservationHistory`` pads from a reset)."""
+    frames = int(x.policy.meta.get("obs_history_frames") or 0)
+    if frames < 2:
+        raise ValueError(f"{x.policy.stage} policy reads {key!r} but its export has obs_history_frames={frames}")
+    now = np.asarray(OBSERVATIONS[base](x), dtype=np.float32).reshape(1, -1)
+    prev = None if x.history is None else x.history.get(key)
+    new = np.repeat(now, frames, 0) if prev is None else np.concatenate([prev[1:], now], 0)
+    if x.history_out is not None:
+        x.history_out[key] = new
+    return new
+
+
 def build(policy, state, cmd, last_action: np.ndarray, joint_index: np.ndarray, time_s: float = 0.0,
           delta_last_action: np.ndarray | None = None, pose_offset: np.ndarray | None = None,
-          height_error_integral: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
+          height_error_integral: np.ndarray | None = None, history: dict | None = None,
+          history_out: dict | None = None) -> np.ndarray:  # fmt: skip
     """The input vector of ``policy`` (an ``OnnxPolicy``): ``state`` a ``RobotState``, ``cmd``
     the ``Commands`` (hand goals already composed with the delta policy's offsets),
     ``joint_index`` the positions of the policy's joints in ``state``'s arrays, ``time_s`` the
@@ -147,16 +175,20 @@ def build(policy, state, cmd, last_action: np.ndarray, joint_index: np.ndarray, 
     ``delta_last_action`` its own previous a^h. ``pose_offset``: the squat posture's offsets of
     the policy's joints [rad] (``Controller.pose_offset``), which joint_pos_rel is measured from.
     ``height_error_integral``: this tick's [2] integral of the hand-height errors
-    (``Controller.height_error_integral``), for a delta policy that reads it."""
+    (``Controller.height_error_integral``), for a delta policy that reads it. ``history``: each
+    ``<key>_history`` input's [frames, d] as of the previous clean tick (``Controller.history``;
+    None or a missing key: the first tick after a reset); ``history_out``, if given, receives
+    this tick's, which the caller keeps once the tick is clean."""
     x = Inputs(policy, state, cmd, np.asarray(state.joint_pos, dtype=np.float32)[joint_index],
                np.asarray(state.joint_vel, dtype=np.float32)[joint_index], last_action, time_s,
-               delta_last_action, pose_offset, height_error_integral)  # fmt: skip
+               delta_last_action, pose_offset, height_error_integral, history, history_out)  # fmt: skip
     parts = []
     for entry in policy.layout:
         k = entry["key"]
-        if k not in OBSERVATIONS:
+        base = history_base(k)
+        if k not in OBSERVATIONS and base not in OBSERVATIONS:
             raise KeyError(f"{policy.stage} policy reads {k!r}, which the deploy builder does not provide")
-        v = np.asarray(OBSERVATIONS[k](x), dtype=np.float32).reshape(-1)
+        v = (np.asarray(OBSERVATIONS[k](x), dtype=np.float32) if k in OBSERVATIONS else _history(x, k, base)).reshape(-1)
         if v.size != entry["stop"] - entry["start"]:
             raise ValueError(f"{policy.stage}: {k} has {v.size} values, the layout says {entry['stop'] - entry['start']}")
         parts.append(v)

@@ -23,8 +23,8 @@ from omegaconf import OmegaConf
 from locomanip.rl import checkpoint as ckpt_io
 from locomanip.transforms.obs_groups import CRITIC_OBS_KEY, POLICY_OBS_KEY
 
-USAGE = ("usage: python -m locomanip.rl.widen <run folder or checkpoint> run_dir=<new run folder> key=<observation> "
-         "dim=<its size> [value=0.0] [groups=policy,critic]")  # fmt: skip
+USAGE = ("usage: python -m locomanip.rl.widen <run folder or checkpoint> run_dir=<new run folder> key=<observation>[,...] "
+         "dim=<its size>[,...] [value=0.0] [groups=policy,critic]")  # fmt: skip
 
 
 def _first_layer(net_sd: dict) -> str:
@@ -91,23 +91,25 @@ def main(argv: list[str] | None = None) -> None:
     src, out = pos[0], Path(kv["run_dir"])
     if (out / "checkpoints").exists():
         raise SystemExit(f"run_dir={str(out)!r} already has checkpoints; give a new folder")
+    keys = [k for k in kv["key"].split(",") if k]
     try:
-        dim = int(kv["dim"])
+        dims = [int(d) for d in kv["dim"].split(",")]
     except ValueError:
-        raise SystemExit(f"dim={kv['dim']!r}: the input's size, a positive integer") from None
-    if dim <= 0:
-        raise SystemExit(f"dim={dim}: the input's size, a positive integer")
+        raise SystemExit(f"dim={kv['dim']!r}: each input's size, a positive integer (comma-separated, one per key)") from None
+    if len(dims) != len(keys) or min(dims) <= 0:
+        raise SystemExit(f"dim={kv['dim']!r}: one positive size per key of key={kv['key']!r}")
     ckpt = ckpt_io.load(src)
     source_run = checkpoint_run_folder(ckpt["path"])
     groups = tuple(g for g in kv.get("groups", "policy,critic").split(",") if g)
-    ckpt = widen(ckpt, kv["key"], dim, float(kv.get("value", 0.0)), groups)
+    for key, dim in zip(keys, dims, strict=True):  # appended in the order given
+        ckpt = widen(ckpt, key, dim, float(kv.get("value", 0.0)), groups)
     cfg = OmegaConf.create(ckpt["config_yaml"])
     parent = f"{portable(source_run if source_run is not None else ckpt['path'])}@{ckpt['iteration']}"
     cfg.parent = parent
     cfg.run_dir = str(out)
     ckpt["config_yaml"] = OmegaConf.to_yaml(cfg)
     ckpt_io.save_atomic(ckpt, out / "checkpoints" / "last.pt")
-    print(f"{kv['key']} ({dim}) added to the {' and '.join(groups)} inputs of {ckpt['path']} (iteration "
+    print(f"{', '.join(f'{k} ({d})' for k, d in zip(keys, dims, strict=True))} added to the {' and '.join(groups)} inputs of {ckpt['path']} (iteration "
           f"{ckpt['iteration']}); written to {out / 'checkpoints' / 'last.pt'} (parent {parent})")
 
 

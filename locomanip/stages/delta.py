@@ -247,6 +247,39 @@ def squat_lower(stage_cfg) -> str | None:
     return squat_ref
 
 
+def with_history_keys(keys: dict, obs_keys) -> dict:
+    """``keys`` (a frozen policy's names -> the env's) with an entry for each of its history
+    inputs whose base it maps: ``joint_vel_history`` -> ``keys["joint_vel"] + "_history"``, the
+    key ``lower_history`` writes."""
+    from locomanip.transforms.history import HISTORY_SUFFIX, history_base
+
+    out = dict(keys)
+    for k in obs_keys:
+        b = history_base(k)
+        if b is not None and b in keys:
+            out[k] = keys[b] + HISTORY_SUFFIX
+    return out
+
+
+def lower_history(refs: dict[str, str]):
+    """The ``ObservationHistory`` the frozen leg policies (``{"lower_policy": ref, ...}``) read,
+    over the delta env's keys (``LOWER_KEYS``), or None when none reads a history. The policies
+    run in one env, so their histories must span the same steps."""
+    from locomanip.transforms.history import history_keys, history_transform
+
+    keys, frames = [], {}
+    for what, ref in refs.items():
+        st = _trained_stage(ref, what)
+        hist = history_keys(st.policy_obs)
+        if hist:
+            keys += hist
+            frames[what] = int(st.get("obs_history_frames", 0))
+    if len(set(frames.values())) > 1:
+        raise ValueError(f"the frozen leg policies' histories span different steps ({frames}, "
+                         "stage.obs_history_frames); they run in one env and must agree")  # fmt: skip
+    return history_transform(next(iter(frames.values())), keys, LOWER_KEYS) if frames else None
+
+
 def _frozen(ref: str, keys: dict, spec, action_ids: list[int], what: str, ema: float = 1.0, query: str = "joint"):
     """A frozen policy from ``ref`` reading ``keys`` (its names -> the env's) out of ``spec``;
     ``ema`` < 1 low-passes its action against ``keys["last_action"]`` (``FrozenPolicyAction``);
@@ -256,6 +289,7 @@ def _frozen(ref: str, keys: dict, spec, action_ids: list[int], what: str, ema: f
 
     ckpt = _load_frozen(ref, what)
     actor = load_actor(ckpt)
+    keys = with_history_keys(keys, actor.obs_keys)
     unknown = [k for k in actor.obs_keys if k not in keys]
     if unknown:
         raise ValueError(f"stage.{what}={ref!r} reads {unknown}; the delta stage provides {sorted(keys)}")
@@ -284,11 +318,15 @@ def transforms(cfg, base_env) -> list:
     lower_force = _trained_stage(lower_ref, "lower_policy").get("force") or {}
     sign_obs = str(lower_force.get("sign_obs", "always"))
     out = [force_command(cfg, base_env, sign_obs=sign_obs)] if st.force.enabled else []
+    squat_ref = squat_lower(st)
+    legs = {"lower_policy": lower_ref} | ({"squat_policy": squat_ref} if squat_ref is not None else {})
+    history = lower_history(legs)
+    if history is not None:  # the legs' inputs over the steps before (transforms/history.py)
+        out.append(history)
     spec = base_env.observation_spec.clone()
     for t in out:  # the force command's observations, as the frozen lower policy sees them
         spec = t.transform_observation_spec(spec)
     _, lower_t = _frozen(lower_ref, LOWER_KEYS, spec, list(range(15)), "lower_policy")
-    squat_ref = squat_lower(st)
     if squat_ref is not None:  # the first envs' legs under the squat policy
         from locomanip.transforms import FrozenPolicySplit
 

@@ -50,7 +50,7 @@ def test_every_policy_observation_a_stage_or_experiment_can_name_has_a_deploy_re
     from pathlib import Path
 
     from locomanip.config import CONF_DIR
-    from locomanip.deploy.observations import OBSERVATIONS
+    from locomanip.deploy.observations import OBSERVATIONS, history_base
     from locomanip.factory import compose, to_typed
 
     keys = {}
@@ -62,9 +62,10 @@ def test_every_policy_observation_a_stage_or_experiment_can_name_has_a_deploy_re
                 continue
             if cfg.stage.name == stage:
                 keys.update({k: f"stage={stage} experiment={exp}" for k in cfg.stage.policy_obs})
-    missing = {k: where for k, where in keys.items() if k not in OBSERVATIONS}
+    # a <key>_history is served from its base key's reader (the controller keeps the frames)
+    missing = {k: where for k, where in keys.items() if k not in OBSERVATIONS and history_base(k) not in OBSERVATIONS}
     assert not missing, missing
-    assert {"joint_pos_rel", "hand_goal_torso", "velocity_command", "delta_target"} <= set(keys)
+    assert {"joint_pos_rel", "hand_goal_torso", "velocity_command", "delta_target", "joint_vel_history"} <= set(keys)
 
 
 def test_the_integral_input_has_one_name_in_training_and_on_the_robot():

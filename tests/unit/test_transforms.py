@@ -248,3 +248,26 @@ def test_global_force_scope_branched_from_per_env_state_starts_at_the_weakest_en
 def test_unknown_force_scope_is_refused_with_its_key():
     with pytest.raises(ValueError, match=r"stage.force.scope='batch'.*allowed: \['env', 'global'\]"):
         ForceCommand(StubRule(), 4, cycle_steps=3, scope="batch")
+
+
+def test_observation_history_specs_and_a_saved_buffer_loads_into_a_fresh_transform(upper_env):
+    """``ObservationHistory`` passes TorchRL's spec check; a fresh one (before its first step,
+    when CatFrames' buffers are still lazy) saves nothing and loads a stepped one's buffers, after
+    which both give the same history."""
+    from locomanip.transforms.history import ObservationHistory
+
+    env = TransformedEnv(upper_env, ObservationHistory(3, ["joint_vel"], ["joint_vel_history"]))
+    check_env_specs(env)
+    assert env.observation_spec["joint_vel_history"].shape == (N, 3 * 14)
+    a = ObservationHistory(2, ["x"], ["x_history"])
+    b = ObservationHistory(2, ["x"], ["x_history"])
+    assert b.state_dict() == {}  # lazy: nothing to keep yet
+    for v in (1.0, 2.0):
+        a._call(TensorDict({"x": torch.full((N, 2), v)}, [N]))
+    b.load_state_dict(a.state_dict())
+    step = TensorDict({"x": torch.full((N, 2), 3.0)}, [N])
+    want = torch.tensor([2.0, 2.0, 3.0, 3.0]).expand(N, 4)
+    torch.testing.assert_close(a._call(step.clone())["x_history"], want)
+    torch.testing.assert_close(b._call(step.clone())["x_history"], want)
+    with pytest.raises(ValueError, match="frames >= 2"):
+        ObservationHistory(1, ["x"], ["x_history"])
