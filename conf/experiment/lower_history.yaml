@@ -6,7 +6,7 @@
 # a history shows what they have done to its body. The critic's inputs are unchanged (it reads
 # the true base velocity). A trained lower gets the inputs with zero weights, so the branch
 # starts as the policy it came from (python -m locomanip.rl.widen, docs/runs.md):
-#   python -m locomanip.rl.widen runs/lower/<run> run_dir=runs/lower/<new> groups=policy \
+#   python -m locomanip.rl.widen runs/lower/<run> run_dir=runs/lower/<new> groups=policy frames=5 \
 #     key=joint_pos_rel_history,joint_vel_history,base_ang_vel_b_history,projected_gravity_b_history,last_action_history \
 #     dim=75,75,15,15,75
 #   python -m locomanip.train stage=lower experiment=lower_history resume=runs/lower/<new>

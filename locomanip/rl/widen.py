@@ -6,9 +6,13 @@ Its columns of both networks' first layers are zero, so the widened policy acts 
 the one it came from until training moves them; Adam's moments for those columns start at 0.
 Its normaliser entries get mean 0 and variance 0, so the divisor is the stage's
 ``obs_std_floor`` for the key (the running statistics of a long run have a count of tens of
-millions and would take as long to learn a new input's scale; ``RunningNorm``'s doc). The
-saved rollout state gets the input's value at the snapshot (0 for a quantity that starts at 0,
-which is what ``value=`` says). The branch's ``parent:`` is the source run at its iteration.
+millions and would take as long to learn a new input's scale; ``RunningNorm``'s doc). A
+``<key>_history`` of an input the group already has takes that input's statistics, once per
+frame: the same quantity, where variance 0 would leave ``RunningNorm``'s 1e-2 eps to divide
+it (joint angles would read +-10). The saved rollout state gets the input's value at the
+snapshot (0 for a quantity that starts at 0, which is what ``value=`` says; a history: its
+base's value in every frame, as after a reset). The branch's ``parent:`` is the source run at
+its iteration.
 Then resume the new folder with a config that lists the input (e.g. ``experiment=delta_integral``).
 """
 
@@ -24,7 +28,7 @@ from locomanip.rl import checkpoint as ckpt_io
 from locomanip.transforms.obs_groups import CRITIC_OBS_KEY, POLICY_OBS_KEY
 
 USAGE = ("usage: python -m locomanip.rl.widen <run folder or checkpoint> run_dir=<new run folder> key=<observation>[,...] "
-         "dim=<its size>[,...] [value=0.0] [groups=policy,critic]")  # fmt: skip
+         "dim=<its size>[,...] [value=0.0] [groups=policy,critic] [frames=<stage.obs_history_frames, for <key>_history inputs>]")  # fmt: skip
 
 
 def _first_layer(net_sd: dict) -> str:
@@ -36,6 +40,22 @@ def _param_names(net_sd: dict) -> list[str]:
     """The network's parameters in registration order (the state dict's order, less the
     normaliser's buffers): the order of the optimizer's state entries."""
     return [k for k in net_sd if not k.startswith("norm.")]
+
+
+def _base_slice(dims: dict, group: str, key: str, dim: int) -> slice | None:
+    """Where ``key``'s base sits in ``group``'s input when ``key`` is ``<base>_history`` of an
+    input it already has (None otherwise); ``dim`` must then be a whole number of its frames."""
+    from locomanip.transforms.history import history_base
+
+    base = history_base(key)
+    keys = dims[f"{group}_keys"]
+    if base not in keys:
+        return None
+    i = keys.index(base)
+    start, d = sum(dims[group][:i]), dims[group][i]
+    if dim % d:
+        raise ValueError(f"dim={dim} for {key!r}: a whole number of frames of {base!r} ({d} values each)")
+    return slice(start, start + d)
 
 
 def widen(ckpt: dict, key: str, dim: int, value: float = 0.0, groups=("policy", "critic")) -> dict:
@@ -58,8 +78,14 @@ def widen(ckpt: dict, key: str, dim: int, value: float = 0.0, groups=("policy", 
         sd = ppo[nets[group]]
         w = _first_layer(sd)
         sd[w] = torch.cat((sd[w], sd[w].new_zeros(sd[w].shape[0], dim)), 1)
-        for buf in ("mean", "var", "std_floor"):  # mean 0, variance 0: the config's std floor divides
-            sd[f"norm.{buf}"] = torch.cat((sd[f"norm.{buf}"], sd[f"norm.{buf}"].new_zeros(dim)))
+        base = _base_slice(dims, group, key, dim)
+        for buf in ("mean", "var", "std_floor"):
+            # a history of an observed key: that key's statistics, once per frame (the same
+            # quantity; with variance 0 the 1e-2 eps would divide it, and joint angles read
+            # +-10); any other input: mean 0, variance 0, the config's std floor divides
+            old = sd[f"norm.{buf}"]
+            new = old.new_zeros(dim) if base is None else old[base].repeat(dim // (base.stop - base.start))
+            sd[f"norm.{buf}"] = torch.cat((old, new))
         idx = names.index((nets[group], w))
         for moment in ("exp_avg", "exp_avg_sq"):
             m = optim_state[idx][moment]
@@ -72,9 +98,16 @@ def widen(ckpt: dict, key: str, dim: int, value: float = 0.0, groups=("policy", 
         if td is not None:
             out = POLICY_OBS_KEY if group == "policy" else CRITIC_OBS_KEY
             old = td.get(out)
-            td.set(out, torch.cat((old, old.new_full((*old.shape[:-1], dim), value)), -1))
+            from locomanip.transforms.history import history_base
+
+            b = history_base(key)
+            if base is not None and b in td.keys():  # noqa: SIM118 (a TensorDict)
+                now = td.get(b).to(old.dtype).repeat(*([1] * (old.ndim - 1)), dim // td.get(b).shape[-1])
+            else:
+                now = old.new_full((*old.shape[:-1], dim), value)
+            td.set(out, torch.cat((old, now), -1))
             if key not in td.keys():  # noqa: SIM118 (a TensorDict)
-                td.set(key, old.new_full((*old.shape[:-1], dim), value))
+                td.set(key, now.clone())
     ckpt["config_yaml"] = OmegaConf.to_yaml(cfg)
     return ckpt
 
@@ -85,7 +118,7 @@ def main(argv: list[str] | None = None) -> None:
     argv = list(sys.argv[1:] if argv is None else argv)
     pos = [a for a in argv if "=" not in a]
     kv = dict(a.split("=", 1) for a in argv if "=" in a)
-    unknown = sorted(set(kv) - {"run_dir", "key", "dim", "value", "groups"})
+    unknown = sorted(set(kv) - {"run_dir", "key", "dim", "value", "groups", "frames"})
     if len(pos) != 1 or unknown or not {"run_dir", "key", "dim"} <= set(kv):
         raise SystemExit(f"{USAGE}\n(got {argv}; unknown keys {unknown})")
     src, out = pos[0], Path(kv["run_dir"])
@@ -98,12 +131,20 @@ def main(argv: list[str] | None = None) -> None:
         raise SystemExit(f"dim={kv['dim']!r}: each input's size, a positive integer (comma-separated, one per key)") from None
     if len(dims) != len(keys) or min(dims) <= 0:
         raise SystemExit(f"dim={kv['dim']!r}: one positive size per key of key={kv['key']!r}")
+    from locomanip.transforms.history import history_keys
+
+    frames = kv.get("frames")
+    if history_keys(keys) and (frames is None or not frames.isdigit() or int(frames) < 2):
+        raise SystemExit(f"frames={frames!r}: the inputs {history_keys(keys)} are histories; give frames=<n >= 2>, "
+                         "the steps each spans (stage.obs_history_frames), with dim = n x its base's size")  # fmt: skip
     ckpt = ckpt_io.load(src)
     source_run = checkpoint_run_folder(ckpt["path"])
     groups = tuple(g for g in kv.get("groups", "policy,critic").split(",") if g)
     for key, dim in zip(keys, dims, strict=True):  # appended in the order given
         ckpt = widen(ckpt, key, dim, float(kv.get("value", 0.0)), groups)
     cfg = OmegaConf.create(ckpt["config_yaml"])
+    if frames is not None:
+        cfg.stage.obs_history_frames = int(frames)
     parent = f"{portable(source_run if source_run is not None else ckpt['path'])}@{ckpt['iteration']}"
     cfg.parent = parent
     cfg.run_dir = str(out)

@@ -143,3 +143,33 @@ def test_the_history_suffix_has_one_meaning_in_training_and_on_the_robot():
     assert robot_side.HISTORY_SUFFIX == training_side.HISTORY_SUFFIX
     for key in ("joint_vel_history", "joint_vel", "_history", "last_action_history"):
         assert robot_side.history_base(key) == training_side.history_base(key)
+
+
+def test_widen_adds_a_history_with_its_base_statistics_and_the_policy_unchanged(tmp_path):
+    """``rl.widen ... frames=3 key=joint_vel_history``: the history's normaliser entries are
+    joint_vel's, once per frame (with variance 0 the 1e-2 eps divided it: a widened lower read
+    its joint angles as +-10 and walked at 0.84 m/s error after 2 iterations, against 0.17), the
+    saved rollout holds joint_vel in every frame, the actions are unchanged, and the branch trains."""
+    from locomanip.rl import checkpoint as ckpt_io
+    from locomanip.rl.policy import load_actor
+    from locomanip.rl.widen import main as widen_main
+
+    run = train(smoke_cfg(tmp_path / "run", "iterations=1", stage="lower"))
+    branch = tmp_path / "branch"
+    with pytest.raises(SystemExit, match="frames="):
+        widen_main([str(run), f"run_dir={branch}", "groups=policy", "key=joint_vel_history", "dim=45"])
+    widen_main([str(run), f"run_dir={branch}", "groups=policy", "frames=3", "key=joint_vel_history", "dim=45"])
+    old, new = ckpt_io.load(str(run)), ckpt_io.load(str(branch))
+    keys, dims = old["obs_dims"]["policy_keys"], old["obs_dims"]["policy"]
+    i = keys.index("joint_vel")
+    s = slice(sum(dims[:i]), sum(dims[: i + 1]))
+    for buf in ("mean", "var"):
+        torch.testing.assert_close(new["ppo"]["actor"][f"norm.{buf}"][-45:], old["ppo"]["actor"][f"norm.{buf}"][s].repeat(3))
+    td = new["ppo"]["td"]
+    torch.testing.assert_close(td["joint_vel_history"], td["joint_vel"].repeat(1, 3))
+    a_old, a_new = load_actor(str(run)), load_actor(str(branch))
+    obs = td["policy_obs"]
+    torch.testing.assert_close(a_new.net(obs)[0], a_old.net(obs[:, :-45])[0])
+    resumed = train(smoke_cfg(branch, "iterations=2", f"resume={branch}", "stage.obs_history_frames=3",
+                              f"stage.policy_obs=[{','.join(keys)},joint_vel_history]", stage="lower"))  # fmt: skip
+    assert ckpt_io.load(str(resumed))["iteration"] == 1
