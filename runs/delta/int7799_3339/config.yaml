@@ -86,6 +86,7 @@ stage:
     period_s: 5.0
     level_prob: 0.0
     integral_clip_ms: 0.1
+    integral_window_m: null
   workspace:
     x:
     - 0.05
