@@ -1,5 +1,5 @@
 # @package _global_
-# pretrained:delta: the resolved config of its source run runs/delta/int7799_3339 (iteration 3599, 88,498,176 env steps),
+# pretrained:delta: the resolved config of its source run runs/delta/int7799_3339 (iteration 3999, 98,328,576 env steps),
 # written by scripts/shipped_experiments.py. Train with: python -m locomanip.train stage=delta experiment=delta
 stage:
   name: delta
@@ -89,6 +89,7 @@ stage:
     period_s: 5.0
     level_prob: 0.0
     integral_clip_ms: 0.1
+    integral_window_m: null
   workspace:
     x:
     - 0.05

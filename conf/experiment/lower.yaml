@@ -27,6 +27,7 @@ stage:
   - gait_phase
   - base_lin_vel_b
   iterations: 15000
+  obs_history_frames: 0
   obs_std_floor:
     force_command: 10.0
   rewards:
