@@ -24,6 +24,7 @@ stage:
   - gait_phase
   - base_lin_vel_b
   iterations: 15000
+  obs_history_frames: 0
   obs_std_floor:
     force_command: 10.0
   rewards:
@@ -336,10 +337,10 @@ logger:
     project: locomanip
     entity: null
   rerun:
-    enabled: false
+    enabled: true
     eval_every: 0
     eval_steps: 250
-  progress: false
+  progress: true
   print_every: 10
 dist:
   backend: auto
