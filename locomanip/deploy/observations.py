@@ -139,7 +139,7 @@ READS_HANDS = ("hand_pose_torso", "delta_height_error", INTEGRAL_KEY)
 
 
 # a <key>_history input is <key> over the last obs_history_frames ticks (training's
-# transforms/history.py names it the same way; a test ties the two)
+# transforms/history.py imports this rule)
 HISTORY_SUFFIX = "_history"
 
 

@@ -25,6 +25,7 @@ import torch
 from omegaconf import OmegaConf
 
 from locomanip.rl import checkpoint as ckpt_io
+from locomanip.transforms.history import history_base, history_keys
 from locomanip.transforms.obs_groups import CRITIC_OBS_KEY, POLICY_OBS_KEY
 
 USAGE = ("usage: python -m locomanip.rl.widen <run folder or checkpoint> run_dir=<new run folder> key=<observation>[,...] "
@@ -45,8 +46,6 @@ def _param_names(net_sd: dict) -> list[str]:
 def _base_slice(dims: dict, group: str, key: str, dim: int) -> slice | None:
     """Where ``key``'s base sits in ``group``'s input when ``key`` is ``<base>_history`` of an
     input it already has (None otherwise); ``dim`` must then be a whole number of its frames."""
-    from locomanip.transforms.history import history_base
-
     base = history_base(key)
     keys = dims[f"{group}_keys"]
     if base not in keys:
@@ -98,8 +97,6 @@ def widen(ckpt: dict, key: str, dim: int, value: float = 0.0, groups=("policy", 
         if td is not None:
             out = POLICY_OBS_KEY if group == "policy" else CRITIC_OBS_KEY
             old = td.get(out)
-            from locomanip.transforms.history import history_base
-
             b = history_base(key)
             if base is not None and b in td.keys():  # noqa: SIM118 (a TensorDict)
                 now = td.get(b).to(old.dtype).repeat(*([1] * (old.ndim - 1)), dim // td.get(b).shape[-1])
@@ -131,8 +128,6 @@ def main(argv: list[str] | None = None) -> None:
         raise SystemExit(f"dim={kv['dim']!r}: each input's size, a positive integer (comma-separated, one per key)") from None
     if len(dims) != len(keys) or min(dims) <= 0:
         raise SystemExit(f"dim={kv['dim']!r}: one positive size per key of key={kv['key']!r}")
-    from locomanip.transforms.history import history_keys
-
     frames = kv.get("frames")
     if history_keys(keys) and (frames is None or not frames.isdigit() or int(frames) < 2):
         raise SystemExit(f"frames={frames!r}: the inputs {history_keys(keys)} are histories; give frames=<n >= 2>, "

@@ -18,12 +18,10 @@ from __future__ import annotations
 import torch
 from torchrl.envs import CatFrames
 
-HISTORY_SUFFIX = "_history"
+# the naming rule lives in the torch-free deploy builder, which the robot side imports alone
+from locomanip.deploy.observations import HISTORY_SUFFIX, history_base
 
-
-def history_base(key: str) -> str | None:
-    """``"joint_vel_history"`` -> ``"joint_vel"``; a key that is not a history -> None."""
-    return key[: -len(HISTORY_SUFFIX)] if key.endswith(HISTORY_SUFFIX) and len(key) > len(HISTORY_SUFFIX) else None
+__all__ = ["HISTORY_SUFFIX", "ObservationHistory", "history_base", "history_keys", "history_transform"]
 
 
 def history_keys(keys) -> list[str]:

@@ -136,15 +136,6 @@ def test_the_controller_builds_the_history_as_training_does_across_resets(histor
     assert resets >= 3
 
 
-def test_the_history_suffix_has_one_meaning_in_training_and_on_the_robot():
-    from locomanip.deploy import observations as robot_side
-    from locomanip.transforms import history as training_side
-
-    assert robot_side.HISTORY_SUFFIX == training_side.HISTORY_SUFFIX
-    for key in ("joint_vel_history", "joint_vel", "_history", "last_action_history"):
-        assert robot_side.history_base(key) == training_side.history_base(key)
-
-
 def test_widen_adds_a_history_with_its_base_statistics_and_the_policy_unchanged(tmp_path):
     """``rl.widen ... frames=3 key=joint_vel_history``: the history's normaliser entries are
     joint_vel's, once per frame (with variance 0 the 1e-2 eps divided it: a widened lower read
