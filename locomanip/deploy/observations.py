@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from locomanip.obs_names import history_base
+
 
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:
     """(w, x, y, z) [..., 4] -> rotation matrix [..., 3, 3]."""
@@ -136,16 +138,6 @@ OBSERVATIONS: dict[str, Callable[[Inputs], object]] = {
 }
 # the keys that read the robot's hand poses from its state (RobotState.hand_pos_torso / quat)
 READS_HANDS = ("hand_pose_torso", "delta_height_error", INTEGRAL_KEY)
-
-
-# a <key>_history input is <key> over the last obs_history_frames ticks (training's
-# transforms/history.py imports this rule)
-HISTORY_SUFFIX = "_history"
-
-
-def history_base(key: str) -> str | None:
-    """``"joint_vel_history"`` -> ``"joint_vel"``; a key that is not a history -> None."""
-    return key[: -len(HISTORY_SUFFIX)] if key.endswith(HISTORY_SUFFIX) and len(key) > len(HISTORY_SUFFIX) else None
 
 
 def _history(x: Inputs, key: str, base: str) -> np.ndarray:

@@ -19,7 +19,7 @@ import torch
 from torchrl.envs import CatFrames
 
 # the naming rule lives in the torch-free deploy builder, which the robot side imports alone
-from locomanip.deploy.observations import HISTORY_SUFFIX, history_base
+from locomanip.obs_names import HISTORY_SUFFIX, history_base
 
 __all__ = ["HISTORY_SUFFIX", "ObservationHistory", "history_base", "history_keys", "history_transform"]
 

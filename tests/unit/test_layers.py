@@ -13,11 +13,12 @@ import ast
 from pathlib import Path
 
 PKG = Path(__file__).resolve().parents[2] / "locomanip"
-# bottom to top; "base" is the package's plain helpers (the command-line error wrapper), which
-# import nothing of it, and "top" the commands (train, eval, scenario, benchmark, export, ...)
+# bottom to top; "base" is the package's plain helpers (the command-line error wrapper, the
+# observation key names training and deploy share), which import nothing of it, and "top" the
+# commands (train, eval, scenario, benchmark, export, ...)
 LAYERS = ["base", "robot", "assets", "sim", "config", "log", "envs", "managers", "mdp", "transforms", "rl", "stages",
           "factory", "scenarios", "deploy", "top"]  # fmt: skip
-MODULE_LAYER = {"cli": "base", "cli_args": "config", "factory": "factory", "benchmark": "top"}
+MODULE_LAYER = {"cli": "base", "obs_names": "base", "cli_args": "config", "factory": "factory", "benchmark": "top"}
 KNOWN: set[tuple[str, str]] = set()  # upward imports still to undo: none left; keep it so
 # deploy is the robot side: its controller must not need the training code (only sim2sim, its
 # in-process test bench, drives the training env too)
