@@ -2,10 +2,11 @@
 seeds the chosen one is then reported on; docs/benchmark.md), and write one table.
 
     python scripts/select_on_validation.py out=<dir> role=lower groups=lower_dr,lower tier=quick \
-        candidates=pretrained:lower,runs/lower/<run>/checkpoints/iter_006600.pt,... [seeds=1001,1002]
+        candidates=pretrained:lower,runs/lower/<run>/checkpoints/iter_006600.pt,... [seeds=1001,1002] \
+        [threads=1]
 
 Each candidate runs ``python -m locomanip.benchmark split=validation tier=<tier> <role>=<candidate>
-measures=[<every measure of the groups>] out=<dir>/<n>``; ``<dir>/selection.json`` holds every
+measures=[<every measure of the groups>] out=<dir>/<n> [threads=<n>]``; ``<dir>/selection.json`` holds every
 candidate's rows (mean, ci95, gate, pass) and ``<dir>/selection.md`` the table. A killed
 comparison reuses each candidate's finished records (the benchmark's own resume).
 """
@@ -28,12 +29,12 @@ def parse(argv: list[str]) -> dict:
     missing = {"out", "role", "groups", "candidates"} - set(args)
     if missing:
         raise SystemExit(f"missing {sorted(missing)}\n{__doc__}")
-    unknown = set(args) - {"out", "role", "groups", "candidates", "tier", "seeds"}
+    unknown = set(args) - {"out", "role", "groups", "candidates", "tier", "seeds", "threads"}
     if unknown:
-        raise SystemExit(f"unknown keys {sorted(unknown)}; allowed: out, role, groups, candidates, tier, seeds")
+        raise SystemExit(f"unknown keys {sorted(unknown)}; allowed: out, role, groups, candidates, tier, seeds, threads")
     return {"out": Path(args["out"]), "role": args["role"], "groups": args["groups"].split(","),
             "candidates": args["candidates"].split(","), "tier": args.get("tier", "quick"),
-            "seeds": args.get("seeds")}  # fmt: skip
+            "seeds": args.get("seeds"), "threads": args.get("threads")}  # fmt: skip
 
 
 def measures_of(groups: list[str]) -> list[str]:
@@ -56,9 +57,10 @@ def main(argv: list[str]) -> dict:
     results = {}
     for i, cand in enumerate(a["candidates"]):
         out = a["out"] / f"{i}"
-        seeds = [f"seeds=[{a['seeds']}]"] if a["seeds"] else []  # validation seeds only (1001, ...)
+        extra = [f"seeds=[{a['seeds']}]"] if a["seeds"] else []  # validation seeds only (1001, ...)
+        extra += [f"threads={a['threads']}"] if a["threads"] else []
         r = benchmark(["split=validation", f"tier={a['tier']}", f"{a['role']}={cand}",
-                       f"measures=[{','.join(names)}]", f"out={out}", *seeds])  # fmt: skip
+                       f"measures=[{','.join(names)}]", f"out={out}", *extra])  # fmt: skip
         results[cand] = {"seeds": r["seeds"], "sha256": r["policies"][a["role"]]["sha256"],
                          "measures": {m: r["measures"][m] for m in names}}  # fmt: skip
     a["out"].mkdir(parents=True, exist_ok=True)

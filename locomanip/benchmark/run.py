@@ -4,6 +4,7 @@
                                   [measures=[walk_oscillation_worst_m,...]] [out=<dir>]
                                   [upper=<ref>] [lower=<ref>] [delta=<ref>] [upper_precise=<ref>]
                                   [lower_squat=<ref>] [letters=[T,J,L,U,O]] [reuse=<benchmark.json>]
+                                  [threads=<n>]
 
 Each measure group (``groups.py``) runs once per seed; its raw values go to
 ``<out>/raw/<group>_s<seed>.json``, and a run given the same ``out=`` reuses the groups it has
@@ -22,6 +23,7 @@ lower or delta runs over it); every reused group is named in ``reused`` of the r
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import platform
@@ -34,7 +36,7 @@ import yaml
 
 from locomanip.benchmark import stats
 from locomanip.benchmark.groups import DEFAULT_LETTERS, GROUPS, ROLES, Context
-from locomanip.config.domain import choice
+from locomanip.config.domain import choice, num
 from locomanip.log.run_dir import output_dir
 from locomanip.rl.checkpoint import FROZEN_KEYS
 
@@ -58,6 +60,9 @@ class BenchmarkArgs:
     upper_precise: str = "pretrained:upper_precise"
     lower_squat: str = "pretrained:lower_squat"
     reuse: str | None = None  # an earlier benchmark.json: its records whose policies match are taken, not re-run
+    # torch's and every simulator's thread count; 0: their defaults (every logical CPU). Two
+    # benchmarks side by side on two cores each take threads=1 instead of fighting over both.
+    threads: int = num(0, ge=0)
 
 
 def load_spec(path: Path = MEASURES_FILE) -> dict:
@@ -185,6 +190,32 @@ def check_policies(a: BenchmarkArgs, roles: set[str]) -> dict[str, dict]:
 def run(a: BenchmarkArgs) -> dict:
     spec = load_spec()
     seeds, measures = check_args(a, spec)
+    with thread_count(a.threads):
+        return _run(a, spec, seeds, measures)
+
+
+@contextlib.contextmanager
+def thread_count(n: int):
+    """``threads=n``: torch and every simulator built inside use ``n`` threads, as before after
+    (0: leave both as they are)."""
+    if not n:
+        yield
+        return
+    import torch
+
+    from locomanip.sim import mjbatch_sim
+
+    before = torch.get_num_threads(), mjbatch_sim.default_threads()
+    torch.set_num_threads(n)
+    mjbatch_sim.set_default_threads(n)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before[0])
+        mjbatch_sim.set_default_threads(before[1])
+
+
+def _run(a: BenchmarkArgs, spec: dict, seeds: list[int], measures: list[str]) -> dict:
     groups = sorted({spec["measures"][m]["group"] for m in measures}, key=list(GROUPS).index)
     policies = check_policies(a, {r for g in groups for r in ROLES[g]} | {spec["measures"][m]["policy"] for m in measures})
     tier = spec["tiers"][a.tier]
@@ -244,7 +275,8 @@ def run(a: BenchmarkArgs) -> dict:
         rows[m] = row
     result = {"tier": a.tier, "split": a.split, "seeds": seeds, "letters": list(ctx.letters), "measures": rows,
               "policies": policies, "group_wall_s": wall, "reused": {g: {"from": a.reuse, "seeds": v} for g, v in reused.items()},
-              "host": {"machine": platform.machine(), "processor": platform.processor(), "python": platform.python_version()},
+              "host": {"machine": platform.machine(), "processor": platform.processor(), "python": platform.python_version(),
+                       "threads": a.threads},
               "command": "python -m locomanip.benchmark " + " ".join(sys.argv[1:])}  # fmt: skip
     (out / "benchmark.json").write_text(json.dumps(result, indent=2))
     from locomanip.benchmark.report import markdown

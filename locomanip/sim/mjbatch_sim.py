@@ -24,6 +24,25 @@ ALWAYS_BOUND = ("qpos", "qvel", "qacc", "ctrl", "sensordata", "cfrc_ext", "xfrc_
                 "actuator_force")
 
 
+# the thread count a simulator built with num_threads=0 gets: 0 is mjbatch's own default (every
+# logical CPU). Commands that run side by side with others (two benchmark processes on two
+# cores) set it once, as torch.set_num_threads sets torch's, so every env they build agrees.
+_default_threads = 0
+
+
+def set_default_threads(n: int) -> None:
+    """Make ``num_threads=0`` mean ``n`` threads in every simulator built from now on (0: every
+    logical CPU). An explicit ``env.num_threads`` still wins."""
+    global _default_threads
+    if n < 0:
+        raise ValueError(f"threads={n}: allowed: 0 (every logical CPU) or a count >= 1")
+    _default_threads = int(n)
+
+
+def default_threads() -> int:
+    return _default_threads
+
+
 def _as_ids(env_ids) -> np.ndarray | None:
     if env_ids is None:
         return None
@@ -49,7 +68,7 @@ class MjBatchSim:
         self.num_envs = num_envs
         self.decimation = decimation
         self.device = torch.device("cpu")
-        self._batch = Batch(model, num_envs, num_threads)
+        self._batch = Batch(model, num_envs, num_threads or _default_threads)
         self._views: dict[str, torch.Tensor] = {}
         self._model_views: dict[str, torch.Tensor] = {}
         # resets land on keyframe 0 (the default pose) when the model has one

@@ -185,3 +185,38 @@ def test_a_benchmark_records_the_frozen_policies_each_role_runs_over():
     assert lower == {"upper_policy": ckpt_io.policy_sha256(ckpt_io.resolve("pretrained:upper@aa1cbfa1"))}
     assert set(run.frozen_of(ckpt_io.load("pretrained:delta"))) == {"upper_policy", "lower_policy", "squat_policy"}
     assert run.frozen_of(ckpt_io.load("pretrained:upper")) == {}
+
+
+def test_threads_sets_torch_and_every_simulator_inside_the_run_and_restores_them(tmp_path, monkeypatch):
+    """``threads=1`` (two benchmarks side by side on two cores): inside the run torch and a
+    simulator built with the default ``env.num_threads=0`` use one thread each; an explicit count
+    still wins; after the run both are as before; the result records the setting."""
+    import torch
+
+    from locomanip import cli_args
+    from locomanip.benchmark import groups
+    from locomanip.benchmark.run import run
+    from locomanip.robot.model import build_model
+    from locomanip.sim.mjbatch_sim import MjBatchSim, default_threads
+
+    model, _ = build_model("floating")
+    seen = []
+
+    def fake(ctx, seed):
+        seen.append((torch.get_num_threads(), MjBatchSim(model, 2, 4).num_threads, MjBatchSim(model, 2, 4, 2).num_threads))
+        return {"upper_position_error_m": 0.02, "upper_action_rate": 0.1, "upper_orientation_error_rad": 0.1,
+                "upper_position_error_worst_hand_m": 0.02}  # fmt: skip
+
+    monkeypatch.setitem(groups.GROUPS, "upper", fake)
+    torch_before, sim_before = torch.get_num_threads(), default_threads()
+    a = cli_args.parse("benchmark", BenchmarkArgs, ["tier=smoke", "seeds=[1]", "measures=[upper_action_rate]",
+                                                    f"out={tmp_path}", "threads=1"])  # fmt: skip
+    torch.set_num_threads(2)
+    try:
+        r = run(a)
+        assert seen == [(1, 1, 2)] and r["host"]["threads"] == 1
+        assert torch.get_num_threads() == 2 and default_threads() == sim_before
+    finally:
+        torch.set_num_threads(torch_before)
+    with pytest.raises(Exception, match="threads"):
+        cli_args.parse("benchmark", BenchmarkArgs, ["threads=-1"])
