@@ -26,6 +26,12 @@ def exported(exported_pretrained):
     return exported_pretrained  # the shipped policies as ONNX (tests/conftest.py)
 
 
+# stale after 25 periods (0.5 s), not the robot's 2: a loaded machine delays the bridge's
+# LowState past 40 ms now and then, which damped the other faults' runs for the wrong reason;
+# the stale case's 1.5 s pause still trips it (the 2-period default: tests/unit/test_robot_fsm.py)
+STALE = "stale_periods=25"
+
+
 def _run(tmp_path, exported, name: str, bridge_opts=(), robot_opts=()):
     domain = 150 + (os.getpid() + hash(name)) % 50
     py = [sys.executable, "-m", "locomanip.deploy"]
@@ -34,7 +40,7 @@ def _run(tmp_path, exported, name: str, bridge_opts=(), robot_opts=()):
                                *bridge_opts], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env, text=True)  # fmt: skip
     robot = subprocess.run([*py, "robot", f"domain={domain}", f"upper={exported / 'upper.onnx'}",
                             f"lower={exported / 'lower.onnx'}", "commands=stand", "auto_start=true", "ramp_s=0.5",
-                            "hold_s=0.5", "duration_s=8", f"out={tmp_path / 'robot'}", *robot_opts],
+                            "hold_s=0.5", "duration_s=8", f"out={tmp_path / 'robot'}", STALE, *robot_opts],
                            capture_output=True, text=True, env=env, timeout=120, check=False)  # fmt: skip
     b_out = bridge.communicate(timeout=60)[0]
     assert robot.returncode == 0, robot.stdout[-2000:] + robot.stderr[-2000:]
