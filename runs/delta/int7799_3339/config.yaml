@@ -27,6 +27,7 @@ stage:
   - hand_pose_w
   - delta_height_error_integral
   iterations: 3000
+  obs_history_frames: 0
   obs_std_floor:
     delta_height_error_integral: 0.02
   rewards:
