@@ -18,7 +18,7 @@ from __future__ import annotations
 import torch
 from torchrl.envs import CatFrames
 
-# the naming rule lives in the torch-free deploy builder, which the robot side imports alone
+# the naming rule lives in locomanip/obs_names.py, below both this layer and deploy, which shares it
 from locomanip.obs_names import HISTORY_SUFFIX, history_base
 
 __all__ = ["HISTORY_SUFFIX", "ObservationHistory", "history_base", "history_keys", "history_transform"]
