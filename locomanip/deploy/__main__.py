@@ -46,6 +46,7 @@ class Sim2simArgs:
     drop: float | None = None  # transport=dds: the bridge loses this share of messages
     noise: bool | None = None  # transport=dds: encoder and IMU noise on the bridge
     torso: str = choice("estimate", ("estimate", "sim"))  # transport=dds: the torso pose the controller reads
+    stale_periods: float | None = None  # transport=dds: the controller damps after this many periods without LowState (robot's default: 2)
     rerun3d: bool = True  # the robot in 3D in sim2sim.rrd (log/robot3d.py)
 
 

@@ -383,13 +383,15 @@ DDS_RAMP_S, DDS_HOLD_S = 1.0, 1.0  # the robot controller's ramp and hold before
 
 
 def run_dds(paths: dict, scenario: str, duration_s: float, out: Path, bridge_opts: dict | None = None,
-            torso: str = "estimate", grip: str = "slide") -> dict:  # fmt: skip
+            torso: str = "estimate", grip: str = "slide", stale_periods: float | None = None) -> dict:  # fmt: skip
     """The same scenario over DDS: the MuJoCo bridge and the robot controller as two processes
     on an isolated loopback domain (``deploy/robot``), the controller's state machine going
     wait -> ramp -> hold -> run. The measures are those of ``run_deploy``, taken on the bridge's
     log from the moment the controller began to run. ``paths``: the ONNX files (lower, upper,
     delta); ``bridge_opts``: latency_ms, drop, noise, ...; ``torso``: what the controller reads
-    as the torso's pose (``estimate``: the encoders' kinematics; ``sim``: the simulator's)."""
+    as the torso's pose (``estimate``: the encoders' kinematics; ``sim``: the simulator's);
+    ``stale_periods``: the controller's stale-state limit (None: the robot's default, 2 periods;
+    a loaded machine can delay the bridge's state past 2 and damp a run that is otherwise fine)."""
     import os
     import subprocess
     import sys
@@ -398,7 +400,7 @@ def run_dds(paths: dict, scenario: str, duration_s: float, out: Path, bridge_opt
         raise ValueError(f"sim2sim transport=dds: scenario={scenario!r}; allowed: {list(SCENARIOS + CART_SCENARIOS)}")
     domain = 100 + os.getpid() % 100  # one domain per run: two runs at once do not hear each other
     lead = DDS_RAMP_S + DDS_HOLD_S + 1.0
-    robot_extra = []
+    robot_extra = [] if stale_periods is None else [f"stale_periods={stale_periods:g}"]
     if scenario in CART_SCENARIOS:  # the cart scene; the palms take the bar 2 s into the run, as in process
         from locomanip.robot import cart
         from locomanip.scenarios.cart import GRASP_S
@@ -406,7 +408,7 @@ def run_dds(paths: dict, scenario: str, duration_s: float, out: Path, bridge_opt
         if paths.get("delta") is None:
             raise ValueError(f"sim2sim transport=dds: scenario={scenario} needs delta=<ref>")
         bridge_opts = {**(bridge_opts or {}), "scene": cart.GRIPS[grip], "grasp": DDS_RAMP_S + DDS_HOLD_S + GRASP_S}
-        robot_extra = [f"hand_height_m={cart.BAR_HEIGHT_M}"]
+        robot_extra.append(f"hand_height_m={cart.BAR_HEIGHT_M}")
     py = [sys.executable, "-m", "locomanip.deploy"]
     bridge = [*py, "bridge", f"domain={domain}", "interface=lo", f"duration_s={duration_s + lead + 1.0}",
               f"out={out / 'bridge'}", *(f"{k}={v}" for k, v in (bridge_opts or {}).items())]  # fmt: skip
@@ -453,8 +455,8 @@ def run_dds(paths: dict, scenario: str, duration_s: float, out: Path, bridge_opt
 
         summary.update(squat_numbers(t, log["torso_z"][keep], hand_z))
     summary["controller"] = {k: rob[k] for k in ("mode", "reasons", "transitions", "ticks", "states", "sent",
-                                                  "sent_crc_ok", "state_crc_failures", "chain", "tick_ms_p50",
-                                                  "tick_ms_p99") if k in rob}  # fmt: skip
+                                                  "sent_crc_ok", "state_crc_failures", "chain", "stale_periods",
+                                                  "tick_ms_p50", "tick_ms_p99") if k in rob}  # fmt: skip
     summary["bridge"] = {k: br[k] for k in ("steps", "late_steps", "commands", "applied", "crc_failures",
                                              "commands_dropped", "states_dropped", "latency_ms", "drop", "noise")}  # fmt: skip
     summary["bridge"].update({k: br[k] for k in ("loop_latency_ms_p50", "loop_latency_ms_p99") if k in br})
@@ -522,7 +524,7 @@ def main(args: dict) -> Path:
     from locomanip.log.rerun_log import RerunTrace
 
     allowed = {"scenario", "lower", "upper", "delta", "duration_s", "out", "train_side", "grip", "seed", "transport",
-               "latency_ms", "drop", "noise", "torso", "rerun3d"}  # fmt: skip
+               "latency_ms", "drop", "noise", "torso", "stale_periods", "rerun3d"}  # fmt: skip
     unknown = set(args) - allowed  # python -m locomanip.deploy parses them; a caller in Python may not
     if unknown:
         raise ValueError(f"sim2sim: unknown keys {sorted(unknown)}; allowed: {sorted(allowed)}")
@@ -578,8 +580,10 @@ def main(args: dict) -> Path:
         paths = {"lower": controller.lower.path if controller.lower else None, "upper": controller.upper.path,
                  "delta": controller.delta.path if controller.delta else None}  # fmt: skip
         opts = {k: args[k] for k in ("latency_ms", "drop", "noise") if k in args}
+        stale = args.get("stale_periods")
         result["dds"] = run_dds(paths, scenario, duration_s, out, opts, torso=str(args.get("torso", "estimate")),
-                                grip=str(args.get("grip", "slide")))  # fmt: skip
+                                grip=str(args.get("grip", "slide")),
+                                stale_periods=None if stale is None else float(stale))  # fmt: skip
     (out / "sim2sim.json").write_text(json.dumps(result, indent=2))
     trace = RerunTrace(out / "sim2sim.rrd", recording=f"sim2sim-{scenario}")
     v_cmd = None if cart else commanded_velocity(scenario)[0]

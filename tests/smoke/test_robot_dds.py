@@ -114,10 +114,12 @@ def test_sim2sim_over_dds_writes_its_numbers_beside_the_in_process_ones(tmp_path
     controller runs the scenario, and the JSON has the DDS measures beside the in-process ones."""
     from locomanip.deploy.__main__ import main
 
-    out = main(["sim2sim", "scenario=walk", "transport=dds", "duration_s=4", "train_side=false", f"out={tmp_path}"])
+    # the same margin as the fault runs (STALE): a loaded machine must not damp this run for a late state
+    out = main(["sim2sim", "scenario=walk", "transport=dds", "duration_s=4", "train_side=false", f"out={tmp_path}", STALE])
     result = json.loads((out / "sim2sim.json").read_text())
     dds = result["dds"]
     assert [t["to"] for t in dds["controller"]["transitions"]] == ["ramp", "hold", "run"]
+    assert dds["controller"]["stale_periods"] == 25.0  # the option reached the controller
     assert dds["controller"]["sent_crc_ok"] == dds["controller"]["sent"] and dds["bridge"]["crc_failures"] == 0
     assert not dds["fell"] and not result["fell"]
     assert dds["duration_s"] == result["duration_s"] == 4.0

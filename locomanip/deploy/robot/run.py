@@ -292,7 +292,8 @@ def run(a: RobotArgs) -> dict:
     _rerun(out / "robot.rrd", arrays, ctrl.joint_names)
     summary = {"mode": fsm.mode.value, "reasons": list(fsm.reasons),
                "transitions": [{"t_s": t, "from": f, "to": to, "why": list(w)} for t, f, to, w in fsm.transitions],
-               "run_started_wall_s": None, "chain": [p.stage for p in ctrl.chain], **counts}  # fmt: skip
+               "run_started_wall_s": None, "chain": [p.stage for p in ctrl.chain], "stale_periods": a.stale_periods,
+               **counts}  # fmt: skip
     if tick_ms:
         summary["tick_ms_p50"], summary["tick_ms_p99"] = float(np.percentile(tick_ms, 50)), float(np.percentile(tick_ms, 99))
     if run_t0:
