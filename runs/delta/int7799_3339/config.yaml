@@ -240,7 +240,7 @@ dist:
   timeout_s: 300.0
 ablation: none
 seed: 0
-iterations: 4500
+iterations: 4600
 save_every: 10
 milestone_every: 50
 resume: runs/delta/int7799_3339
