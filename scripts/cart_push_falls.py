@@ -26,10 +26,10 @@ import sys
 import numpy as np
 import torch
 
+from locomanip.benchmark.run import load_spec
 from locomanip.mdp import events as ev
 from locomanip.scenarios import make, training
-
-CART_S = 20.0  # the full tier's cart_s (conf/benchmark/measures.yaml)
+from locomanip.scenarios.cart import DRIVE_S
 
 
 def watch_pushes(enabled: bool):
@@ -58,10 +58,10 @@ def watch_pushes(enabled: bool):
     return log, calls, restore
 
 
-def run(delta: str, seed: int, scenario: str, log: list, calls: list) -> dict:
+def run(delta: str, seed: int, scenario: str, duration_s: float, log: list, calls: list) -> dict:
     log.clear()
     calls[0] = 0
-    sc = make(scenario, delta=delta, duration_s=CART_S, grip="slide", seed=seed)
+    sc = make(scenario, delta=delta, duration_s=duration_s, grip="slide", seed=seed)
     r = training.run_delta_arm(sc, "with_delta", True)
     tr = r.pop("trace")
     t = np.asarray(tr["t"])
@@ -83,7 +83,7 @@ def run(delta: str, seed: int, scenario: str, log: list, calls: list) -> dict:
     drive = t >= start
     out = {"seed": seed, "fell": bool(r["fell"]),
            "fell_at_s": round(float(r["duration_s"]), 2) if r["fell"] else None,
-           "drive_s": None if sc.moving_since is None else [round(start, 2), round(start + 10.0, 2)],
+           "drive_s": None if sc.moving_since is None else [round(start, 2), round(start + DRIVE_S, 2)],
            "cart_mass_kg": round(float(sc.mass_kg), 1), "pushes": pushes}  # fmt: skip
     if drive.any():
         hz = np.asarray(tr["hand_z"])[drive].min(axis=1)
@@ -114,10 +114,11 @@ def main(argv: list[str]) -> None:
             f"cart_push_falls: seeds={opts['seeds']!r}; each must be > 0 (seed 0 is the nominal model)"
         )
     torch.set_num_threads(1)
+    duration_s = load_spec()["tiers"]["full"]["cart_s"]  # the benchmark's full tier
     log, calls, restore = watch_pushes(opts.get("pushes", "on") == "on")
     try:
         for s in seeds:
-            result = run(delta, s, scenario, log, calls)
+            result = run(delta, s, scenario, duration_s, log, calls)
             result["pushes_enabled"] = opts.get("pushes", "on") == "on"
             print(json.dumps(result), flush=True)
     finally:

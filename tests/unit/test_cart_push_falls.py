@@ -27,9 +27,8 @@ class _Env:
 def _push_term():
     term = ev.PushRobot((10.0, 15.0), (-1.0, 1.0))
     term.bind(_Env())
-    term.next_s = torch.tensor(
-        [0.01, 5.0], dtype=torch.float64
-    )  # env 0 is due this step, env 1 is not
+    # env 0 is due this step, env 1 is not
+    term.next_s = torch.tensor([0.01, 5.0], dtype=torch.float64)
     return term
 
 
